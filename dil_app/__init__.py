@@ -5,13 +5,17 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 
+_FOLDED_IN = ("config/tir.py", "ecu/contract.py")
+
+
 def _numba_cache_dir() -> None:
     """Key numba's on-disk cache to a hash of the package's sources.
 
     numba invalidates a cached function only when its own file changes, but the
     compiled model folds in index constants from other modules (``layout.py``):
     a stale cache would run with stale indices. One cache folder per source hash
-    makes every edit recompile once; old folders are pruned.
+    makes every edit of compiled code (or of what it folds in) recompile once, while
+    edits elsewhere (the CLI, the viewer, recording) reuse the cache; old folders are pruned.
     """
     import hashlib
     import os
@@ -23,8 +27,13 @@ def _numba_cache_dir() -> None:
     root = Path(__file__).resolve().parent
     h = hashlib.sha256()
     for p in sorted(root.rglob("*.py")):
-        h.update(p.relative_to(root).as_posix().encode())
-        h.update(p.read_bytes())
+        text = p.read_bytes()
+        rel = p.relative_to(root).as_posix()
+        # compiled code and what it folds in: every module that uses numba, and the modules
+        # whose constants they import (the vehicle package, the .tir index, the ECU contract)
+        if b"numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
+            h.update(rel.encode())
+            h.update(text)
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "dil-app" / "numba"
     target = base / h.hexdigest()[:16]
     try:
