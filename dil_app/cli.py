@@ -565,6 +565,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-cap", type=float, default=30.0, help="seconds per network (default 30)")
     p.add_argument("--seed", type=int, default=0, help="initial-weight seed (default 0)")
     p.set_defaults(func=cmd_net_study)
+
+    from dil_app.commands import register_all
+
+    register_all(sub)  # drive, calibrate, compare, study, replay, ...: one module each
     return ap
 
 

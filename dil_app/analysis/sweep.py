@@ -142,6 +142,10 @@ class Sweep:
         d = dataclasses.asdict(self)
         for k in ("samples", "out", "file", "report_x", "report_y", "name"):
             d.pop(k)
+        root = Path(__file__).resolve().parents[2]
+        for k in ("vehicle", "course"):  # the same sweep in another checkout is the same sweep
+            if d[k] and Path(d[k]).is_relative_to(root):
+                d[k] = Path(d[k]).relative_to(root).as_posix()
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     def with_samples(self, n: int) -> Sweep:
