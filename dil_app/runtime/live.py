@@ -1,0 +1,109 @@
+"""What the real-time loop shares with its adapters (viewer, audio, devices), and back.
+
+The loop owns the simulation. Once per viewer or audio period it publishes one
+:class:`LiveFrame`, an immutable snapshot the adapters may keep and read at leisure; they
+never touch the loop's arrays. The other way, adapters queue :class:`UiCommand` values
+(controller choice, gains, keyboard driving, reset, pause); the loop applies them between
+two physics blocks, so a command can never tear a step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class LapClock:
+    number: int = 0  # lap being driven (1-based; 0 = not started)
+    current_s: float = 0.0  # [s] time into the current lap
+    last_s: float = math.nan  # [s] last completed lap incl. penalties
+    best_s: float = math.nan  # [s] best valid lap incl. penalties
+    delta_s: float = math.nan  # [s] current minus best at the same distance (+ = slower)
+    distance_m: float = 0.0  # [m] along the course's centre line
+    valid: bool = True  # no cone / off-course so far this lap
+    sectors: tuple[float, ...] = ()  # [s] this lap's sector times so far
+
+
+@dataclass(frozen=True)
+class LoopStats:
+    wall_s: float = 0.0  # [s] since the loop started (paced) or CPU time (unpaced)
+    sim_s: float = 0.0  # [s] simulated
+    steps: int = 0  # model steps done
+    late_steps: int = 0  # steps finished after their deadline + tolerance
+    missed_steps: int = 0  # steps skipped to catch up (never silently; 0 unless --drop-late)
+    worst_late_ms: float = 0.0  # [ms] worst lateness of any step
+    viewer_fps: float = 0.0  # [1/s] frames published to the viewer, last second
+    audio_underruns: int = 0  # audio blocks the device ran out of
+    cpu_percent: float = 0.0  # [%] process CPU over the last second (of one core)
+    paced: bool = True
+
+
+@dataclass(frozen=True)
+class LiveFrame:
+    t: float  # [s] simulation time
+    out: np.ndarray  # one model output row (vehicle.layout O_*), a copy
+    driver: str  # "autopilot", "wheel: Logitech G25", "keyboard", "replay", ...
+    controller: str  # active coupling source: "open", "ytdc", "svc (net)", ...
+    gains: dict[str, float] = field(default_factory=dict)  # live-tunable gains of that controller
+    ecu: dict[str, float] = field(default_factory=dict)  # ECU signals (ecu.SIGNALS) if an ECU runs
+    lap: LapClock = field(default_factory=LapClock)
+    stats: LoopStats = field(default_factory=LoopStats)
+    ghost: tuple[float, float, float] | None = None  # (x [m], y [m], yaw [rad]) of the best lap
+    paused: bool = False
+    message: str = ""  # one line for the driver ("wheel unplugged: stopping", ...)
+
+
+# --- adapters -> loop -------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SelectController:
+    name: str  # a name of the loop's controller menu
+
+
+@dataclass(frozen=True)
+class SetGain:
+    name: str
+    value: float
+
+
+@dataclass(frozen=True)
+class KeyDrive:
+    """Keyboard / mouse driving from the browser: held-state of the four controls."""
+
+    steer: float = 0.0  # -1 (right) .. +1 (left), ISO 8855 sign
+    throttle: float = 0.0  # 0..1
+    brake: float = 0.0  # 0..1
+    active: bool = True  # False: the browser let go of the controls
+
+
+@dataclass(frozen=True)
+class Shift:
+    direction: int  # +1 up, -1 down
+
+
+@dataclass(frozen=True)
+class Reset:
+    """Put the car back on the course (start line, or the nearest point if ``nearest``)."""
+
+    nearest: bool = False
+
+
+@dataclass(frozen=True)
+class Pause:
+    paused: bool
+
+
+@dataclass(frozen=True)
+class Rate:
+    """A blind-comparison rating of the stint just driven (1..5 each)."""
+
+    stability: int
+    turn_in: int
+    predictability: int
+    overall: int
+
+
+UiCommand = SelectController | SetGain | KeyDrive | Shift | Reset | Pause | Rate
