@@ -26,11 +26,19 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from dil_app.runtime.headless import simulate_script
     from dil_app.vehicle.pack import Car
 
+    from dil_app.record.wiring import open_recorder
+    from dil_app.runtime.headless import sim_metadata
+
     vehicle = load_vehicle(args.vehicle)  # validated before anything runs
     script = load_inputs(args.inputs)
     car = Car.from_vehicle(vehicle)
+    rec = open_recorder(args, sim_metadata(car, args.inputs), "sim", car, name=Path(args.inputs).stem)
     t0 = time.perf_counter()
-    summary = simulate_script(car, script, args.out, str(args.inputs))
+    try:
+        summary = simulate_script(car, script, args.out, str(args.inputs), recorder=rec)
+    finally:
+        if rec is not None:
+            rec.close()
     wall = time.perf_counter() - t0
     names, data = read_csv(args.out)
     col = {n: i for i, n in enumerate(names)}
@@ -43,6 +51,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     print(f"distance {dist:.1f} m, top speed {data[:, col['speed']].max() * 3.6:.1f} km/h, "
           f"peak |ay| {abs(data[:, col['ay']]).max() / 9.81:.2f} g, "
           f"peak braking {-data[:, col['ax']].min() / 9.81:.2f} g")
+    if rec is not None:
+        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
     return 0
 
 
@@ -86,8 +96,12 @@ def cmd_events(args: argparse.Namespace) -> int:
     return 0
 
 
-def _coupling_source(args: argparse.Namespace, car):
-    """A fixed command, or the ECU in the loop when ``--controller`` names one."""
+def _coupling_source(args: argparse.Namespace, car, folder: Path | None = None):
+    """A fixed command, or the ECU in the loop when ``--controller`` names one.
+
+    ``--can-log`` without a file logs the CAN traffic as ``can.blf`` in the run's recording
+    ``folder`` (beside the laps).
+    """
     from dil_app.runtime.coupling_source import FixedCoupling
 
     if not getattr(args, "controller", None):
@@ -96,6 +110,13 @@ def _coupling_source(args: argparse.Namespace, car):
     from dil_app.ecu.ecu import Ecu, EcuConfig
 
     can = None
+    if args.can_log == "beside":
+        if folder is None:
+            raise DilError("--can-log without a file logs beside the recording: drop --no-record or name a file")
+        from dil_app.record.recorder import can_log_path
+
+        folder.mkdir(parents=True, exist_ok=True)
+        args.can_log = str(can_log_path(folder))
     if args.can or args.can_log:
         can = CanConfig.load(args.can) if args.can else CanConfig.load()
         if args.can_log:
@@ -113,7 +134,9 @@ def _add_ecu_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--net", default=None, help="slip-velocity network file for --estimator net "
                                                "(default vehicles/<car>_slip_net.npz)")
     p.add_argument("--can", default=None, help="CAN configuration YAML (default: in-process link)")
-    p.add_argument("--can-log", default=None, help="log the CAN traffic to this .blf or .asc file")
+    p.add_argument("--can-log", nargs="?", const="beside", default=None, metavar="FILE",
+                   help="log the CAN traffic to this .blf or .asc file; without FILE, as can.blf beside the "
+                        "recorded laps")
 
 
 def cmd_autopilot(args: argparse.Namespace) -> int:
@@ -177,15 +200,26 @@ def cmd_maneuver(args: argparse.Namespace) -> int:
     from dil_app.track.maneuver import load_maneuver
     from dil_app.vehicle.pack import Car
 
+    from dil_app.driver.maneuver_driver import maneuver_metadata
+    from dil_app.record.wiring import choose_folder, open_recorder
+
     vehicle = load_vehicle(args.vehicle)
     maneuver = load_maneuver(args.maneuver)
     car = Car.from_vehicle(vehicle)
-    source, _what = _coupling_source(args, car)
+    folder = choose_folder(args, "maneuver", car, name=maneuver.name)
+    source, _what = _coupling_source(args, car, folder)
+    rec = None
     try:
-        result = run_maneuver(car, maneuver, source)
+        rec = open_recorder(args, maneuver_metadata(car, maneuver, source), "maneuver", car,
+                            name=maneuver.name, folder=folder)
+        result = run_maneuver(car, maneuver, source, recorder=rec)
     finally:
         getattr(source, "close", lambda: None)()
+        if rec is not None:
+            rec.close()
     print(format_result(result))
+    if rec is not None:
+        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
     if args.out:
         extra, data = None, result.rows
         if result.ecu is not None:
@@ -464,6 +498,8 @@ def cmd_net_study(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from dil_app.record.wiring import add_record_options
+
     ap = argparse.ArgumentParser(prog="dil", description="Driver-in-the-loop simulator of an AWD FSAE car.")
     ap.add_argument("--version", action="version", version=f"dil-app {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
@@ -472,6 +508,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default=None, help="vehicle YAML file or shipped name (default: fs_racecar)")
     p.add_argument("--inputs", default=str(DEFAULT_INPUTS), help="scripted driver inputs YAML (default: the demo)")
     p.add_argument("--out", default="runs/sim.csv", help="CSV output file (default: runs/sim.csv)")
+    add_record_options(p)
     p.set_defaults(func=cmd_sim)
 
     p = sub.add_parser("check", help=cmd_check.__doc__)
@@ -493,6 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default=None, help="vehicle YAML file or shipped name (default: fs_racecar)")
     p.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] (default 0)")
     p.add_argument("--out", default=None, help="write the run's 100 Hz time series (and ECU signals) to this CSV")
+    add_record_options(p)
     _add_ecu_options(p)
     p.set_defaults(func=cmd_maneuver)
 

@@ -82,8 +82,13 @@ def _describe(coupling: CouplingSource) -> str:
     return f"{type(coupling).__name__}({v:g})" if isinstance(v, (int, float)) else type(coupling).__name__
 
 
-def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> ManeuverResult:
-    """Drive ``maneuver`` with ``car`` taking the Haldex command from ``coupling``."""
+def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource, recorder=None) -> ManeuverResult:
+    """Drive ``maneuver`` with ``car`` taking the Haldex command from ``coupling``.
+
+    ``recorder``: a :class:`~dil_app.record.recorder.Recorder` (metadata from
+    :func:`maneuver_metadata`) receives every model step and ECU tick as lap 1, ended with the
+    run's status and figures.
+    """
     dt = car.dt
     n = max(1, int(round(PERIOD / dt)))
     period = n * dt
@@ -99,6 +104,8 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> Ma
     S = car.initial_state(speed=v0, gear=gear0)
     origin = (float(S[L.S_X]), float(S[L.S_Y]))
     U = car.inputs(n, maneuver.road_mu)
+    if recorder is not None:
+        recorder.begin_lap(1, initial_state=S.copy())
 
     steer = _Steer()
     mode: M.Longitudinal = M.Coast()
@@ -182,12 +189,18 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> Ma
             block = car.run(S, U, 1)
         except SimulationError as e:
             status, message = "diverged", str(e)
+            if recorder is not None and len(e.outputs):
+                recorder.add(e.outputs, U[:len(e.outputs)])
             break
         last = block[-1]
         rows.append(last.copy())
         signal_row = getattr(coupling, "signal_row", None)
+        if recorder is not None:
+            recorder.add(block, U)
         if signal_row is not None:
             ecu_rows.append(signal_row())
+            if recorder is not None:
+                recorder.add_ecu(ecu_rows[-1])
         k += 1
         if abs(last[L.O_X] - origin[0]) > half or abs(last[L.O_Y] - origin[1]) > half:
             status = "lost control"
@@ -208,12 +221,33 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> Ma
         figures = maneuver_figures(R, w_resp, w_dev, float(car.P[L.P_WHEELBASE]), maneuver.road_mu, origin, half)
         if status == "completed" and figures.lost.lost:
             status, message = "lost control", figures.lost.reason
-    return ManeuverResult(maneuver=maneuver.name, direction=maneuver.direction,
-                          vehicle=getattr(car.vehicle.params, "name", "") or car.vehicle.path,
-                          coupling=_describe(coupling), status=status,
-                          end_time=end, event_times=fired, figures=figures, rows=R, message=message,
-                          response_window=w_resp, deviation_window=w_dev,
-                          ecu=np.array(ecu_rows) if ecu_rows else None)
+    result = ManeuverResult(maneuver=maneuver.name, direction=maneuver.direction,
+                            vehicle=getattr(car.vehicle.params, "name", "") or car.vehicle.path,
+                            coupling=_describe(coupling), status=status,
+                            end_time=end, event_times=fired, figures=figures, rows=R, message=message,
+                            response_window=w_resp, deviation_window=w_dev,
+                            ecu=np.array(ecu_rows) if ecu_rows else None)
+    if recorder is not None:
+        recorder.end_lap({"number": 1, "time": end, "penalty": 0.0, "valid": result.completed,
+                          "finished": result.completed, "sectors": [], "cones": 0,
+                          "reason": status + (f": {message}" if message else ""),
+                          "event_times": fired, "figures": figures,
+                          "response_window": w_resp, "deviation_window": w_dev})
+    return result
+
+
+def maneuver_metadata(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> dict:
+    """Run metadata of a maneuver recording (``driver`` "maneuver: <name>", ``kind`` "maneuver").
+
+    ``tick_first_rows`` 0: the coupling source is ticked before the first model step (with
+    :func:`dil_app.runtime.replay.rest_row`), which a closed-loop replay repeats.
+    """
+    from dil_app.record.recorder import file_info, run_metadata
+
+    return run_metadata(car=car, coupling=coupling, driver=f"maneuver: {maneuver.name}", kind="maneuver",
+                        extra={"maneuver": maneuver.name, "direction": maneuver.direction,
+                               "maneuver_file": file_info(getattr(maneuver, "path", None) or None),
+                               "road_mu": maneuver.road_mu, "tick_first_rows": 0})
 
 
 def _f(x: float, fmt: str, unit: str, why: str = "n/a") -> str:

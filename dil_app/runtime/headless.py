@@ -22,8 +22,14 @@ class SimSummary:
     out: str
 
 
-def simulate_script(car: Car, script: InputScript, out: str | Path, script_file: str = "") -> SimSummary:
-    """Run ``script`` on ``car`` and write the outputs at ``script.output_rate`` to ``out``."""
+def simulate_script(car: Car, script: InputScript, out: str | Path, script_file: str = "",
+                    recorder=None) -> SimSummary:
+    """Run ``script`` on ``car`` and write the outputs at ``script.output_rate`` to ``out``.
+
+    ``recorder``: a :class:`~dil_app.record.recorder.Recorder` (metadata from :func:`sim_metadata`)
+    that receives every model step as lap 1; the model then runs at its full rate and the CSV
+    takes every ``every``-th row (the same rows ``car.run(..., every)`` gives).
+    """
     dt = car.dt
     every = max(1, int(round(1.0 / (script.output_rate * dt))))
     if abs(every * dt * script.output_rate - 1.0) > 1e-6:
@@ -31,11 +37,39 @@ def simulate_script(car: Car, script: InputScript, out: str | Path, script_file:
     U = script.to_inputs(dt, int(car.P[L.P_NGEARS]), script_file)
     S = car.initial_state(speed=script.start.speed, gear=script.start.gear)
     block = max(every, int(round(BLOCK_S / dt)) // every * every)
-    with CsvWriter(out) as w:
-        for start in range(0, len(U), block):
-            try:
-                w.write(car.run(S, U[start:start + block], every))
-            except SimulationError as e:
-                w.write(e.outputs)
-                raise
-        return SimSummary(steps=len(U), rows=w.rows, sim_time=len(U) * dt, out=str(out))
+    if recorder is not None:
+        recorder.begin_lap(1, initial_state=S.copy())
+    status = "completed"
+    try:
+        with CsvWriter(out) as w:
+            for start in range(0, len(U), block):
+                Ub = U[start:start + block]
+                try:
+                    if recorder is None:
+                        w.write(car.run(S, Ub, every))
+                        continue
+                    full = car.run(S, Ub, 1)
+                except SimulationError as e:
+                    status = f"diverged: {e}"
+                    if recorder is not None:
+                        recorder.add(e.outputs, Ub[:len(e.outputs)])
+                        w.write(e.outputs[every - 1::every])
+                    else:
+                        w.write(e.outputs)
+                    raise
+                recorder.add(full, Ub)
+                w.write(full[every - 1::every])
+            return SimSummary(steps=len(U), rows=w.rows, sim_time=len(U) * dt, out=str(out))
+    finally:
+        if recorder is not None:
+            ok = status == "completed"
+            recorder.end_lap({"number": 1, "time": len(U) * dt, "penalty": 0.0, "valid": ok,
+                              "finished": ok, "sectors": [], "cones": 0, "reason": status})
+
+
+def sim_metadata(car: Car, script_file: str | Path) -> dict:
+    """Run metadata of a ``dil sim`` recording (the Haldex command is in the input rows)."""
+    from dil_app.record.recorder import file_info, run_metadata
+
+    return run_metadata(car=car, coupling=None, driver=f"script: {script_file}", kind="sim",
+                        extra={"inputs_file": file_info(script_file), "tick_first_rows": 0})

@@ -1,0 +1,1 @@
+"""Adapters at the edge: input devices, force feedback, the browser viewer, sound output."""

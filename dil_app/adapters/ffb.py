@@ -1,0 +1,228 @@
+"""Force feedback: the steering torque of the simulated front tires, as a constant force on the wheel.
+
+:func:`steering_torque` is pure physics of the output row. The torque about each front
+kingpin is the tire's aligning moment plus its lateral force times the mechanical trail
+(caster trail), M_k = Mz - t_m Fy (ISO 8855, z up: a positive moment turns the road wheel
+left). The vehicle file has no caster or mechanical trail (thesis 4.2.7 models the steering
+as a pure ratio), so ``t_m`` is 0 there and only Mz, the pneumatic trail of the MF 5.2 tire,
+is felt; a ``steering.mechanical_trail`` [m] field, if the vehicle params ever carry one, is
+used. Through the rack (``rack_to_wheel`` 19.07 rad/m) and the pinion (``rack_ratio``
+92.6 rad/m) virtual work gives the steering-wheel torque: T_sw d(theta_sw) = M_k d(delta)
+with delta = theta_sw / (92.6 / 19.07), so T_sw = (M_k,FL + M_k,FR) / 4.856, the model's
+``P_STEER_RATIO`` (how ``model.py`` turns the steering-wheel angle into the road-wheel
+angle). In a left turn Fy > 0 and Mz < 0 on the front tires, so the torque is negative,
+towards the right: self-aligning.
+
+:class:`ForceFeedback` is the device adapter (python-evdev, Linux): it finds the wheel's
+``/dev/input/event*`` with EV_FF and FF_CONSTANT, turns the wheel's own spring
+(FF_AUTOCENTER) off, uploads one FF_CONSTANT effect of infinite length and, at each
+:meth:`update`, re-uploads it with the new level: level = round(32767 clip(gain T_sw /
+max_torque, -1, 1)), direction 0x4000. Linux's ff.rst gives the direction of 0x4000 as
+"left", so a positive level pushes the rim to the left, the sign of T_sw; ``invert`` flips it
+for a driver that does the opposite (not checked on hardware here: no wheel on this machine).
+Missing evdev, no such device, no write permission or a wheel that vanishes: ``available``
+False with a one-line ``message``, never an exception into the loop.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from dil_app.vehicle import layout as L
+
+LEVEL_MAX = 32767  # int16 level of an FF_CONSTANT effect (linux/input.h struct ff_constant_effect)
+DIRECTION_LEFT = 0x4000  # linux ff.rst: 0x4000 = 90 deg = left
+DEFAULT_MAX_TORQUE = 2.5  # [N m] peak torque of a Logitech G25/G27 (presets/g25.yaml)
+NO_TRAIL = ("the vehicle params have no mechanical (caster) trail: force feedback uses the tires' "
+            "aligning moments only")
+
+
+def mechanical_trail(car: Any) -> float:
+    """[m] caster trail of the front wheels from the vehicle params, 0 if they have none."""
+    steering = getattr(getattr(getattr(car, "vehicle", None), "params", None), "steering", None)
+    trail = getattr(steering, "mechanical_trail", None)
+    return float(trail) if trail is not None else 0.0
+
+
+def steering_torque(out_row: np.ndarray, car: Any) -> float:
+    """[N m] at the steering wheel, + = towards the left (ISO 8855), from one output row."""
+    t_m = mechanical_trail(car)
+    m_k = 0.0
+    for i in (0, 1):  # FL, FR
+        m_k += float(out_row[L.O_MZ + i]) - t_m * float(out_row[L.O_FY + i])
+    return m_k / float(car.P[L.P_STEER_RATIO])
+
+
+def torque_level(torque: float, gain: float, max_torque: float, invert: bool = False) -> int:
+    """FF_CONSTANT level for a steering-wheel torque [N m]: gain, clipped at the device's peak."""
+    x = min(max(gain * torque / max_torque, -1.0), 1.0)
+    level = round(LEVEL_MAX * x)
+    return -level if invert else level
+
+
+class ForceFeedback:
+    """A constant-force effect on the wheel that follows :func:`steering_torque`."""
+
+    def __init__(self, car: Any, device: str | None = None, *, gain: float = 1.0, evdev_module: Any = None,
+                 max_torque: float = DEFAULT_MAX_TORQUE, invert: bool = False) -> None:
+        """``device``: a substring of the wheel's evdev name ("G25") or a /dev/input/event path;
+        None = the first device with FF_CONSTANT. ``max_torque`` [N m]: the device's peak
+        (a preset's ``ffb.max_torque``), ``invert``: a preset's ``ffb.invert``."""
+        self.car = car
+        self.gain = float(gain)
+        self.max_torque = float(max_torque)
+        self.invert = bool(invert)
+        self.available = False
+        self.message = ""
+        self.torque = 0.0  # [N m] last steering-wheel torque
+        self.level = 0  # last level written
+        self.trail_note = "" if mechanical_trail(car) else NO_TRAIL
+        self._dev: Any = None
+        self._effect: Any = None
+        self._ev: Any = None
+        try:
+            self._open(device, evdev_module)
+        except Exception as e:  # noqa: BLE001 - any device trouble: off with a message
+            self._fail(f"force feedback off: {e}")
+
+    @classmethod
+    def for_preset(cls, car: Any, preset: Any, *, gain: float = 1.0, evdev_module: Any = None) -> ForceFeedback:
+        """The wheel a device preset describes: found by its ``match`` names, its ``ffb`` peak and sign."""
+        fb = None
+        for pattern in (*preset.match, None):  # by name first; else any constant-force device
+            fb = cls(car, pattern, gain=gain, evdev_module=evdev_module, max_torque=preset.ffb.max_torque,
+                     invert=preset.ffb.invert)
+            if fb.available or "permission" in fb.message or "not installed" in fb.message:
+                return fb
+        return fb
+
+    # ------------------------------------------------------------------ device
+    def _open(self, device: str | None, evdev_module: Any) -> None:
+        if evdev_module is None:
+            try:
+                import evdev as evdev_module  # noqa: PLC0415 - optional, Linux only
+            except ImportError:
+                self.message = "force feedback off: python-evdev is not installed (Linux only)"
+                return
+        ev = self._ev = evdev_module
+        ec = ev.ecodes
+        paths = list(ev.list_devices())
+        if not paths:
+            self.message = "force feedback off: no input devices (/dev/input/event*) readable"
+            return
+        denied = []
+        for path in paths:
+            if device is not None and device.startswith("/dev/") and path != device:
+                continue
+            try:
+                dev = ev.InputDevice(path)
+            except PermissionError:
+                denied.append(path)
+                continue
+            except OSError:
+                continue
+            name = str(getattr(dev, "name", ""))
+            if device is not None and not device.startswith("/dev/") and device.lower() not in name.lower():
+                dev.close()
+                continue
+            ff = dev.capabilities().get(ec.EV_FF, [])
+            if ec.FF_CONSTANT not in ff:
+                dev.close()
+                continue
+            try:
+                if ec.FF_AUTOCENTER in ff:
+                    dev.write(ec.EV_FF, ec.FF_AUTOCENTER, 0)  # the car, not the wheel's spring, centres it
+                if ec.FF_GAIN in ff:
+                    dev.write(ec.EV_FF, ec.FF_GAIN, 0xFFFF)
+                self._effect = self._make_effect(0)
+                self._effect.id = -1
+                eid = dev.upload_effect(self._effect)
+                self._effect.id = eid
+                dev.write(ec.EV_FF, eid, 1)  # play (length 0 = until stopped)
+            except PermissionError:
+                dev.close()
+                self.message = (f"force feedback off: no write permission on {path} ({name}): add a udev rule "
+                                "or the input group")
+                return
+            self._dev = dev
+            self.available = True
+            self.message = f"force feedback on: {name} ({path}), peak {self.max_torque:.1f} N m, gain {self.gain:g}"
+            return
+        if denied:
+            self.message = f"force feedback off: no permission to open {', '.join(denied)}"
+        else:
+            want = f" named '{device}'" if device else ""
+            self.message = f"force feedback off: no device{want} with a constant-force effect (EV_FF FF_CONSTANT)"
+
+    def _make_effect(self, level: int) -> Any:
+        ff = self._ev.ff
+        ec = self._ev.ecodes
+        return ff.Effect(
+            ec.FF_CONSTANT, -1, DIRECTION_LEFT,
+            ff.Trigger(0, 0),
+            ff.Replay(0, 0),  # length 0: infinite (ff-memless), no delay
+            ff.EffectType(ff_constant_effect=ff.Constant(level, ff.Envelope(0, 0, 0, 0))),
+        )
+
+    def _fail(self, message: str) -> None:
+        self.available = False
+        self.message = message
+        dev = self._dev
+        self._dev = None
+        if dev is not None:
+            try:
+                dev.close()
+            except Exception:  # noqa: BLE001 - already gone
+                pass
+
+    # ------------------------------------------------------------------ public
+    def update(self, out_row: np.ndarray) -> None:
+        """Set the effect to the torque of this output row (call at <= 100 Hz); never raises."""
+        self.torque = steering_torque(out_row, self.car)
+        if not self.available:
+            return
+        level = torque_level(self.torque, self.gain, self.max_torque, self.invert)
+        if level == self.level:
+            return  # unchanged: no ioctl
+        try:
+            eff = self._make_effect(level)
+            eff.id = self._effect.id
+            self._dev.upload_effect(eff)  # same id: the kernel updates the playing effect
+            self._effect = eff
+            self.level = level
+        except OSError as e:
+            self._fail(f"force feedback off: the wheel went away ({e.strerror or e})")
+
+    def close(self) -> None:
+        """Stop and remove the effect and release the device."""
+        dev = self._dev
+        if dev is not None and self._effect is not None:
+            try:
+                dev.write(self._ev.ecodes.EV_FF, self._effect.id, 0)
+                dev.erase_effect(self._effect.id)
+            except Exception:  # noqa: BLE001 - unplugged meanwhile
+                pass
+        self._fail(self.message if not self.available else "force feedback closed")
+
+
+def _check_sign() -> None:  # pragma: no cover - documentation aid: python -m dil_app.adapters.ffb
+    """Print the torque of a steady left turn: negative (towards the right) = self-aligning."""
+    from dil_app.config.vehicle_file import load_vehicle
+    from dil_app.vehicle.pack import Car
+
+    car = Car.from_vehicle(load_vehicle())
+    S = car.initial_state(speed=12.0, gear=2)
+    U = car.inputs(2000)
+    U[:, L.U_STEER] = math.radians(30.0)
+    U[:, L.U_GEAR] = 2
+    U[:, L.U_THROTTLE] = 0.25
+    out = car.run(S, U, every=2000)[-1]
+    print(f"left turn, yaw rate {out[L.O_YAW_RATE]:+.3f} rad/s: Mz FL {out[L.O_MZ]:+.1f} FR {out[L.O_MZ + 1]:+.1f} N m, "
+          f"steering-wheel torque {steering_torque(out, car):+.2f} N m; {NO_TRAIL if not mechanical_trail(car) else ''}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    _check_sign()

@@ -1,0 +1,167 @@
+"""Engine sound out of the speakers: :class:`~dil_app.audio.synth.EngineSynth` through pygame's mixer.
+
+The real-time loop calls :meth:`EngineSound.update` every physics block (2 ms) with the
+engine's state. Audio goes out in small blocks (10 ms) on one reserved mixer
+:class:`pygame.mixer.Channel`: one block playing, at most one queued (``Channel.queue``). A
+new block is rendered only when the queue has emptied, i.e. when the queued block has just
+started playing, so each block carries the freshest engine state and the RPM-change-to-sound
+latency stays at about a mixer buffer and two blocks (~30 ms; :attr:`EngineSound.latency_ms`).
+If the channel has gone quiet before the next block was queued (the loop stalled for more
+than a block), that is counted in :attr:`EngineSound.underruns` and playback restarts.
+
+No audio device (no sound card, a bogus ``SDL_AUDIODRIVER``, pygame missing): ``available``
+is False and ``message`` says why, naming the SDL driver; every call is then a no-op. A
+device error during a session turns the sound off the same way; nothing here raises into the
+loop except a bad preset at construction (a :class:`~dil_app.errors.ConfigError`, one line).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from dil_app.audio.preset import load_sound_preset
+from dil_app.audio.synth import EngineSynth
+
+RATE = 44100  # [Hz] requested sample rate (the device may give another; the synth follows it)
+MIXER_BUFFER = 256  # [samples] SDL buffer: 5.8 ms at 44.1 kHz (pygame's default 512 = 11.6 ms)
+CHANNELS = 1  # mono: the engine is one source; a stereo device gets the same signal twice
+FULL_SCALE = 32767.0  # int16
+
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+
+def _driver_name() -> str:
+    return os.environ.get("SDL_AUDIODRIVER") or "default"
+
+
+class EngineSound:
+    """Engine sound through pygame's mixer; ``available`` False (with ``message``) without a device."""
+
+    def __init__(self, preset: str | Path = "gsxr600", *, block_ms: float = 10.0,
+                 rate: int = RATE, buffer: int = MIXER_BUFFER, seed: int = 0) -> None:
+        self.preset = load_sound_preset(preset)  # bad preset: ConfigError (user input, one line)
+        self.available = False
+        self.message = ""
+        self.underruns = 0  # blocks the device ran out of (channel idle before the next was queued)
+        self.blocks = 0  # blocks queued so far
+        self.latency_ms = math.nan  # [ms] estimated RPM-change-to-sound latency
+        self.rate = 0
+        self.block_samples = 0
+        self._pg = None
+        self._ch = None
+        self._synth: EngineSynth | None = None
+        self._keep: deque = deque(maxlen=3)  # the Sounds playing / queued stay referenced
+        self._started = False
+        self._stereo = False
+        if not 1.0 <= block_ms <= 100.0:
+            raise ValueError(f"block_ms must be within 1..100 ms, got {block_ms}")
+        driver = _driver_name()
+        try:
+            import pygame
+            import pygame.mixer
+        except ImportError as e:
+            self.message = f"sound off: pygame's mixer is not available ({e})"
+            return
+        try:
+            if pygame.mixer.get_init():
+                # opened by someone else (pygame.init() opens it with a 512-sample buffer):
+                # reopen with ours; nothing else in the app plays through the mixer
+                pygame.mixer.quit()
+            pygame.mixer.pre_init(rate, -16, CHANNELS, buffer)
+            pygame.mixer.init(rate, -16, CHANNELS, buffer)
+            got = pygame.mixer.get_init()
+            if not got:
+                raise pygame.error("the mixer did not open")
+            freq, fmt, ch = got
+            if fmt != -16:
+                pygame.mixer.quit()
+                self.message = (f"sound off: SDL audio driver '{driver}' gave sample format {fmt}, "
+                                "not 16-bit signed")
+                return
+            pygame.mixer.set_num_channels(max(pygame.mixer.get_num_channels(), 1))
+            pygame.mixer.set_reserved(1)  # channel 0 is the engine's alone
+            self._ch = pygame.mixer.Channel(0)
+        except pygame.error as e:
+            try:
+                pygame.mixer.quit()
+            except pygame.error:
+                pass
+            self.message = f"sound off: no audio device (SDL audio driver '{driver}'): {e}"
+            return
+        self._pg = pygame
+        self.rate = int(freq)
+        self._stereo = ch >= 2
+        self._channels = int(ch)
+        self.block_samples = max(1, round(block_ms * 1e-3 * self.rate))
+        self._synth = EngineSynth(self.preset, self.rate, seed=seed)
+        self._synth.prepare(self.block_samples)
+        self._fade_in = np.linspace(0.0, 1.0, max(2, round(2e-3 * self.rate)), dtype=np.float32)
+        # estimated latency from an RPM change to the sound that follows it: the change waits
+        # for the next render (up to one block: the queue frees once per block), that block waits
+        # behind the one playing (one block), then goes through SDL's buffer (x2: SDL mixes one
+        # buffer while the device plays the previous one). The rpm ramps to the new value across
+        # the block, so it is fully reached one block later still.
+        self.latency_ms = 1e3 * (2 * self.block_samples + 2 * buffer) / self.rate
+        self.available = True
+        self.message = (f"sound: {self.preset.name} through SDL audio driver '{driver}', {self.rate} Hz, "
+                        f"{1e3 * self.block_samples / self.rate:.0f} ms blocks, "
+                        f"~{self.latency_ms:.0f} ms latency")
+
+    # ------------------------------------------------------------------------------------------
+    def _sound(self, x: np.ndarray):
+        pcm = (x * FULL_SCALE).astype(np.int16)
+        if self._stereo:
+            pcm = np.repeat(pcm, self._channels)
+        snd = self._pg.mixer.Sound(buffer=pcm.tobytes())
+        self._keep.append(snd)
+        return snd
+
+    def update(self, rpm: float, load: float, limiter: bool, shifting: bool, tire_slip: float = 0.0) -> None:
+        """Queue the next block if the mixer needs one (non-blocking; a few us when it does not)."""
+        if not self.available:
+            return
+        ch = self._ch
+        try:
+            if ch.get_queue() is not None:
+                return  # one block playing, one waiting: nothing to do
+            n = self.block_samples
+            busy = ch.get_busy()
+            if not busy:
+                if self._started:
+                    self.underruns += 1
+                # start (or restart): one block plays now, the next one waits behind it; the
+                # first fades in over 2 ms so a restart after a gap does not click
+                first = self._synth.render(n, rpm, load, limiter, shifting, tire_slip)
+                first[: self._fade_in.size] *= self._fade_in[: n]
+                ch.play(self._sound(first))
+                self._started = True
+                self.blocks += 1
+            ch.queue(self._sound(self._synth.render(n, rpm, load, limiter, shifting, tire_slip)))
+            self.blocks += 1
+        except self._pg.error as e:  # the device went away mid-session: sound off, session goes on
+            self._shutdown()
+            self.message = f"sound off: audio device lost (SDL audio driver '{_driver_name()}'): {e}"
+
+    def _shutdown(self) -> None:
+        self.available = False
+        if self._pg is not None:
+            try:
+                if self._ch is not None:
+                    self._ch.stop()
+                self._pg.mixer.quit()
+            except self._pg.error:
+                pass
+        self._keep.clear()
+        self._ch = None
+        self._pg = None
+
+    def close(self) -> None:
+        """Stop the sound and close the mixer (idempotent)."""
+        if self._pg is not None:
+            self._shutdown()
+            self.message = "sound: closed"

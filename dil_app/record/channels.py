@@ -1,0 +1,149 @@
+"""Names, units and one-line descriptions of every recorded channel.
+
+Three groups go into a recording:
+
+* the vehicle's outputs at the model rate (1 ms), named as in
+  :func:`dil_app.vehicle.layout.output_columns` (``speed``, ``beta``, ``mz_fl``, ...), with
+  ``time`` as the master channel;
+* the driver inputs that produced each output row, one per model step, as ``u_steer``,
+  ``u_throttle``, ..., ``u_cc_cmd``, ``u_mu_fl`` ... ``u_mu_rr`` (same time base);
+* the ECU's signals at the ECU rate (10 ms), :data:`dil_app.ecu.ecu.SIGNALS`, stored in the
+  MDF4 file with an ``ecu_`` prefix (``ecu_yaw_acc``: the ECU's estimate, not the model's
+  ``yaw_acc``), with ``ecu_time`` as their master channel.
+
+Axes and signs follow ISO 8855 (x forward, y left, z up; angles and rates + counter-clockwise
+seen from above). Corner suffixes: fl fr rl rr.
+"""
+
+from __future__ import annotations
+
+from dil_app.vehicle import layout as L
+
+# description per output slot (block names cover their four corners)
+_OUTPUT_TEXT = {
+    "TIME": "simulation time",
+    "X": "CG position x in the course frame (ISO 8855 earth-fixed)",
+    "Y": "CG position y in the course frame (+ left of the start heading)",
+    "Z": "CG height above the road",
+    "ROLL": "body roll angle (+ right side down)",
+    "PITCH": "body pitch angle (+ nose down)",
+    "YAW": "body yaw angle in the course frame (+ counter-clockwise)",
+    "U": "longitudinal velocity of the CG in body axes",
+    "V": "lateral velocity of the CG in body axes (+ left)",
+    "W": "vertical velocity of the CG in body axes",
+    "ROLL_RATE": "roll rate about body x",
+    "PITCH_RATE": "pitch rate about body y",
+    "YAW_RATE": "yaw rate about body z (+ left turn)",
+    "AX": "longitudinal acceleration at the CG (body axes)",
+    "AY": "lateral acceleration at the CG (body axes, + left)",
+    "AZ": "vertical acceleration at the CG (body axes)",
+    "YAW_ACC": "yaw acceleration",
+    "SPEED": "CG speed over ground",
+    "BETA": "body slip angle atan(v/u) (thesis 3.6.6)",
+    "BETA_RATE": "body slip-angle velocity d(beta)/dt (the SVC's controlled variable)",
+    "STEER_WHEEL": "steering-wheel angle (+ left)",
+    "DELTA": "road-wheel steer angle (+ left)",
+    "THROTTLE": "throttle pedal as the sensor sees it, 0..1",
+    "BRAKE": "brake pedal, 0..1",
+    "CLUTCH": "clutch pedal, 0 engaged .. 1 released",
+    "GEAR": "engaged gear (0 neutral)",
+    "ENGINE_RPM": "engine speed",
+    "ENGINE_TORQUE": "engine torque at the crankshaft",
+    "OMEGA": "wheel spin rate",
+    "FZ": "tire vertical load",
+    "FX": "tire longitudinal force (wheel axes)",
+    "FY": "tire lateral force (wheel axes, + left)",
+    "MZ": "tire aligning moment",
+    "KAPPA": "tire longitudinal slip ratio",
+    "ALPHA": "tire slip angle",
+    "GAMMA": "tire inclination angle",
+    "TRAVEL": "suspension travel (+ bump)",
+    "MU_ROAD": "road friction under the tire",
+    "P_BRAKE_F": "front brake line pressure",
+    "P_BRAKE_R": "rear brake line pressure",
+    "T_BRAKE": "brake torque at the wheel",
+    "CPL_DW": "centre coupling slip speed (rear minus front shaft)",
+    "CPL_TORQUE": "torque through the centre coupling to the front axle",
+    "CPL_STIFFNESS": "Haldex stiffness applied (after the hydraulic lag)",
+    "CPL_COMMAND": "Haldex stiffness command the coupling received",
+    "CLUTCH_TORQUE": "torque through the engine clutch",
+    "LSD_TORQUE_F": "front differential locking torque",
+    "LSD_TORQUE_R": "rear differential locking torque",
+    "AXLE_TORQUE_F": "front axle drive torque",
+    "AXLE_TORQUE_R": "rear axle drive torque",
+}
+
+_INPUT_TEXT = {
+    "STEER": ("rad", "driver input: steering-wheel angle (+ left)"),
+    "THROTTLE": ("-", "driver input: throttle pedal 0..1"),
+    "BRAKE": ("-", "driver input: brake pedal 0..1"),
+    "CLUTCH": ("-", "driver input: clutch pedal 0 engaged .. 1 released"),
+    "GEAR": ("-", "driver input: requested gear"),
+    "CC_CMD": ("MBengt", "Haldex stiffness command at this model step (from the ECU or a fixed value)"),
+    "MU": ("-", "road friction under the tire at this model step (course surface)"),
+}
+
+_ECU_TEXT = {
+    "ecu_time": "ECU tick time",
+    "speed_est": "ECU vehicle speed estimate (3.6.1)",
+    "yaw_rate_meas": "yaw rate as the ECU reads it from the IMU on CAN",
+    "ax_meas": "longitudinal acceleration read from the IMU on CAN",
+    "ay_meas": "lateral acceleration read from the IMU on CAN",
+    "road_wheel_angle": "road-wheel angle from the steering sensor",
+    "yaw_ref": "reference yaw rate (3.6.4, 48 ms delay)",
+    "yaw_error": "yaw-rate error (reference minus measured)",
+    "yaw_acc": "ECU yaw acceleration estimate",
+    "slip_rate_est": "slip-angle velocity estimate (network or oracle)",
+    "engine_torque_est": "engine torque estimate",
+    "axle_torque_front_est": "front axle torque estimate",
+    "axle_torque_rear_est": "rear axle torque estimate",
+    "coupling_dw_est": "coupling slip-speed estimate",
+    "coupling_torque_est": "coupling torque estimate",
+    "cmd_raw": "controller output before fault handling and shaping",
+    "cmd_shaped": "command after rate limit, saturation and filter, sent on CAN",
+    "cmd_delayed": "command the coupling applies now (25 ms transport delay)",
+    "coupling_feedback": "coupling stiffness feedback read from CAN",
+    "faults": "fault monitor flags (bit field)",
+}
+
+ECU_PREFIX = "ecu_"
+
+
+def _block(name: str) -> str:
+    return name.rsplit("_", 1)[0] if name.rsplit("_", 1)[-1] in L.CORNERS else name
+
+
+def output_channels() -> list[tuple[str, str, str]]:
+    """(name, unit, description) of each output slot, in ``layout.OUTPUTS`` order."""
+    out = []
+    for (name, unit), raw in zip(L.output_columns(), L.OUTPUTS.names(), strict=True):
+        text = _OUTPUT_TEXT.get(_block(raw), raw.lower())
+        corner = raw.rsplit("_", 1)[-1]
+        if corner in L.CORNERS:
+            text += f", {corner}"
+        out.append((name, unit, text))
+    return out
+
+
+def input_channels() -> list[tuple[str, str, str]]:
+    """(name, unit, description) of each driver-input column, in ``layout.INPUTS`` order."""
+    out = []
+    for raw in L.INPUTS.names():
+        unit, text = _INPUT_TEXT[_block(raw)]
+        corner = raw.rsplit("_", 1)[-1]
+        if corner in L.CORNERS:
+            text += f", {corner}"
+        out.append((f"u_{raw.lower()}", unit, text))
+    return out
+
+
+def ecu_channels() -> list[tuple[str, str, str]]:
+    """(signal name, unit, description) of each ECU signal, in ``ecu.SIGNALS`` order."""
+    from dil_app.ecu.ecu import ecu_columns
+
+    return [(name, unit, _ECU_TEXT.get(name, name)) for name, unit in ecu_columns()]
+
+
+def ecu_mdf_name(signal: str) -> str:
+    """The MDF4 channel name of an ECU signal (``yaw_acc`` -> ``ecu_yaw_acc``; ``ecu_time`` stays)."""
+    return signal if signal.startswith(ECU_PREFIX) else ECU_PREFIX + signal

@@ -1,0 +1,427 @@
+"""Streaming a run to disk: one MDF4 file per lap, a crash journal while it is driven.
+
+Usage (the loop, the maneuver runner and ``dil sim`` do this)::
+
+    meta = run_metadata(car=car, course=course, coupling=ecu, driver="autopilot", kind="session")
+    rec = Recorder(run_folder("runs", "autopilot", car, course), meta)
+    rec.begin_lap(1, initial_state=S.copy())      # S before the lap's first model step
+    ... every block:  rec.add(out_rows, input_rows)   # every model step, in order, none skipped
+    ... every ECU tick (after its block was added): rec.add_ecu(ecu.signal_row())
+    rec.end_lap({"number": 1, "time": 66.1, "penalty": 0.0, "valid": True, "finished": True,
+                 "sectors": [...], "cones": 0, "reason": "finished"})     # -> runs/.../lap_01.mf4
+    rec.close()
+
+Files in the run folder: ``lap_NN.mf4`` (see :mod:`dil_app.record.recording`), ``session.json``
+(the run's metadata and one entry per lap: number, file, time, valid; rewritten atomically after
+each lap), ``lap_NN.partial`` while lap NN is being driven, and ``can.blf`` when the CAN traffic
+is logged (:func:`can_log_path`: build the ECU's ``CanConfig.load(log_file=...)`` with it).
+
+Crash safety: the rows of the lap being driven are appended to ``lap_NN.partial``
+(:mod:`dil_app.record.journal`), handed to the OS once per simulated second of rows (so a
+killed process loses at most that second) and fsync'd at most once per wall second (so a
+300x unpaced session does not wait on the disk 300 times a second; the Recorder is the only
+code here that reads a clock, and only for that). ``end_lap`` writes the lap summary into the
+journal, converts it to ``lap_NN.mf4.tmp``, renames that to ``lap_NN.mf4`` and only then
+deletes the journal, so a completed lap is never lost: if the program dies during the
+conversion, ``dil recover`` rebuilds the lap from the journal, summary included.
+
+Memory: only the current second of rows is held; ``end_lap`` reads one lap back from its
+journal to write the MDF4 file (one lap at a time, never a session).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+import socket
+import threading
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from dil_app.record import recording as R
+from dil_app.record.journal import JournalWriter, read_journal
+from dil_app.vehicle import layout as L
+
+CAN_LOG_NAME = "can.blf"
+FLUSH_SIM_S = 1.0  # [s] simulated time of rows per journal block (the most a crash loses)
+SYNC_WALL_S = 1.0  # [s] wall time between fsyncs of the journal
+
+
+def _jsonable(x: object) -> object:
+    """Plain JSON values from numpy scalars/arrays, tuples, paths and dataclasses."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [_jsonable(v) for v in x.tolist()]
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        return float(x)
+    if isinstance(x, Path):
+        return str(x)
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return _jsonable({f.name: getattr(x, f.name) for f in dataclasses.fields(x)})
+    if x is None or isinstance(x, (int, str)):
+        return x
+    return str(x)
+
+
+def file_info(path: str | Path | None) -> dict | None:
+    """{"path", "sha256"} of a file (sha256 None when it cannot be read)."""
+    if path is None:
+        return None
+    p = Path(path)
+    try:
+        digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    except OSError:
+        digest = None
+    return {"path": str(p), "sha256": digest}
+
+
+def _coupling_meta(coupling: object, car) -> tuple[dict, dict | None, int | None]:
+    """(coupling description, estimator weights file info, ECU seed) of a coupling source."""
+    if coupling is None:
+        return {"type": "inputs", "note": "the Haldex command column of the driver inputs"}, None, None
+    cfg = getattr(coupling, "config", None)
+    if cfg is not None and hasattr(cfg, "controller") and hasattr(cfg, "estimator"):
+        from dil_app.config.vehicle_file import VEHICLES_DIR
+        from dil_app.ecu.can_link import CanConfig
+        from dil_app.ecu.controllers import DEFAULT_CALIBRATION, load_controller_calibration
+        from dil_app.ecu.faults import FAULTS_YAML
+        from dil_app.ecu.sensors import DEFAULT_SENSORS
+
+        vname = Path(car.vehicle.path).name.removesuffix(".yaml")
+        net = Path(cfg.net_path) if cfg.net_path else VEHICLES_DIR / f"{vname}_slip_net.npz"
+        can = cfg.can if isinstance(cfg.can, CanConfig) else None
+        try:
+            cal = _jsonable(load_controller_calibration())
+        except Exception:  # noqa: BLE001 - the ECU already loaded it; metadata must not fail a run
+            cal = None
+        desc = {
+            "type": "ecu", "controller": cfg.controller, "estimator": cfg.estimator, "seed": int(cfg.seed),
+            "net_path": cfg.net_path,
+            "calibration_files": {"controllers": file_info(DEFAULT_CALIBRATION),
+                                  "sensors": file_info(DEFAULT_SENSORS), "faults": file_info(FAULTS_YAML)},
+            "controller_calibration": cal,
+            "can": None if can is None else {"interface": can.interface, "channel": can.channel,
+                                             "bitrate": can.bitrate, "log_file": can.log_file},
+        }
+        weights = file_info(net) if cfg.estimator == "net" else None
+        return desc, weights, int(cfg.seed)
+    value = getattr(coupling, "value", None)
+    if isinstance(value, (int, float)):
+        return {"type": "fixed", "command": float(value)}, None, None
+    return {"type": f"{type(coupling).__module__}:{type(coupling).__qualname__}"}, None, None
+
+
+def run_metadata(*, car, course=None, coupling=None, driver: str, seed: int | None = None, kind: str,
+                 extra: dict | None = None) -> dict:
+    """The run's metadata as plain JSON values (see the module docstring of recorder.py).
+
+    ``driver``: "autopilot" | "person: <device>" | "maneuver: <name>" | "replay" | "script: <file>";
+    ``kind``: "session" | "maneuver" | "sim" | "drive" | "replay"; ``seed`` defaults to the ECU's.
+    ``extra`` is merged in last (e.g. ``{"maneuver": name}``, ``{"replay_of": path}``).
+    """
+    import dil_app
+
+    v = car.vehicle
+    cdesc, weights, ecu_seed = _coupling_meta(coupling, car)
+    meta: dict[str, object] = {
+        "format": R.FORMAT,
+        "dil_version": dil_app.__version__,
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "host": socket.gethostname(),
+        "kind": kind,
+        "driver": driver,
+        "seed": seed if seed is not None else ecu_seed,
+        "vehicle": {"name": getattr(v.params, "name", ""), "path": str(v.path), "sha256": v.sha256,
+                    "dt": float(car.dt)},
+        "course": None,
+        "coupling": cdesc,
+        "estimator_weights": weights,
+        "can_log": (cdesc.get("can") or {}).get("log_file") if cdesc.get("type") == "ecu" else None,
+    }
+    if course is not None:
+        info = file_info(course.path) if course.path else None
+        meta["course"] = {"name": course.name, "id": Path(course.path).stem if course.path else course.name,
+                          "path": str(course.path), "sha256": info["sha256"] if info else None,
+                          "length": float(course.length), "mu_road": float(course.mu_road),
+                          "start_pose": [float(a) for a in course.start_pose]}
+    if extra:
+        meta.update(extra)
+    return _jsonable(meta)  # type: ignore[return-value]
+
+
+def run_folder(base: str | Path, kind: str, car, course=None, name: str | None = None) -> Path:
+    """A new folder ``<base>/<kind>_<vehicle>_<course or name>_<UTC time>`` (suffix -2, -3 if taken)."""
+    stem = Path(car.vehicle.path).name.removesuffix(".yaml")
+    where = name or (Path(course.path).stem if course is not None and course.path else
+                     (course.name.replace(" ", "_") if course is not None else ""))
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    label = "_".join(x for x in (kind, stem, where, stamp) if x)
+    folder = Path(base) / label
+    k = 2
+    while folder.exists():
+        folder = Path(base) / f"{label}-{k}"
+        k += 1
+    return folder
+
+
+def can_log_path(folder: str | Path) -> Path:
+    """Where a run's CAN traffic goes: ``<run folder>/can.blf`` beside the laps."""
+    return Path(folder) / CAN_LOG_NAME
+
+
+class Recorder:
+    """Streams one run (session) to disk: one MDF4 file per lap, plus the run's metadata."""
+
+    def __init__(self, folder: str | Path, meta: dict[str, object], *, background: bool = False,
+                 compression: int = R.COMPRESSION, flush_sim_s: float = FLUSH_SIM_S,
+                 sync_wall_s: float = SYNC_WALL_S):
+        """``background=True`` converts finished laps to MDF4 in a worker thread (``end_lap`` returns
+        at once with the path the file will have; :meth:`wait` / :meth:`close` block until written):
+        for the paced loop, which must not stall for the ~1 s a 66 s lap takes to compress."""
+        self.folder = Path(folder)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise R.RecordingError(self.folder, f"cannot create the recording folder: {e.strerror}") from None
+        self.meta = _jsonable(dict(meta))
+        self.compression = compression
+        dt = float((self.meta.get("vehicle") or {}).get("dt", 0.001) or 0.001)
+        self._flush_rows = max(1, int(round(flush_sim_s / dt)))
+        self._sync_wall_s = sync_wall_s
+        self._cols = L.O_SIZE + L.U_SIZE
+        self._buf = np.empty((self._flush_rows + 64, self._cols))
+        self._n = 0
+        self._ecu: list[np.ndarray] = []
+        self._journal: JournalWriter | None = None
+        self._number = 0
+        self._lap_header: dict = {}
+        self._rows = 0
+        self._last_sync = time.monotonic()
+        self._paths: list[Path] = []
+        self._lock = threading.Lock()
+        self._pool = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="dil-recorder")
+                      if background else None)
+        self._pending: list[Future] = []
+        self._closed = False
+        self.flushed_rows = 0  # rows of the current lap handed to the OS (what a crash keeps)
+        can = self.meta.get("can_log")
+        R.update_session(self.folder, self.meta, None, can_log=str(can) if can else None)
+
+    # -- laps ------------------------------------------------------------------------------
+    @property
+    def paths(self) -> list[Path]:
+        """The .mf4 files of the laps ended so far (in background mode: written or being written)."""
+        return list(self._paths)
+
+    @property
+    def lap_open(self) -> bool:
+        return self._journal is not None
+
+    def begin_lap(self, number: int, initial_state: np.ndarray | None = None,
+                  lap_meta: dict | None = None) -> None:
+        """Start lap ``number``; ``initial_state``: the state vector S before its first step (for replay);
+        ``lap_meta``: metadata that holds for this lap only (e.g. the controller after a switch)."""
+        if self._closed:
+            raise RuntimeError("Recorder is closed")
+        if self._journal is not None:
+            self.end_lap({"number": self._number, "time": math.nan, "valid": False, "finished": False,
+                          "reason": "aborted: next lap began"})
+        self._number = int(number)
+        lap: dict[str, object] = {"number": self._number}
+        if initial_state is not None:
+            S = np.asarray(initial_state, float)
+            lap["initial_state"] = [float(v) for v in S]
+            lap["start"] = {"x": float(S[L.S_X]), "y": float(S[L.S_Y]), "yaw": float(S[L.S_PSI]),
+                            "speed": float(S[L.S_U]), "gear": int(S[L.S_GEAR])}
+        meta = dict(self.meta)
+        if lap_meta:
+            meta.update(_jsonable(lap_meta))  # type: ignore[arg-type]
+        self._lap_header = {"format": "dil-journal/1", "number": self._number, "meta": meta, "lap": lap,
+                            "veh_cols": self._cols, "ecu_cols": _n_signals(),
+                            "output_columns": [n for n, _u in L.output_columns()]}
+        jpath = self._journal_path(self._number)
+        try:
+            self._journal = JournalWriter(jpath, self._lap_header)
+        except OSError as e:
+            raise R.RecordingError(jpath, f"cannot write the lap journal: {e.strerror}") from None
+        self._n = 0
+        self._ecu = []
+        self._rows = 0
+        self.flushed_rows = 0
+
+    def _journal_path(self, number: int) -> Path:
+        return self.folder / f"lap_{number:02d}{R.PARTIAL_SUFFIX}"
+
+    def add(self, outputs: np.ndarray, inputs: np.ndarray) -> None:
+        """Model-rate output rows and the input rows that produced them (one per step, in order)."""
+        if self._journal is None:
+            raise RuntimeError("Recorder.add before begin_lap")
+        n = outputs.shape[0]
+        if inputs.shape[0] != n:
+            raise ValueError(f"{n} output rows but {inputs.shape[0]} input rows")
+        if self._n + n > self._buf.shape[0]:
+            self._flush()
+            if n > self._buf.shape[0]:  # a long block (dil sim runs 1 s at a time): straight through
+                self._journal.write(b"VEH ", np.hstack([outputs, inputs]))
+                self._rows += n
+                self._after_write()
+                return
+        b = self._buf
+        b[self._n:self._n + n, :L.O_SIZE] = outputs
+        b[self._n:self._n + n, L.O_SIZE:] = inputs
+        self._n += n
+        if self._n >= self._flush_rows:
+            self._flush()
+
+    def add_ecu(self, row: np.ndarray) -> None:
+        """One row of ``ecu.SIGNALS`` at an ECU tick (its first field is ecu_time)."""
+        if self._journal is None:
+            raise RuntimeError("Recorder.add_ecu before begin_lap")
+        self._ecu.append(np.array(row, dtype=float))
+
+    def _flush(self) -> None:
+        j = self._journal
+        if j is None:
+            return
+        if self._n:
+            j.write(b"VEH ", self._buf[:self._n])
+            self._rows += self._n
+            self._n = 0
+        self._after_write()
+
+    def _after_write(self) -> None:
+        j = self._journal
+        if self._ecu:
+            j.write(b"ECU ", np.vstack(self._ecu))
+            self._ecu = []
+        j.flush()
+        self.flushed_rows = self._rows
+        now = time.monotonic()
+        if now - self._last_sync >= self._sync_wall_s:
+            j.sync()
+            self._last_sync = now
+
+    def end_lap(self, summary: dict[str, object]) -> Path:
+        """Close the lap: summary into the journal, MDF4 to a temporary name, rename; returns the .mf4 path.
+
+        summary: number, time [s], penalty [s], valid, finished, sectors, cones, reason (and
+        anything else JSON-able). The lap's first and last sample times are added as
+        ``t_start`` / ``t_end`` (its boundaries in the run).
+        """
+        if self._journal is None:
+            raise RuntimeError("Recorder.end_lap without begin_lap")
+        self._flush()
+        s = _jsonable(dict(summary))
+        s.setdefault("number", self._number)
+        s.update({k: v for k, v in self._lap_header["lap"].items() if k not in s})
+        jpath = self._journal.path
+        self._journal.write_summary(s)
+        self._journal.close()  # fsync'd: the finished lap is on disk before anything else
+        self._journal = None
+        final = self.folder / f"lap_{self._number:02d}.mf4"
+        meta = self._lap_header["meta"]
+        self._paths.append(final)
+        if self._pool is not None:
+            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta))
+        else:
+            self._finalise(jpath, final, meta)
+        return final
+
+    def _finalise(self, jpath: Path, final: Path, meta: dict) -> Path:
+        c = read_journal(jpath)
+        summary = dict(c.summary or {})
+        if len(c.veh):
+            summary.setdefault("t_start", float(c.veh[0, L.O_TIME]))
+            summary.setdefault("t_end", float(c.veh[-1, L.O_TIME]))
+        tmp = final.with_name(final.name + ".tmp")
+        try:
+            R.write_lap_mdf(tmp, meta, summary, c.veh, c.ecu, compression=self.compression)
+            os.replace(tmp, final)
+        except OSError as e:  # disk full, folder gone: the journal holds the lap, say how to get it
+            raise R.RecordingError(final, f"cannot write the lap file ({e.strerror}); its journal "
+                                          f"{jpath.name} is kept: run dil recover {self.folder}") from None
+        R.fsync_dir(self.folder)
+        jpath.unlink()
+        with self._lock:
+            R.update_session(self.folder, None, R.lap_entry(summary.get("number", 0), final.name, summary))
+        return final
+
+    def wait(self) -> list[Path]:
+        """Block until every lap handed to the background writer is on disk; re-raises its error."""
+        pending, self._pending = self._pending, []
+        for f in pending:
+            f.result()
+        return self.paths
+
+    def close(self) -> list[Path]:
+        """Finish a lap in progress as "aborted" (kept, marked invalid); idempotent. Returns the lap files."""
+        if self._closed:
+            return self.paths
+        try:
+            if self._journal is not None:
+                self.end_lap({"number": self._number, "time": math.nan, "penalty": 0.0, "valid": False,
+                              "finished": False, "sectors": [], "cones": 0, "reason": "aborted"})
+            self.wait()
+        finally:
+            self._closed = True
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+        return self.paths
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _n_signals() -> int:
+    from dil_app.ecu.ecu import SIGNALS
+
+    return len(SIGNALS)
+
+
+def describe_meta(meta: dict) -> str:
+    """A few lines for a terminal: what a recording is."""
+    veh = meta.get("vehicle") or {}
+    course = meta.get("course") or {}
+    cpl = meta.get("coupling") or {}
+    lines = [f"dil-app {meta.get('dil_version')} {meta.get('kind')} run, "
+             f"{meta.get('created_utc')} on {meta.get('host')}",
+             f"driver     {meta.get('driver')}",
+             f"vehicle    {veh.get('name')} ({veh.get('path')}, sha256 {str(veh.get('sha256'))[:16]})"]
+    if course:
+        lines.append(f"course     {course.get('name')} ({course.get('path')}, "
+                     f"sha256 {str(course.get('sha256'))[:16]})")
+    if meta.get("maneuver"):
+        lines.append(f"maneuver   {meta.get('maneuver')}")
+    if cpl.get("type") == "ecu":
+        w = meta.get("estimator_weights") or {}
+        lines.append(f"coupling   ECU controller {cpl.get('controller')}, estimator {cpl.get('estimator')}"
+                     + (f" ({w.get('path')}, sha256 {str(w.get('sha256'))[:16]})" if w else "")
+                     + f", seed {cpl.get('seed')}")
+        cal = (cpl.get("calibration_files") or {}).get("controllers") or {}
+        lines.append(f"calibration {cal.get('path')} (sha256 {str(cal.get('sha256'))[:16]})")
+    elif cpl.get("type") == "fixed":
+        lines.append(f"coupling   fixed Haldex command {cpl.get('command'):g} MBengt")
+    else:
+        lines.append(f"coupling   {cpl.get('type')}")
+    if meta.get("can_log"):
+        lines.append(f"CAN log    {meta.get('can_log')}")
+    return "\n".join(lines)
+
+
+__all__ = ["Recorder", "run_metadata", "run_folder", "can_log_path", "describe_meta", "file_info"]

@@ -1,0 +1,573 @@
+"""Lap recordings on disk: the MDF4 lap file, reading it back, CSV export, journal recovery.
+
+One ASAM MDF4 file per lap (``lap_NN.mf4``, written by :class:`~dil_app.record.recorder.Recorder`):
+
+* channel group 0, ``vehicle``: master ``time`` [s] (the model's ``O_TIME``), every other
+  output column of :func:`dil_app.vehicle.layout.output_columns` and every driver input
+  ``u_*``, all float64 at the model rate (1 ms), each with its unit and a description
+  (:mod:`dil_app.record.channels`). float64 because a replay must reproduce them bit for bit;
+* channel group 1, ``ecu`` (when an ECU ran): master ``ecu_time`` and the ECU's signals as
+  ``ecu_<signal>`` at the ECU rate (10 ms);
+* the run's metadata and this lap's summary as the embedded attachment ``dil_meta.json``
+  (the machine-readable copy: vehicle file and sha256, course, controller, calibration files
+  and hashes, estimator weights, seed, driver, initial state, lap time, validity, ...), and a
+  human-readable digest in the header comment (``HDcomment``: TX text plus common properties
+  vehicle / course / controller / driver / lap). asammdf adds its file-history block.
+
+Data blocks are deflate-compressed after transposition (asammdf compression 2): lossless.
+"""
+
+from __future__ import annotations
+
+import gc
+import io
+import json
+import logging
+import math
+import os
+import sys
+from collections.abc import Iterable
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from dil_app.errors import DilError
+from dil_app.record import channels as CH
+from dil_app.vehicle import layout as L
+
+FORMAT = "dil-lap/1"
+META_ATTACHMENT = "dil_meta.json"
+PARTIAL_SUFFIX = ".partial"
+COMPRESSION = 2  # asammdf: transposition + deflate (smallest files; lossless)
+
+
+class RecordingError(DilError):
+    """A recording cannot be used: one line ``<file>: <problem>``."""
+
+    def __init__(self, path: str | Path, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{path}: {problem}")
+
+
+@dataclass(frozen=True)
+class RecordedLap:
+    path: Path
+    meta: dict  # run metadata, this lap's summary keys at top level too (number, time, valid, ...)
+    t: np.ndarray  # [s] model-rate time (O_TIME)
+    channels: dict[str, np.ndarray]  # output columns by name, inputs as u_*
+    units: dict[str, str]
+    ecu_t: np.ndarray | None  # [s] ECU-rate time
+    ecu: dict[str, np.ndarray]  # ECU signals by ecu.SIGNALS name; empty if no ECU ran
+
+    @property
+    def summary(self) -> dict:
+        """This lap's summary (number, time [s], penalty [s], valid, finished, sectors, ...)."""
+        return dict(self.meta.get("lap", {}))
+
+    def outputs(self) -> np.ndarray:
+        """The output rows, (n, layout.O_SIZE) float64, in layout order."""
+        cols = [name for name, _u in L.output_columns()]
+        return np.column_stack([self.channels[c] for c in cols])
+
+    def inputs(self) -> np.ndarray:
+        """The driver-input rows that produced them, (n, layout.U_SIZE) float64."""
+        return np.column_stack([self.channels[c] for c, _u, _d in CH.input_channels()])
+
+    def ecu_rows(self) -> np.ndarray | None:
+        """The ECU signal rows (m, len(ecu.SIGNALS)), or None."""
+        if not self.ecu:
+            return None
+        return np.column_stack([self.ecu[name] for name, _u, _d in CH.ecu_channels()])
+
+
+# ------------------------------------------------------------------------------ writing
+
+def _digest(meta: dict, summary: dict) -> tuple[str, dict[str, object]]:
+    """Header comment text and common properties (strings) from the metadata."""
+    veh = meta.get("vehicle") or {}
+    course = meta.get("course") or {}
+    cpl = meta.get("coupling") or {}
+    fixed = f"fixed {cpl.get('command')} MBengt" if cpl.get("type") == "fixed" else ""
+    ctrl = cpl.get("controller") or fixed
+    t = summary.get("time")
+    time_s = f"{t:.3f} s" if isinstance(t, (int, float)) and math.isfinite(t) else "not finished"
+    text = (f"dil-app {meta.get('dil_version', '?')} {meta.get('kind', '')} "
+            f"lap {summary.get('number', '?')}: "
+            f"{veh.get('name', '')} on {course.get('name', meta.get('maneuver', '-'))}, {ctrl or 'no ECU'}, "
+            f"driver {meta.get('driver', '?')}; {time_s}, "
+            f"{'valid' if summary.get('valid') else 'invalid'} ({summary.get('reason', '')}). "
+            f"Full metadata: attachment {META_ATTACHMENT}.")
+    props: dict[str, object] = {
+        "author": str(meta.get("driver", "")),
+        "project": "dil-app",
+        "subject": str(veh.get("name", "")),
+        "vehicle": str(veh.get("path", "")),
+        "vehicle_sha256": str(veh.get("sha256", "")),
+        "course": str(course.get("name", "")),
+        "controller": str(ctrl),
+        "lap": str(summary.get("number", "")),
+        "lap_time": time_s,
+        "valid": str(bool(summary.get("valid"))),
+    }
+    return text, props
+
+
+@contextmanager
+def _quiet_asammdf():
+    """Silence asammdf's log and the errors its half-built objects raise when collected.
+
+    Opening a damaged file makes asammdf log, and its ``MDF4.__del__`` fail on the object it
+    abandoned; the user gets our one line instead of either.
+    """
+    log = logging.getLogger("asammdf")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    hook = sys.unraisablehook
+    def quiet(u) -> None:
+        if not str(getattr(u.object, "__module__", "") or "").startswith("asammdf"):
+            hook(u)
+
+    sys.unraisablehook = quiet
+    try:
+        yield
+    finally:
+        sys.unraisablehook = hook
+        log.setLevel(level)
+
+
+def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, ecu: np.ndarray | None,
+                  compression: int = COMPRESSION) -> Path:
+    """Write one lap to ``path`` (an MDF4 file; the caller renames it into place)."""
+    from asammdf import MDF, Signal
+
+    path = Path(path)
+    n_o, n_u = L.O_SIZE, L.U_SIZE
+    veh = np.asarray(veh, float)
+    if veh.ndim != 2 or veh.shape[1] != n_o + n_u:
+        raise ValueError(f"vehicle rows must be (n, {n_o + n_u}), got {veh.shape}")
+    cols = veh.T.copy()  # one contiguous row per channel
+    t = cols[L.O_TIME]
+    master = ("time", 1)
+    sigs = []
+    for i, (name, unit, text) in enumerate(CH.output_channels()):
+        if i == L.O_TIME:
+            continue
+        sigs.append(Signal(cols[i], t, unit=unit, name=name, comment=text, master_metadata=master))
+    for j, (name, unit, text) in enumerate(CH.input_channels()):
+        sigs.append(Signal(cols[n_o + j], t, unit=unit, name=name, comment=text, master_metadata=master))
+    full = {**meta, **summary, "lap": summary, "rows": int(len(veh)),
+            "ecu_rows": int(len(ecu)) if ecu is not None else 0, "format": FORMAT}
+    with _quiet_asammdf():
+        mdf = MDF(version="4.10")
+        text, props = _digest(meta, summary)
+        mdf.header.description = text
+        for k, v in props.items():
+            mdf.header._common_properties[k] = v
+        started = meta.get("created_utc")
+        if isinstance(started, str):
+            try:
+                mdf.header.start_time = datetime.fromisoformat(started)
+            except ValueError:
+                pass
+        mdf.append(sigs, acq_name="vehicle", comment="vehicle outputs and driver inputs at the model rate",
+                   common_timebase=True)
+        if ecu is not None and len(ecu):
+            e = np.asarray(ecu, float).T.copy()
+            et = e[0]
+            emaster = (CH.ecu_mdf_name("ecu_time"), 1)
+            esigs = [Signal(e[k], et, unit=unit, name=CH.ecu_mdf_name(name), comment=text,
+                            master_metadata=emaster)
+                     for k, (name, unit, text) in enumerate(CH.ecu_channels()) if k > 0]
+            mdf.append(esigs, acq_name="ecu", comment="ECU signals at the ECU rate", common_timebase=True)
+        blob = json.dumps(full, indent=1, allow_nan=True).encode("utf-8")
+        mdf.attach(blob, file_name=META_ATTACHMENT, comment="dil-app run metadata and lap summary",
+                   mime="application/json", embedded=True, compression=True)
+        with open(path, "wb") as f:  # a file object: asammdf keeps our (temporary) name
+            mdf.save(f, overwrite=True, compression=compression)
+            f.flush()
+            os.fsync(f.fileno())
+        mdf.close()
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half a file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+# ------------------------------------------------------------------------------ reading
+
+def _required() -> list[str]:
+    return [n for n, _u in L.output_columns()] + [n for n, _u, _d in CH.input_channels()]
+
+
+def _check_course(path: Path, meta: dict, course: str | None) -> None:
+    if course is None:
+        return
+    if not isinstance(course, (str, Path)):  # a loaded Course
+        course = Path(course.path).stem if getattr(course, "path", "") else course.name
+    want = str(course)
+    c = meta.get("course") or None
+    if not c:
+        raise RecordingError(path, f"recorded without a course ({meta.get('kind', '?')} run), "
+                                   f"not on '{want}'")
+    where = str(c.get("path", ""))
+    names = {str(c.get("id", "")), str(c.get("name", "")), where, Path(where).stem}
+    if want not in names and Path(want).stem not in names:
+        raise RecordingError(path, f"recorded on course '{c.get('id') or c.get('name')}', not '{want}'")
+
+
+def read_lap(path: str | Path, course=None) -> RecordedLap:
+    """Read a lap file (``.mf4``, or a crash journal ``.partial``); see the module docstring.
+
+    Raises :class:`RecordingError` for a missing, truncated or foreign file, missing channels,
+    or (with ``course``: a name, a file, or a loaded Course) a lap recorded on another course.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise RecordingError(p, "file not found")
+    if p.suffix == PARTIAL_SUFFIX:
+        lap = read_partial(p)
+        _check_course(p, lap.meta, course)
+        return lap
+    from asammdf import MDF
+
+    with open(p, "rb") as f:
+        magic = f.read(8)
+    if not magic.startswith(b"MDF "):
+        raise RecordingError(p, "not an MDF4 file (no MDF identification block)")
+    problem = ""
+    lap = None
+    with _quiet_asammdf():  # errors are turned into text inside, raised outside (see _quiet_asammdf)
+        try:
+            mdf = MDF(p)
+        except Exception as e:  # noqa: BLE001 - asammdf raises many kinds for damaged files
+            problem = f"unreadable MDF4 file (truncated or damaged): {_first_line(e)}"
+        else:
+            try:
+                lap = _read_mdf(p, mdf, course)
+            except RecordingError as e:
+                problem = e.problem
+            except Exception as e:  # noqa: BLE001
+                problem = f"unreadable MDF4 data (truncated or damaged): {_first_line(e)}"
+            finally:
+                mdf.close()
+        if lap is None:
+            gc.collect()  # the half-built objects of a damaged file go while their errors are silenced
+    if lap is None:
+        raise RecordingError(p, problem)
+    return lap
+
+
+def _first_line(e: BaseException) -> str:
+    s = str(e).strip().splitlines()
+    return (s[0] if s else type(e).__name__)[:160]
+
+
+def _read_mdf(p: Path, mdf, course: str | None) -> RecordedLap:
+    meta = None
+    for i, at in enumerate(getattr(mdf, "attachments", []) or []):
+        if Path(str(getattr(at, "file_name", ""))).name == META_ATTACHMENT:
+            data, _name, _md5 = mdf.extract_attachment(i)
+            try:
+                meta = json.loads(bytes(data).decode("utf-8"))
+            except (ValueError, UnicodeDecodeError):
+                raise RecordingError(p, f"damaged {META_ATTACHMENT} attachment") from None
+            break
+    if meta is None:
+        raise RecordingError(p, f"not a dil-app recording (MDF4 file without the {META_ATTACHMENT} "
+                                "attachment)")
+    if not str(meta.get("format", "")).startswith("dil-lap/"):
+        raise RecordingError(p, f"unknown recording format {meta.get('format')!r}")
+    _check_course(p, meta, course)
+    db = mdf.channels_db
+    missing = [n for n in _required() if n not in db]
+    if missing:
+        more = f" and {len(missing) - 6} more" if len(missing) > 6 else ""
+        raise RecordingError(p, f"missing channels {', '.join(missing[:6])}{more}")
+    names = [n for n in _required() if n != "time"]
+    sigs = mdf.select([(n, db[n][0][0], db[n][0][1]) for n in names])
+    t = np.asarray(sigs[0].timestamps, float)
+    rows = int(meta.get("rows", len(t)))
+    if len(t) != rows:
+        raise RecordingError(p, f"truncated: {len(t)} of {rows} samples")
+    ch: dict[str, np.ndarray] = {"time": t}
+    units: dict[str, str] = {"time": "s"}
+    for n, s in zip(names, sigs, strict=True):
+        a = np.asarray(s.samples, float)
+        if len(a) != rows:
+            raise RecordingError(p, f"channel {n}: {len(a)} of {rows} samples (truncated)")
+        ch[n] = a
+        units[n] = s.unit
+    ecu_t = None
+    ecu: dict[str, np.ndarray] = {}
+    n_ecu = int(meta.get("ecu_rows", 0))
+    if n_ecu:
+        enames = [name for name, _u, _d in CH.ecu_channels()]
+        mdf_names = [CH.ecu_mdf_name(x) for x in enames[1:]]
+        gone = [m for m in mdf_names if m not in db]
+        if gone:
+            raise RecordingError(p, f"missing ECU channels {', '.join(gone[:6])}")
+        es = mdf.select([(m, db[m][0][0], db[m][0][1]) for m in mdf_names])
+        ecu_t = np.asarray(es[0].timestamps, float)
+        if len(ecu_t) != n_ecu:
+            raise RecordingError(p, f"truncated: {len(ecu_t)} of {n_ecu} ECU samples")
+        ecu[enames[0]] = ecu_t
+        units[enames[0]] = "s"
+        for name, s in zip(enames[1:], es, strict=True):
+            ecu[name] = np.asarray(s.samples, float)
+            units[CH.ecu_mdf_name(name)] = s.unit  # the ECU's units, by their file names
+            units.setdefault(name, s.unit)
+    return RecordedLap(path=p, meta=meta, t=t, channels=ch, units=units, ecu_t=ecu_t, ecu=ecu)
+
+
+def lap_from_arrays(path: Path, meta: dict, veh: np.ndarray, ecu: np.ndarray | None) -> RecordedLap:
+    """A RecordedLap from raw journal arrays (outputs then inputs per row; ECU rows)."""
+    ch: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    for i, (name, unit, _d) in enumerate(CH.output_channels()):
+        ch[name] = veh[:, i].copy()
+        units[name] = unit
+    for j, (name, unit, _d) in enumerate(CH.input_channels()):
+        ch[name] = veh[:, L.O_SIZE + j].copy()
+        units[name] = unit
+    e: dict[str, np.ndarray] = {}
+    ecu_t = None
+    if ecu is not None and len(ecu):
+        for k, (name, unit, _d) in enumerate(CH.ecu_channels()):
+            e[name] = ecu[:, k].copy()
+            units[CH.ecu_mdf_name(name)] = unit
+            units.setdefault(name, unit)
+        ecu_t = e["ecu_time"]
+    return RecordedLap(path=path, meta=meta, t=ch["time"], channels=ch, units=units, ecu_t=ecu_t, ecu=e)
+
+
+def partial_summary(header: dict, veh: np.ndarray, problem: str) -> dict:
+    """The summary of a lap cut short: what was recorded, marked aborted and invalid."""
+    t_end = float(veh[-1, L.O_TIME]) if len(veh) else 0.0
+    lap = dict(header.get("lap") or {})
+    return {"number": int(lap.get("number", header.get("number", 0))), "time": math.nan, "penalty": 0.0,
+            "valid": False, "finished": False, "sectors": [], "cones": 0,
+            "reason": "aborted: recovered from the crash journal up to t = "
+                      f"{t_end:.3f} s" + (f" ({problem})" if problem else ""),
+            "initial_state": lap.get("initial_state"), "recovered": True}
+
+
+def read_partial(path: str | Path) -> RecordedLap:
+    """A crash journal as a lap: everything up to its last complete block; marked aborted."""
+    from dil_app.record.journal import JournalError, read_journal
+
+    p = Path(path)
+    try:
+        j = read_journal(p)
+    except JournalError as e:
+        raise RecordingError(p, str(e)) from None
+    want = L.O_SIZE + L.U_SIZE
+    if int(j.header.get("veh_cols", -1)) != want:
+        raise RecordingError(p, f"journal has {j.header.get('veh_cols')} vehicle columns, "
+                                f"this dil-app {want}")
+    if not len(j.veh):
+        raise RecordingError(p, "journal holds no complete data block")
+    summary = j.summary if j.summary is not None else partial_summary(j.header, j.veh, j.problem)
+    meta = {**j.header.get("meta", {}), **summary, "lap": summary, "rows": len(j.veh),
+            "ecu_rows": 0 if j.ecu is None else len(j.ecu), "format": FORMAT}
+    return lap_from_arrays(p, meta, j.veh, j.ecu)
+
+
+def read_laps(paths: Iterable[str | Path], course: str | None = None
+              ) -> tuple[list[RecordedLap], list[tuple[Path, str]]]:
+    """Read every lap it can: (laps read, [(path, one-line reason)] skipped). A folder means its laps."""
+    laps: list[RecordedLap] = []
+    skipped: list[tuple[Path, str]] = []
+    for item in paths:
+        p = Path(item)
+        files = sorted(p.glob("lap_*.mf4")) if p.is_dir() else [p]
+        if p.is_dir() and not files:
+            skipped.append((p, "folder holds no lap_*.mf4 files"))
+        for f in files:
+            try:
+                laps.append(read_lap(f, course))
+            except RecordingError as e:
+                skipped.append((f, e.problem))
+    return laps, skipped
+
+
+# ------------------------------------------------------------------------------ CSV export
+
+def _resample_index(t: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Index of the latest sample at or before each grid time (sample and hold)."""
+    return np.clip(np.searchsorted(t, grid + 1e-9, side="right") - 1, 0, len(t) - 1)
+
+
+def export_csv(lap: RecordedLap, out: str | Path, rate_hz: float | None = None, style: str = "motec") -> Path:
+    """Write ``lap`` as CSV: every output, input and ECU channel at ``rate_hz`` (default the model rate).
+
+    ``style="motec"``: MoTeC i2's CSV layout (a block of ``"key","value"`` header lines,
+    then quoted channel names, quoted units, the data), which spreadsheets open as well;
+    ``style="plain"``: one header row ``name [unit]`` like the other CSV files of dil-app.
+    Resampling holds the latest sample at or before each time (exact decimation for rates
+    that divide the model rate; the ECU's 10 ms signals are held between ticks).
+    """
+    out = Path(out)
+    t = lap.t
+    if len(t) == 0:
+        raise RecordingError(lap.path, "no samples to export")
+    if rate_hz is not None and not (rate_hz > 0 and math.isfinite(rate_hz)):
+        raise DilError(f"--rate: must be a positive number of Hz, got {rate_hz}")
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.001
+    if rate_hz is None:
+        idx = np.arange(len(t))
+        grid = t
+    else:
+        n = int(math.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1
+        grid = t[0] + np.arange(n) / rate_hz
+        idx = _resample_index(t, grid)
+    names = [n for n, _u in L.output_columns()] + [n for n, _u, _d in CH.input_channels()]
+    data = [grid if rate_hz is not None else t] + [lap.channels[n][idx] for n in names[1:]]
+    units = [lap.units.get(n, "") for n in names]
+    if lap.ecu and lap.ecu_t is not None and len(lap.ecu_t):
+        eidx = _resample_index(lap.ecu_t, grid)
+        before = grid < lap.ecu_t[0] - 1e-9
+        for name, unit, _d in CH.ecu_channels()[1:]:
+            col = lap.ecu[name][eidx].copy()
+            col[before] = np.nan
+            data.append(col)
+            names.append(CH.ecu_mdf_name(name))
+            units.append(unit)
+    M = np.column_stack(data)
+    meta = lap.meta
+    rate = rate_hz if rate_hz is not None else 1.0 / dt
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with open(out, "w", encoding="utf-8", newline="") as f:
+            if style == "motec":
+                veh = meta.get("vehicle") or {}
+                course = meta.get("course") or {}
+                created = str(meta.get("created_utc", ""))
+                try:
+                    when = datetime.fromisoformat(created).astimezone(timezone.utc)
+                    date, clock = when.strftime("%d/%m/%Y"), when.strftime("%H:%M:%S")
+                except ValueError:
+                    date, clock = "", ""
+                tl = meta.get("time")
+                valid = "valid" if meta.get("valid") else "invalid"
+                lap_time = f"{tl:.3f}" if isinstance(tl, (int, float)) and math.isfinite(tl) else ""
+                head = [("Format", "MoTeC CSV File"), ("Venue", course.get("name", meta.get("maneuver", ""))),
+                        ("Vehicle", veh.get("name", "")), ("Driver", meta.get("driver", "")),
+                        ("Device", f"dil-app {meta.get('dil_version', '')}"),
+                        ("Comment", f"lap {meta.get('number', '')} {valid} {meta.get('reason', '')}"),
+                        ("Log Date", date), ("Log Time", clock), ("Sample Rate", f"{rate:.3f}"),
+                        ("Duration", f"{t[-1] - t[0]:.3f}"),
+                        ("Lap Time", lap_time)]
+                for k, v in head:
+                    f.write(f'"{k}","{v}"\n')
+                f.write("\n\n")
+                f.write(",".join(f'"{n}"' for n in names) + "\n")
+                f.write(",".join(f'"{u}"' for u in units) + "\n\n\n")
+            elif style == "plain":
+                f.write(",".join(f"{n} [{u}]" if u else n for n, u in zip(names, units, strict=True)) + "\n")
+            else:
+                raise DilError(f"CSV style: 'motec' or 'plain', got {style!r}")
+            buf = io.StringIO()
+            np.savetxt(buf, M, delimiter=",", fmt="%.10g")
+            f.write(buf.getvalue())
+    except OSError as e:
+        raise RecordingError(out, f"cannot write: {e.strerror}") from None
+    return out
+
+
+# ------------------------------------------------------------------------------ the run folder
+
+SESSION_FILE = "session.json"
+
+
+def read_session(folder: str | Path) -> dict:
+    p = Path(folder) / SESSION_FILE
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return {}
+    except (OSError, ValueError) as e:
+        raise RecordingError(p, f"unreadable session file: {_first_line(e)}") from None
+
+
+def lap_entry(number: int, file: str, summary: dict) -> dict:
+    t = summary.get("time")
+    return {"number": int(number), "file": file,
+            "time": t if isinstance(t, (int, float)) and math.isfinite(t) else None,
+            "penalty": summary.get("penalty", 0.0), "valid": bool(summary.get("valid", False)),
+            "finished": bool(summary.get("finished", False)), "reason": str(summary.get("reason", ""))}
+
+
+def update_session(folder: Path, meta: dict | None, entry: dict | None, can_log: str | None = None) -> None:
+    """Add/replace one lap entry of ``session.json`` (atomically: temporary file, rename)."""
+    s = read_session(folder) if (folder / SESSION_FILE).exists() else {}
+    if meta is not None:
+        s["meta"] = meta
+    s.setdefault("format", "dil-session/1")
+    s.setdefault("laps", [])
+    if can_log is not None:
+        s["can_log"] = can_log
+    if entry is not None:
+        s["laps"] = [x for x in s["laps"] if x.get("number") != entry["number"]] + [entry]
+        s["laps"].sort(key=lambda x: x["number"])
+    atomic_write_text(folder / SESSION_FILE, json.dumps(s, indent=1, allow_nan=False, default=str))
+
+
+def recover_folder(folder: str | Path) -> list[tuple[Path, str]]:
+    """Turn every crash journal in ``folder`` into a lap file; [(lap path or journal, what happened)].
+
+    A journal whose lap had ended (its END record is there) becomes that lap as it finished;
+    one cut short becomes an aborted, invalid lap up to its last complete block. A journal
+    with nothing readable is left where it is and reported.
+    """
+    from dil_app.record.journal import JournalError, read_journal
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise RecordingError(folder, "not a folder")
+    done = []
+    for j in sorted(folder.glob(f"*{PARTIAL_SUFFIX}")):
+        try:
+            c = read_journal(j)
+        except JournalError as e:
+            done.append((j, f"left as is: {e}"))
+            continue
+        if not len(c.veh):
+            done.append((j, "left as is: no complete data block"))
+            continue
+        meta = c.header.get("meta", {})
+        summary = c.summary if c.summary is not None else partial_summary(c.header, c.veh, c.problem)
+        final = j.with_suffix(".mf4")
+        tmp = final.with_name(final.name + ".tmp")
+        write_lap_mdf(tmp, meta, summary, c.veh, c.ecu)
+        os.replace(tmp, final)
+        fsync_dir(folder)
+        j.unlink()
+        update_session(folder, meta if not (folder / SESSION_FILE).exists() else None,
+                       lap_entry(summary.get("number", 0), final.name, summary))
+        what = "completed lap" if c.summary is not None else summary["reason"]
+        done.append((final, f"{len(c.veh)} rows, {what}"))
+    return done

@@ -1,0 +1,184 @@
+"""Force feedback: the steering torque from the front tires' aligning moments, and the effect
+values written through a fake evdev device (the ``evdev_module`` boundary)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from evdev import ecodes, ff
+
+from dil_app.adapters.ffb import ForceFeedback, steering_torque
+from dil_app.config.vehicle_file import load_vehicle
+from dil_app.vehicle import layout as L
+from dil_app.vehicle.pack import Car
+
+RACK_RATIO = 92.6  # [rad/m] vehicles/fs_racecar.yaml steering.rack_ratio (thesis 4.2.7)
+RACK_TO_WHEEL = 19.07  # [rad/m] steering.rack_to_wheel
+
+
+@pytest.fixture(scope="module")
+def car():
+    return Car.from_vehicle(load_vehicle("fs_racecar"))
+
+
+def row(mz_fl=0.0, mz_fr=0.0, fy_fl=0.0, fy_fr=0.0, mz_rear=0.0):
+    out = np.zeros(L.O_SIZE)
+    out[L.O_MZ + 0], out[L.O_MZ + 1] = mz_fl, mz_fr
+    out[L.O_MZ + 2] = out[L.O_MZ + 3] = mz_rear
+    out[L.O_FY + 0], out[L.O_FY + 1] = fy_fl, fy_fr
+    return out
+
+
+class FakeDevice:
+    def __init__(self, path, name, ff_codes, fail_upload=False):
+        self.path, self.name = path, name
+        self._caps = {ecodes.EV_KEY: [288], ecodes.EV_FF: list(ff_codes)} if ff_codes is not None else {
+            ecodes.EV_KEY: [30]}
+        self.writes = []
+        self.uploads = []  # (id, type, direction, level) as the kernel would receive them
+        self.erased = []
+        self.closed = False
+        self.fail_upload = fail_upload
+
+    def capabilities(self):
+        return self._caps
+
+    def write(self, etype, code, value):
+        self.writes.append((etype, code, value))
+
+    def upload_effect(self, effect):
+        if self.fail_upload and self.uploads:
+            raise OSError(19, "No such device")
+        raw = ff.Effect.from_buffer_copy(memoryview(effect).tobytes())  # what the ioctl gets
+        eid = raw.id if raw.id >= 0 else 0
+        self.uploads.append((raw.id, raw.type, raw.direction, raw.u.ff_constant_effect.level))
+        return eid
+
+    def erase_effect(self, eid):
+        self.erased.append(eid)
+
+    def close(self):
+        self.closed = True
+
+
+class FakeEvdev:
+    """Stands in for the evdev module: real ecodes and ff structures, fake devices."""
+
+    ecodes = ecodes
+    ff = ff
+
+    def __init__(self, *devices, denied=()):
+        self.devices = {d.path: d for d in devices}
+        self.denied = set(denied)
+
+    def list_devices(self):
+        return sorted([*self.devices, *self.denied])
+
+    def InputDevice(self, path):  # noqa: N802 - evdev's name
+        if path in self.denied:
+            raise PermissionError(13, "Permission denied", path)
+        return self.devices[path]
+
+
+WHEEL_FF = (ecodes.FF_CONSTANT, ecodes.FF_AUTOCENTER, ecodes.FF_GAIN, ecodes.FF_SPRING)
+
+
+def test_torque_is_the_front_aligning_moments_through_the_steering_ratio(car):
+    # hand calculation: T_sw = (Mz_FL + Mz_FR) / (rack_ratio / rack_to_wheel), no caster trail
+    expected = (-12.0 + -18.0) / (RACK_RATIO / RACK_TO_WHEEL)
+    assert steering_torque(row(-12.0, -18.0, fy_fl=900.0, fy_fr=1100.0, mz_rear=-40.0), car) == pytest.approx(expected)
+    assert expected == pytest.approx(-6.178, abs=1e-3)
+
+
+def test_self_aligning_in_a_steady_left_turn(car):
+    S = car.initial_state(speed=12.0, gear=2)
+    U = car.inputs(2000)
+    U[:, L.U_STEER] = math.radians(30.0)  # left
+    U[:, L.U_GEAR] = 2
+    U[:, L.U_THROTTLE] = 0.25
+    out = car.run(S, U, every=2000)[-1]
+    assert out[L.O_YAW_RATE] > 0.3  # turning left
+    assert steering_torque(out, car) < -1.0  # the wheel pulls back to the right: to centre
+    Sm = car.initial_state(speed=12.0, gear=2)
+    U[:, L.U_STEER] *= -1
+    out_r = car.run(Sm, U, every=2000)[-1]
+    assert steering_torque(out_r, car) == pytest.approx(-steering_torque(out, car), rel=0.1)  # mirror
+
+
+def test_effect_values_written_for_a_known_aligning_moment(car):
+    wheel = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF)
+    kbd = FakeDevice("/dev/input/event2", "AT keyboard", None)
+    fb = ForceFeedback(car, "G25", gain=0.8, evdev_module=FakeEvdev(kbd, wheel), max_torque=2.5)
+    assert fb.available and "G25" in fb.message
+    assert (ecodes.EV_FF, ecodes.FF_AUTOCENTER, 0) in wheel.writes  # the wheel's own spring off
+    _, etype, direction, level = wheel.uploads[0]
+    assert etype == ecodes.FF_CONSTANT and direction == 0x4000 and level == 0
+    assert (ecodes.EV_FF, 0, 1) in wheel.writes  # played
+    # Mz FL -3, FR -2 N m: T_sw = -5 / (92.6 / 19.07) = -1.0297 N m; level = 32767 * 0.8 * T / 2.5
+    fb.update(row(-3.0, -2.0))
+    t_sw = -5.0 / (RACK_RATIO / RACK_TO_WHEEL)
+    expected = round(32767 * 0.8 * t_sw / 2.5)
+    assert expected == -10797
+    assert wheel.uploads[-1] == (0, ecodes.FF_CONSTANT, 0x4000, expected)  # same effect id: an update
+    assert fb.torque == pytest.approx(t_sw)
+    n = len(wheel.uploads)
+    fb.update(row(-3.0, -2.0))
+    assert len(wheel.uploads) == n  # unchanged level: no ioctl
+    fb.update(row(60.0, 60.0))  # 24.7 N m: clipped at the device's peak
+    assert wheel.uploads[-1][3] == 32767
+    fb.close()
+    assert wheel.erased == [0] and wheel.closed and not fb.available
+
+
+def test_invert_flips_the_level(car):
+    wheel = FakeDevice("/dev/input/event5", "Logitech G29 Driving Force Racing Wheel", WHEEL_FF)
+    fb = ForceFeedback(car, evdev_module=FakeEvdev(wheel), gain=1.0, max_torque=2.1, invert=True)
+    fb.update(row(-3.0, -2.0))
+    assert wheel.uploads[-1][3] == -round(32767 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / 2.1)
+
+
+def test_off_with_a_message_where_not_available(car):
+    pad = FakeDevice("/dev/input/event3", "Xbox 360 Controller", (ecodes.FF_RUMBLE,))
+    fb = ForceFeedback(car, evdev_module=FakeEvdev(pad))
+    assert not fb.available and "FF_CONSTANT" in fb.message
+    fb.update(row(-3.0, -2.0))  # harmless while off
+    assert fb.torque < 0 and pad.uploads == []
+    fb = ForceFeedback(car, "G27", evdev_module=FakeEvdev(denied=["/dev/input/event7"]))
+    assert not fb.available and "permission" in fb.message and "/dev/input/event7" in fb.message
+    fb = ForceFeedback(car, evdev_module=FakeEvdev())
+    assert not fb.available and "no input devices" in fb.message
+    wheel = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF)
+    fb = ForceFeedback(car, "G29", evdev_module=FakeEvdev(wheel))  # asked for another wheel
+    assert not fb.available and "'G29'" in fb.message
+
+
+def test_a_vanishing_wheel_turns_it_off_without_raising(car):
+    wheel = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF, fail_upload=True)
+    fb = ForceFeedback(car, evdev_module=FakeEvdev(wheel))
+    assert fb.available
+    fb.update(row(-3.0, -2.0))
+    assert not fb.available and "went away" in fb.message
+    fb.update(row(-4.0, -2.0))
+    fb.close()
+
+
+def test_this_machine_without_a_wheel(car):
+    fb = ForceFeedback(car)  # real evdev: no /dev/input here (or no FF wheel)
+    if fb.available:
+        fb.close()
+        pytest.skip("a force-feedback wheel is connected")
+    assert fb.message.startswith("force feedback off:") and "\n" not in fb.message
+
+
+def test_for_preset_finds_the_wheel_by_the_preset_names_and_uses_its_peak(car):
+    from dil_app.adapters.wheel import load_preset
+
+    other = FakeDevice("/dev/input/event4", "Some FF Joystick", WHEEL_FF)
+    wheel = FakeDevice("/dev/input/event9", "Logitech G29 Driving Force Racing Wheel", WHEEL_FF)
+    fb = ForceFeedback.for_preset(car, load_preset("g29"), gain=0.5, evdev_module=FakeEvdev(other, wheel))
+    assert fb.available and "event9" in fb.message and fb.max_torque == 2.1
+    fb.update(row(-3.0, -2.0))
+    assert wheel.uploads[-1][3] == round(32767 * 0.5 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / 2.1)
+    assert other.uploads == []
