@@ -1,0 +1,188 @@
+"""The viewer page in headless Chromium (Debian's, through Playwright): course, car, two clients (issue 6)."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run",
+        "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]  # software WebGL, no GPU here
+
+pytestmark = [
+    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
+]
+playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
+
+from dil_app.adapters.viewer import Viewer  # noqa: E402
+from dil_app.config.vehicle_file import load_vehicle  # noqa: E402
+from dil_app.runtime.live import KeyDrive, LapClock, LiveFrame, LoopStats  # noqa: E402
+from dil_app.track.course import load_course  # noqa: E402
+from dil_app.vehicle import layout as L  # noqa: E402
+from dil_app.vehicle.pack import Car  # noqa: E402
+
+VIEW_W, VIEW_H = 960, 560  # small: software WebGL on a loaded 2-core machine
+PANEL_W = 345  # the control panel floats at the right
+# regions of the screenshot (rows, columns): the 3D view is the whole page, the WebGL notice
+# of software rendering covers the top-left corner and the control panel the right side
+SKY = (slice(0, int(0.25 * VIEW_H)), slice(330, VIEW_W - PANEL_W))
+LOW = (slice(VIEW_H // 2, VIEW_H), slice(0, VIEW_W - PANEL_W))
+CAR = (slice(int(0.45 * VIEW_H), int(0.85 * VIEW_H)), slice(int(0.4 * VIEW_W), VIEW_W - PANEL_W))
+SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
+
+
+@pytest.fixture(scope="module")
+def session():
+    """A viewer with the autocross and a car rolling down the start straight, published at 20 Hz."""
+    car = Car.from_vehicle(load_vehicle("fs_racecar"))
+    course = load_course("autocross_2007")
+    x0, y0, h0 = course.start_pose
+    S = car.initial_state(8.0, 2, x0, y0, h0)
+    U = car.inputs(4000)
+    U[:, L.U_THROTTLE] = 0.25
+    U[:, L.U_GEAR] = 2
+    rows = car.run(S, U, every=33)  # ~30 frames per simulated second
+    v = Viewer(course, car, port=0, controllers=["open", "ytdc", "svc"], gains={"ytdc": {"gain": 5000.0}})
+    stop = threading.Event()
+
+    def loop():
+        i = 0
+        while not stop.is_set():
+            row = rows[i % len(rows)]
+            i += 1
+            v.publish(LiveFrame(t=i / 30.0, out=row.copy(), driver="autopilot", controller="ytdc",
+                                lap=LapClock(number=1, current_s=i / 30.0), stats=LoopStats(viewer_fps=30.0)))
+            stop.wait(1 / 20)
+
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield v, browser
+        browser.close()
+    stop.set()
+    th.join(2.0)
+    v.close()
+
+
+def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _open(browser, url):
+    ctx = browser.new_context(viewport={"width": VIEW_W, "height": VIEW_H})
+    page = ctx.new_page()
+    page.goto(url)
+    return ctx, page
+
+
+def _classify(png: bytes):
+    """Pixel masks of the sky, road, car body and cones in the screenshot.
+
+    The colours are the scene's (scene.COLOURS) as three.js lights and tone-maps them: asphalt
+    (62, 64, 70) renders about (112, 115, 132), the red body (196, 24, 36) about (235, 80, 88),
+    the cone orange (255, 106, 0) about (205, 145, 30).
+    """
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    sky = (b > r + 25) & (b > 90)
+    road = (np.abs(r - g) < 12) & (b >= g) & (b - r < 35) & (r > 35) & (r < 150)
+    body = (r > 100) & (g < 0.5 * r) & (b < 0.55 * r)
+    cone = (r > 100) & (b < 0.3 * r) & (g > 0.5 * r) & (g < 0.85 * r)
+    return img, sky, road, body, cone
+
+
+def _rendered(page, name, timeout=60.0):
+    """Screenshot once the scene has faded in (viser fades the canvas in; software GL is slow)."""
+    end = time.monotonic() + timeout
+    last = -1.0
+    while True:
+        png = _shot(page, name)
+        masks = _classify(png)
+        level = float(masks[0][SKY].mean())  # brightness of the sky: rises while fading in
+        if (masks[1][SKY].mean() > 0.5 and abs(level - last) < 1.5) or time.monotonic() > end:
+            return masks
+        last = level
+        time.sleep(1.0)
+
+
+def _shot(page, name):
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    png = page.screenshot(timeout=90000)
+    (SHOTS / f"{name}.png").write_bytes(png)
+    return png
+
+
+def test_page_shows_course_and_car_to_two_clients(session):
+    v, browser = session
+    ctx1, page1 = _open(browser, v.url)
+    assert _wait(lambda: v.clients == 1), "the browser never connected"
+    img, sky, road, body, cone = _rendered(page1, "client1_chase")
+    assert sky[SKY].mean() > 0.5, "the scene never rendered (no sky)"
+    # chase camera: the car in the middle of the view, the road below and around it
+    assert road[LOW].mean() > 0.15, "no road in the lower half of the view"
+    centre = body[CAR]
+    assert centre.mean() > 0.01, "no red car body in the middle of the chase view"
+    assert body[SKY].mean() < 0.002  # ... and not in the sky
+    assert cone[:, :VIEW_W - PANEL_W].sum() > 20, "no cones along the road"
+
+    ctx2, page2 = _open(browser, v.url)
+    assert _wait(lambda: v.clients == 2), "the second browser never connected"
+    _, _, road2, body2, _ = _rendered(page2, "client2_chase")
+    assert road2[LOW].mean() > 0.15
+    assert body2[CAR].mean() > 0.01
+    # cameras are per client: the second one goes overhead, the first stays in chase
+    view2 = [vw for vw in v._views.values() if vw["client"].client_id == max(v._views)][0]
+    view2["dropdown"].value = "overhead"
+    time.sleep(2.5)
+    _, _, road3, body3, _ = _classify(_shot(page2, "client2_overhead"))
+    assert [vw["mode"] for vw in sorted(v._views.values(), key=lambda x: x["client"].client_id)] == [
+        "chase", "overhead"]
+    assert body3.mean() < centre.mean()  # from 40 m the car is small
+    ctx2.close()
+    assert _wait(lambda: v.clients == 1), "a closed browser stays counted"
+    ctx1.close()
+    assert _wait(lambda: v.clients == 0)
+
+
+def test_hold_button_and_hotkey_drive_from_the_browser(session):
+    v, browser = session
+    ctx, page = _open(browser, v.url)
+    assert _wait(lambda: v.clients >= 1)
+    v.commands()  # drop anything queued so far
+    button = page.get_by_role("button", name="Throttle", exact=True)
+    button.wait_for(timeout=10000)
+    button.hover()
+    page.mouse.down()
+    got = []
+    assert _wait(lambda: got.extend(v.commands()) or any(
+        isinstance(c, KeyDrive) and c.throttle == 1.0 for c in got), timeout=5.0), got
+    page.mouse.up()
+    assert _wait(lambda: got.extend(v.commands()) or (
+        isinstance(got[-1], KeyDrive) and got[-1].throttle == 0.0), timeout=5.0), got[-3:]
+    # a hotkey (viser command palette): A steers left
+    page.mouse.click(300, 300)  # focus the 3D view
+    got.clear()
+    page.keyboard.down("a")
+    ok = _wait(lambda: got.extend(v.commands()) or any(
+        isinstance(c, KeyDrive) and c.steer > 0.0 for c in got), timeout=5.0)
+    page.keyboard.up("a")
+    assert ok, got
+    assert _wait(lambda: got.extend(v.commands()) or any(
+        isinstance(c, KeyDrive) and not c.active for c in got), timeout=8.0), "never handed back"
+    ctx.close()
