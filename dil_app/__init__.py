@@ -31,7 +31,7 @@ def _numba_cache_dir() -> None:
         rel = p.relative_to(root).as_posix()
         # compiled code and what it folds in: every module that uses numba, and the modules
         # whose constants they import (the vehicle package, the .tir index, the ECU contract)
-        if b"numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
+        if b"from numba" in text or b"import numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
             h.update(rel.encode())
             h.update(text)
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "dil-app" / "numba"

@@ -1,0 +1,73 @@
+"""``dil study``: rerun the thesis's simulation study (chapter 5) and write one report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dil_app.errors import DilError
+
+
+def _names(value: str | None) -> tuple[str, ...] | None:
+    if value is None:
+        return None
+    names = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not names:
+        raise DilError(f"empty list {value!r}")
+    return names
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """The thesis's study: maneuvers of 4.3 and autocross learning for each configuration, one HTML report."""
+    from dil_app.analysis import study as S
+
+    if args.from_results:  # rebuild the report of an earlier study
+        res = S.load_results(args.from_results)
+        print(S.format_tables(res))
+        print(f"\nreport -> {S.write_report(res, args.out)} (from {args.from_results}; "
+              f"study wall time {res.wall:.1f} s on {res.workers} workers)")
+        return 0
+    if args.workers is not None and args.workers < 1:
+        raise DilError(f"--workers: must be at least 1, got {args.workers}")
+    base = S.quick_plan(args.laps or 5) if args.quick else S.StudyPlan()
+    configs = _names(args.configs)
+    plan = S.plan_from(base, maneuvers=_names(args.maneuvers), sides=_names(args.sides),
+                       maneuver_configs=configs, laps=args.laps,
+                       session_configs=_names(args.session_configs) or (
+                           tuple(c for c in configs if c in S.SESSION_CONFIGS) if configs else None))
+    if args.no_sessions:
+        plan = S.plan_from(plan, session_configs=())
+    if args.no_maneuvers:
+        plan = S.plan_from(plan, maneuvers=())
+    if not plan.jobs():
+        raise DilError("study: nothing to run (no maneuvers and no sessions selected)")
+    res = S.run_study(plan, workers=args.workers)
+    print()
+    print(S.format_tables(res))
+    index = S.write_report(res, args.out)
+    S.save_results(res, Path(args.out) / "results.pkl")
+    failed = sum(1 for r in (*res.maneuvers.values(), *res.sessions.values()) if r.error)
+    print(f"\nreport -> {index}; study wall time {res.wall:.1f} s on {res.workers} workers"
+          + (f"; {failed} runs failed (listed in the report)" if failed else ""))
+    return 1 if failed else 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("study", help=cmd_study.__doc__)
+    p.add_argument("--out", default="runs/study", help="report folder (default runs/study)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
+    p.add_argument("--quick", action="store_true",
+                   help="a small study: left side only, 5-lap sessions (or --laps)")
+    p.add_argument("--laps", type=int, default=None,
+                   help="learning laps per session (default: the thesis's count, table B.2: 52-55)")
+    p.add_argument("--maneuvers", default=None, help="comma list of corner_exit, lane_change, step_steer")
+    p.add_argument("--sides", default=None, help="comma list of left, right")
+    p.add_argument("--configs", default=None,
+                   help="comma list of rwd, passive, ytc, ydc, ytdc, svc-net, svc-oracle (default all)")
+    p.add_argument("--session-configs", default=None,
+                   help="configurations of the learning sessions (default rwd, passive, ytdc, svc-net, svc-oracle)")
+    p.add_argument("--no-sessions", action="store_true", help="maneuvers only")
+    p.add_argument("--no-maneuvers", action="store_true", help="learning sessions only")
+    p.add_argument("--from-results", default=None, metavar="PKL",
+                   help="rebuild the report from an earlier study's results.pkl instead of running")
+    p.set_defaults(func=cmd_study)
