@@ -1,0 +1,322 @@
+"""``dil drive``: the real-time driver-in-the-loop application.
+
+Everything that can be wrong with the user's input is checked before the loop starts and
+is one line, exit status 2: the vehicle and course files, the controller names, the device
+preset (unknown, or naming an axis the wheel does not have), the viewer's port. Once the
+loop runs, a browser closing, a device vanishing or a missing sound card only gives a
+message; Ctrl-C ends the session cleanly: the lap in progress is closed as "interrupted",
+every completed lap is kept (recorder closed), ``stats.json`` and ``laps.csv`` are written
+to the run folder and a summary printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import queue
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from dil_app.errors import DilError
+
+BLOCK_STEPS = 2  # model steps per block when driving: inputs polled every 2 ms (issue 6: <= 4 ms)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("drive", help="real-time driving: wheel or keys, browser view, engine sound, "
+                                     "live controller switching, blind comparison",
+                       description="The real-time driver-in-the-loop application: the car on the course at "
+                                   "1 kHz paced against the wall clock, driven by a wheel, the browser's keys or "
+                                   "(when nobody is at the controls) the autopilot; the viewer URL is printed. "
+                                   "Ctrl-C ends it, keeping every completed lap and writing stats.json.")
+    p.add_argument("--vehicle", default="fs_racecar", help="vehicle file or shipped name (default fs_racecar)")
+    p.add_argument("--track", default="autocross_2007", help="course file or shipped name (default autocross_2007)")
+    p.add_argument("--controller", default="ytdc",
+                   help="controller to start with: open, passive-like, locked, ytc, ydc, ytdc, 'svc (net)', "
+                        "'svc (oracle)', fuzzy, legacy-map (default ytdc)")
+    p.add_argument("--preset", default=None, help="device preset name or file (default: pick by the device's name)")
+    p.add_argument("--no-wheel", action="store_true", help="no wheel or gamepad (keys in the browser, or autopilot)")
+    p.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    p.add_argument("--no-viewer", action="store_true", help="no browser view")
+    p.add_argument("--no-sound", action="store_true", help="no engine sound")
+    p.add_argument("--ffb", action=argparse.BooleanOptionalAction, default=True,
+                   help="force feedback on the wheel where it supports it (default on)")
+    p.add_argument("--laps", type=int, default=None, help="end after this many completed laps")
+    p.add_argument("--duration", type=float, default=None, help="end after this many seconds driven")
+    p.add_argument("--record", default="runs", metavar="DIR", help="run folders go here (default runs/)")
+    p.add_argument("--no-record", action="store_true", help="no lap recordings (stats and lap times still written)")
+    p.add_argument("--blind", default=None, metavar="A,B[,C]",
+                   help="blind comparison of these controllers (stints in a random order under neutral names)")
+    p.add_argument("--stint-laps", type=int, default=3, help="laps per blind stint (default 3)")
+    p.add_argument("--seed", type=int, default=0, help="blind order and sensor noise seed (default 0)")
+    p.add_argument("--unpaced", action="store_true", help="as fast as the machine goes (no real-time pacing)")
+    p.add_argument("--drop-late", action="store_true",
+                   help="when more than 50 ms behind, skip steps (counted as missed) instead of catching up")
+    p.set_defaults(func=cmd_drive)
+
+
+def _controller_list(text: str) -> list[str]:
+    from dil_app.runtime.controllers_menu import resolve
+
+    return [resolve(n.strip()) for n in text.split(",") if n.strip()]
+
+
+class _TerminalRater:
+    """Blind ratings typed at the terminal: a reader thread turns a line into a Rate command."""
+
+    def __init__(self) -> None:
+        self.q: queue.Queue = queue.Queue()
+        self._busy = False
+
+    def ask(self, label: str) -> None:
+        if self._busy:
+            return
+        self._busy = True
+        print(f"rate stint {label}: stability turn-in predictability overall, 1..5 each (e.g. 4 3 4 4): ",
+              end="", flush=True)
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        from dil_app.runtime.blind import parse_rating
+
+        while True:
+            line = sys.stdin.readline()
+            if not line:
+                print("\n(no terminal input: rate in the browser)", flush=True)
+                break
+            try:
+                self.q.put(parse_rating(line))
+                break
+            except DilError as e:
+                print(f"{e}; again: ", end="", flush=True)
+        self._busy = False
+
+    def drain(self) -> list:
+        out = []
+        while True:
+            try:
+                out.append(self.q.get_nowait())
+            except queue.Empty:
+                return out
+
+
+def cmd_drive(args: argparse.Namespace) -> int:
+    from dil_app.config.vehicle_file import load_vehicle
+    from dil_app.driver.autopilot import Autopilot, AutopilotParams
+    from dil_app.runtime.blind import BlindComparison
+    from dil_app.runtime.controllers_menu import ControllerMenu, resolve
+    from dil_app.runtime.loop import LiveApp, LiveDriver, Loop
+    from dil_app.runtime.pacer import Pacer, Unpaced
+    from dil_app.track.course import load_course
+    from dil_app.vehicle.pack import Car
+
+    # ---- everything the user gave, checked before anything runs
+    if args.laps is not None and args.laps < 1:
+        raise DilError("--laps: must be at least 1")
+    if args.duration is not None and not args.duration > 0:
+        raise DilError("--duration: must be > 0 s")
+    if not 0 < args.port < 65536:
+        raise DilError(f"--port: {args.port} is not a port number (1..65535)")
+    vehicle = load_vehicle(args.vehicle)
+    course = load_course(args.track)
+    car = Car.from_vehicle(vehicle)
+    controller = resolve(args.controller)
+    blind = None
+    if args.blind:
+        blind = BlindComparison(_controller_list(args.blind), args.stint_laps, args.seed)
+    menu = ControllerMenu(car, seed=args.seed)
+    source = menu.make(blind.current.controller if blind else controller)
+    adapters: list = []  # closed at the end, in reverse
+    wheel = human = None
+    messages: list[str] = []
+
+    def say(msg: str) -> None:
+        messages.append(msg)
+        print(msg, flush=True)
+
+    try:
+        if not args.no_wheel:
+            from dil_app.adapters.wheel import WheelInput
+
+            wheel = WheelInput(args.preset, car=car, poll_period=BLOCK_STEPS * car.dt)  # DilError: preset
+            adapters.append(wheel)
+        try:
+            from dil_app.driver.human import HumanDriver
+
+            human = HumanDriver(car)
+        except ImportError:  # the device side not installed: the autopilot drives
+            say("human driving off: dil_app.driver.human is not available")
+        viewer = None
+        if not args.no_viewer:
+            from dil_app.adapters.viewer import Viewer
+
+            viewer = Viewer(course, car, host=args.host, port=args.port, controllers=menu.names,
+                            gains=menu.viewer_gains())  # DilError: port in use
+            adapters.append(viewer)
+            if blind is not None:
+                viewer.set_controllers(blind.labels, blind.current.label)
+        sound = None
+        if not args.no_sound:
+            from dil_app.adapters.sound import EngineSound
+
+            sound = EngineSound()
+            adapters.append(sound)
+            if not sound.available:
+                say(sound.message or "sound off")
+                sound = None
+        ffb = None
+        if args.ffb and wheel is not None:
+            from dil_app.adapters.ffb import ForceFeedback
+
+            spec = wheel.preset.ffb if wheel.preset is not None else None  # the preset's device peak, sign
+            ffb = ForceFeedback(car, None, **({"max_torque": spec.max_torque, "invert": spec.invert} if spec else {}))
+            adapters.append(ffb)
+            if not ffb.available:
+                say(ffb.message or "force feedback off")
+                ffb = None
+
+        # ---- the run folder, the recorder
+        from dil_app.record.recorder import Recorder, run_folder, run_metadata
+
+        folder = run_folder(args.record, "drive", car, course)
+        folder.mkdir(parents=True, exist_ok=True)
+        recorder = None
+        if not args.no_record:
+            meta = run_metadata(car=car, course=course, coupling=source.inner, driver="drive", seed=args.seed,
+                                kind="drive", extra={"controller": source.name, "blind": bool(blind)})
+            recorder = Recorder(folder, meta, background=True)
+            adapters.append(recorder)
+
+        pilot = Autopilot(car, course, AutopilotParams())
+        driver = LiveDriver(car, course, pilot, wheel=wheel, human=human)
+        pacer = Unpaced(car.dt) if args.unpaced else Pacer(car.dt, drop_late=args.drop_late)
+        loop = Loop(car, course, driver, source, block=BLOCK_STEPS, ecu_steps=10, pacer=pacer,
+                    recorder=recorder, coupling_name=source.name)
+        rater = _TerminalRater() if blind is not None else None
+        laps_csv = folder / "laps.csv"
+
+        def on_lap(lap) -> None:
+            _append_lap(laps_csv, lap)
+            if lap.finished:
+                flag = "" if lap.valid else "  INVALID"
+                cones = f"  cones {lap.cones} (+{lap.penalty:.0f} s)" if lap.cones else ""
+                print(f"lap {lap.number:2d}  {lap.time:7.3f} s  {lap.driver}, {_label(lap, blind)}{cones}{flag}",
+                      flush=True)
+            else:
+                print(f"lap {lap.number:2d}  not finished ({lap.reason})", flush=True)
+
+        app = LiveApp(loop, menu=menu, controller=source.name, viewer=viewer, sound=sound, ffb=ffb, blind=blind,
+                      command_sources=[rater.drain] if rater else [], on_message=say,
+                      ask_terminal=rater.ask if rater else None, on_lap=on_lap)
+        who = "autopilot until someone takes the controls" if human else "autopilot"
+        print(f"dil drive: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
+              f"controller {'blind: ' + ', '.join(blind.labels) if blind else source.name}, {who}; "
+              f"{'unpaced' if args.unpaced else 'real time'}; run folder {folder}", flush=True)
+        if viewer is not None:
+            print(f"viewer: {viewer.url}", flush=True)
+        if wheel is not None:
+            hc = wheel.poll()
+            print(f"wheel: {hc.device or 'none plugged in (hot-plug works)'}", flush=True)
+        print("Ctrl-C ends the session", flush=True)
+
+        # Ctrl-C asks the loop to stop between two blocks (never in the middle of writing a lap);
+        # a second one interrupts at once
+        stop_asked = []
+
+        def on_sigint(signum, frame):
+            if stop_asked:
+                raise KeyboardInterrupt
+            stop_asked.append(True)
+
+        why = "interrupted"
+        prev = signal.signal(signal.SIGINT, on_sigint)
+        try:
+            why = app.run(laps=args.laps, duration=args.duration, stop=lambda: bool(stop_asked))
+            if why == "stopped":
+                why = "interrupted (Ctrl-C)"
+        except KeyboardInterrupt:
+            why = "interrupted (Ctrl-C twice)"
+        finally:
+            signal.signal(signal.SIGINT, prev)
+            pacer.close()  # normal scheduling again for the clean-up
+            old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not lose the laps
+            try:
+                summary = app.summary()  # the loop's figures, before the clean-up's own time
+                app.close()
+                if loop.in_lap:
+                    loop.end_lap("interrupted" if why.startswith("interrupted") else f"session ended ({why})")
+                    summary["laps"] = [lap.summary() for lap in loop.laps]
+                if recorder is not None:
+                    recorder.close()
+                    adapters.remove(recorder)
+                summary["ended"] = why
+                summary["run_folder"] = str(folder)
+                summary["messages"] = messages[-50:]
+                (folder / "stats.json").write_text(json.dumps(_plain(summary), indent=2) + "\n")
+                if blind is not None:
+                    blind.write(folder)
+                    print(blind.reveal())
+                _print_summary(summary, folder)
+            finally:
+                signal.signal(signal.SIGINT, old)
+    finally:
+        for a in reversed(adapters):
+            try:
+                a.close()
+            except Exception as e:  # noqa: BLE001 - closing must not hide the session's result
+                print(f"closing {type(a).__name__}: {e}", file=sys.stderr)
+    return 0
+
+
+def _label(lap, blind) -> str:
+    if blind is None:
+        return lap.controller
+    for st in blind.stints:
+        if st.controller == lap.controller:
+            return f"stint {st.label}"
+    return "?"
+
+
+def _append_lap(path: Path, lap) -> None:
+    """One line per lap, written at once (nothing lost on Ctrl-C)."""
+    new = not path.exists()
+    with open(path, "a", newline="") as f:
+        w = csv.writer(f)
+        if new:
+            w.writerow(["lap", "time_s", "penalty_s", "total_s", "valid", "finished", "cones", "reason", "driver",
+                        "controller", "sectors_s"])
+        w.writerow([lap.number, _n(lap.time), _n(lap.penalty), _n(lap.total), lap.valid, lap.finished, lap.cones,
+                    lap.reason, lap.driver, lap.controller, " ".join(f"{x:.3f}" for x in lap.sectors)])
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def _n(v: float) -> str:
+    return "" if v is None or math.isnan(v) else f"{v:.3f}"
+
+
+def _plain(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+def _print_summary(s: dict, folder: Path) -> None:
+    print(f"session ended: {s['ended']}; {s['laps_completed']} laps completed"
+          + (f", best {s['best_lap']['total']:.3f} s" if s.get("best_lap") else ""))
+    print(f"  {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s wall ({'paced' if s['paced'] else 'unpaced'}); "
+          f"steps late {s['late_steps']} of {s['steps']} (> {s['tolerance_ms']:.1f} ms), "
+          f"missed {s['missed_steps']}, worst lateness {s['worst_late_ms']:.2f} ms")
+    print(f"  scheduling {s.get('realtime', '')}; viewer {s['viewer_fps']:.1f} frames/s, audio underruns {s['audio_underruns']}, "
+          f"CPU {s['cpu_percent']:.0f} % of one core")
+    print(f"  stats -> {folder / 'stats.json'}, lap times -> {folder / 'laps.csv'}")

@@ -1,0 +1,311 @@
+"""The real-time pacer: the only code in dil-app that reads a clock.
+
+Absolute deadlines (python-can's ``broadcastmanager`` idea, STYLE.md 4): model step ``k`` of a
+run simulates ``[k dt, (k + 1) dt]`` and is *due* at wall time ``t0 + (k + 1) dt``. The loop
+runs the physics in blocks of ``n`` steps; a block starting at step ``k`` is *released* at
+``t0 + k dt`` (the pacer sleeps until then, so the simulation never runs ahead of the wall by
+more than one block) and, when its physics is done, the pacer compares the finish time with
+every step's deadline: a step is **late** when the block finished more than ``tolerance``
+after the step was due; its lateness is ``finish - due``. Nothing is re-based: a loop that
+fell behind stays measured against the original ``t0``, runs its blocks back to back
+(no sleeping) and every step it runs late is counted, until it has caught up. With
+``drop_late`` a loop more than ``max_behind`` behind skips the schedule forward instead,
+and counts every skipped step as **missed** (never silently).
+
+Sleeping is hybrid: ``time.sleep`` until ``spin`` before the release, then a spin on
+``perf_counter``, because ``time.sleep`` overshoots by 50-100 us on an idle Linux box and by
+more under load. The spin costs CPU (0.5 ms of each 2 ms block is 25 % of a core); since a
+block released up to ~0.8 ms late still finishes before its first step is due, 0.2 ms of
+spin is enough with real-time scheduling (``WallClock(spin=...)`` to change it). CPU use is the process CPU time over wall time (of one core).
+
+Real-time scheduling: a paced loop on a machine with other work (this one has 2 cores and
+runs parameter sweeps and test suites) is woken late by the ordinary scheduler, by tens of
+ms under a load of 7 (measured: 14 % of the steps late, worst 74 ms, in 10 s). The pacer
+therefore asks the kernel for ``SCHED_FIFO`` (priority 10) for the loop's thread while it
+runs (measured under the same load: 0.2 % late, worst 6 ms) and gives the old policy back
+on :meth:`Pacer.close`. The adapters' Python threads (viser's server, the recorder's MDF
+writer) share the GIL with the loop: CPython hands it over only every ``switch interval``
+(5 ms by default), so the pacer sets it to 0.5 ms while it runs. Where that is not allowed (not root, no CAP_SYS_NICE) it says so in
+``realtime`` and runs at normal priority. The loop sleeps ~90 % of each block, and the
+kernel's RT throttling (95 %) keeps the rest of the system alive in any case; the viewer's
+and the recorder's threads would be preempted by the other processes while holding the GIL
+and so keep the loop waiting for it (priority inversion: measured 180 ms stalls with the
+viewer's publish in a thread of normal priority); the pacer therefore puts every other
+thread of the process at ``SCHED_FIFO`` one below the loop (it rescans once a second for
+new ones): the loop still preempts them, nobody else does.
+
+Unpaced runs use :class:`Unpaced`: the same calls, no sleeping and nothing counted late, so
+the headless loop is the paced loop without its pacer (ARCHITECTURE.md, one loop).
+
+Clocks are injected (:class:`WallClock` for the real thing, :class:`FakeClock` in tests), so
+lateness accounting can be checked exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from typing import Protocol
+
+
+class Clock(Protocol):
+    def now(self) -> float:
+        """Monotonic wall time [s]."""
+        ...
+
+    def cpu(self) -> float:
+        """Process CPU time [s]."""
+        ...
+
+    def sleep_until(self, t: float) -> None:
+        """Return at (not before) wall time ``t`` [s]."""
+        ...
+
+
+class WallClock:
+    """``perf_counter`` with a hybrid sleep: ``time.sleep`` to ``spin`` before, then spin."""
+
+    real = True  # the pacer may ask for real-time scheduling for it
+
+    def __init__(self, spin: float = 0.0002):
+        self.spin = float(spin)  # [s] spin this long before a release (time.sleep overshoot)
+
+    def now(self) -> float:
+        return time.perf_counter()
+
+    def cpu(self) -> float:
+        return time.process_time()
+
+    def sleep_until(self, t: float) -> None:
+        pc = time.perf_counter
+        remaining = t - pc()
+        if remaining > self.spin:
+            time.sleep(remaining - self.spin)
+        while pc() < t:
+            pass
+
+
+class FakeClock:
+    """A clock tests drive: ``advance`` is work done, ``sleep_until`` jumps to the time."""
+
+    def __init__(self, t: float = 0.0, cpu_share: float = 1.0):
+        self.t = float(t)
+        self.cpu_s = 0.0
+        self.cpu_share = cpu_share  # fraction of advanced time counted as CPU
+
+    def now(self) -> float:
+        return self.t
+
+    def cpu(self) -> float:
+        return self.cpu_s
+
+    def advance(self, dt: float) -> None:
+        """Time spent working (a block's physics, an observer's stall)."""
+        self.t += dt
+        self.cpu_s += dt * self.cpu_share
+
+    def sleep(self, dt: float) -> None:
+        """Time spent blocked (counts no CPU): what a stalling observer's ``time.sleep`` does."""
+        self.t += dt
+
+    def sleep_until(self, t: float) -> None:
+        self.t = max(self.t, t)
+
+
+@dataclass(frozen=True)
+class PacerFigures:
+    """What the pacer counted so far (a snapshot)."""
+
+    wall_s: float  # [s] since start
+    steps: int  # model steps run
+    late_steps: int  # steps finished more than ``tolerance`` after they were due
+    missed_steps: int  # steps the schedule skipped (drop_late)
+    worst_late_ms: float  # [ms] worst lateness (finish - due) of any step, >= 0
+    cpu_percent: float  # [%] of one core since start
+    sleep_s: float  # [s] spent waiting for releases (the slack)
+    paced: bool
+    realtime: str = ""  # the scheduling the loop ran with ("SCHED_FIFO 10", "normal: ...")
+    worst_at_s: float = 0.0  # [s] schedule time (step x dt) of the worst step
+    late_blocks: tuple[tuple[float, float], ...] = ()  # (schedule time [s], lateness [ms]) of the first late blocks
+
+
+class Pacer:
+    """Paces blocks of model steps against absolute deadlines ``t0 + (k + 1) dt``.
+
+    Call :meth:`start` once, then for each block :meth:`release` (wait until it may run) and
+    :meth:`finished` (account its steps' lateness) around the physics.
+    """
+
+    paced = True
+
+    def __init__(self, dt: float = 0.001, *, clock: Clock | None = None, tolerance: float = 0.001,
+                 max_behind: float = 0.050, drop_late: bool = False, realtime: bool = True,
+                 rt_priority: int = 10):
+        if dt <= 0.0:
+            raise ValueError("pacer: dt must be > 0")
+        self.dt = float(dt)  # [s] model step
+        self.clock = clock if clock is not None else WallClock()
+        self.tolerance = float(tolerance)  # [s] a step finished later than due + this is late
+        self.max_behind = float(max_behind)  # [s] drop_late skips when this far behind
+        self.drop_late = bool(drop_late)
+        self.want_realtime = bool(realtime) and getattr(self.clock, "real", False)
+        self.rt_priority = int(rt_priority)
+        self.realtime = "normal"
+        self._old_policy: tuple[int, int] | None = None
+        self._old_switch: float | None = None
+        self._helpers: dict[int, tuple[int, int]] = {}  # native thread id -> its old (policy, priority)
+        self.t0 = math.nan
+        self.cpu0 = 0.0
+        self.offset = 0  # steps skipped so far: step k is due at t0 + (k + offset + 1) dt
+        self.steps = 0
+        self.late_steps = 0
+        self.missed_steps = 0
+        self.worst_late = 0.0  # [s]
+        self.worst_at = 0
+        self.late_log: list[tuple[float, float]] = []  # the first 200 late blocks, for diagnosis
+        self.sleep_s = 0.0
+        # the last second, for live figures
+        self._win_t = 0.0
+        self._win_cpu = 0.0
+        self._cpu_percent = 0.0
+
+    def start(self, first_step: int = 0) -> None:
+        """Start the schedule: step ``first_step`` is released now."""
+        if self.want_realtime and self._old_policy is None:
+            self._enter_realtime()
+        now = self.clock.now()
+        self.t0 = now - first_step * self.dt
+        self.cpu0 = self.clock.cpu()
+        self._win_t, self._win_cpu = now, self.cpu0
+
+    def now(self) -> float:
+        return self.clock.now()
+
+    def _enter_realtime(self) -> None:
+        self._old_switch = sys.getswitchinterval()
+        sys.setswitchinterval(0.0005)  # [s] the GIL comes back to the loop within 0.5 ms
+        try:
+            old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
+        except (AttributeError, OSError) as e:  # not Linux, or not allowed: normal priority, said so
+            self.realtime = f"normal (real-time scheduling not allowed: {getattr(e, 'strerror', None) or e})"
+            self._old_policy = (-1, 0)
+            return
+        self._old_policy = old
+        self.realtime = f"SCHED_FIFO {self.rt_priority}"
+        self._raise_helpers()
+
+    def _raise_helpers(self) -> None:
+        """Every other thread of the process one priority below the loop (see the module doc)."""
+        import threading
+
+        me = threading.get_native_id()
+        for t in threading.enumerate():
+            tid = t.native_id
+            if tid is None or tid == me or tid in self._helpers:
+                continue
+            try:
+                old = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(max(self.rt_priority - 1, 1)))
+                self._helpers[tid] = old
+            except OSError:
+                self._helpers[tid] = (-1, 0)
+
+    def close(self) -> None:
+        """Give back the scheduling policy the thread had before :meth:`start`."""
+        for tid, (pol, prio) in self._helpers.items():
+            if pol >= 0:
+                try:
+                    os.sched_setscheduler(tid, pol, os.sched_param(prio))
+                except OSError:
+                    pass  # the thread ended meanwhile
+        self._helpers.clear()
+        if self._old_policy is not None and self._old_policy[0] >= 0:
+            try:
+                os.sched_setscheduler(0, self._old_policy[0], os.sched_param(self._old_policy[1]))
+            except OSError:
+                pass
+        self._old_policy = None
+        if self._old_switch is not None:
+            sys.setswitchinterval(self._old_switch)
+            self._old_switch = None
+
+    def release_time(self, k: int) -> float:
+        """Wall time [s] at which the block starting at model step ``k`` may run."""
+        return self.t0 + (k + self.offset) * self.dt
+
+    def behind(self, k: int) -> float:
+        """How far [s] the wall is past the release of step ``k`` (< 0: slack left)."""
+        return self.clock.now() - self.release_time(k)
+
+    def release(self, k: int) -> None:
+        """Wait until the block starting at step ``k`` is due to run (return at once if late)."""
+        if math.isnan(self.t0):
+            self.start(k)
+        now = self.clock.now()
+        due = self.release_time(k)
+        if now < due:
+            self.clock.sleep_until(due)
+            self.sleep_s += self.clock.now() - now
+        elif self.drop_late and now - due > self.max_behind:
+            # skip the schedule forward to now; every skipped step counted as missed
+            skip = int((now - due) / self.dt + 1e-6)  # whole steps (the 1e-6 absorbs float error)
+            self.offset += skip
+            self.missed_steps += skip
+
+    def finished(self, k: int, n: int) -> int:
+        """Account the ``n`` steps ``k .. k+n-1`` whose block just finished; returns how many were late."""
+        now = self.clock.now()
+        late = 0
+        base = now - self.t0 - (k + self.offset + 1) * self.dt  # lateness of step k
+        if base > self.worst_late:
+            self.worst_late = base  # the block's first step is its latest
+            self.worst_at = k
+        for j in range(n):
+            if base - j * self.dt > self.tolerance:
+                late += 1
+        self.steps += n
+        self.late_steps += late
+        if late and len(self.late_log) < 200:
+            self.late_log.append((k * self.dt, 1000.0 * base))
+        return late
+
+    def cpu_percent(self) -> float:
+        """[%] of one core over the last window (call about once a second)."""
+        if self._old_policy is not None and self._old_policy[0] >= 0:
+            self._raise_helpers()  # threads started since (a recorder's writer, a browser's session)
+        now, cpu = self.clock.now(), self.clock.cpu()
+        if now - self._win_t > 0.0:
+            self._cpu_percent = 100.0 * (cpu - self._win_cpu) / (now - self._win_t)
+        self._win_t, self._win_cpu = now, cpu
+        return self._cpu_percent
+
+    def figures(self) -> PacerFigures:
+        now = self.clock.now()
+        wall = now - self.t0 if not math.isnan(self.t0) else 0.0
+        cpu = 100.0 * (self.clock.cpu() - self.cpu0) / wall if wall > 0 else 0.0
+        return PacerFigures(wall_s=wall, steps=self.steps, late_steps=self.late_steps,
+                            missed_steps=self.missed_steps, worst_late_ms=1000.0 * self.worst_late,
+                            cpu_percent=cpu, sleep_s=self.sleep_s, paced=self.paced,
+                            realtime=self.realtime if self.paced else "unpaced", worst_at_s=self.worst_at * self.dt,
+                            late_blocks=tuple(self.late_log))
+
+
+class Unpaced(Pacer):
+    """The same calls as :class:`Pacer`: no waiting, nothing late (headless, ``--unpaced``)."""
+
+    paced = False
+
+    def release(self, k: int) -> None:
+        if math.isnan(self.t0):
+            self.start(k)
+
+    def behind(self, k: int) -> float:
+        return -1.0  # always slack: observers never deferred
+
+    def finished(self, k: int, n: int) -> int:
+        self.steps += n
+        return 0
