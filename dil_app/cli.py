@@ -144,7 +144,9 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
     import math
 
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.runtime.session import best_lap, learning_session, write_laps
+    from dil_app.record.recorder import run_metadata
+    from dil_app.record.wiring import choose_folder, open_recorder
+    from dil_app.runtime.session import best_lap, learning_session
     from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car
 
@@ -153,7 +155,12 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
     if args.laps < 1:
         raise DilError("--laps: must be at least 1")
     car = Car.from_vehicle(vehicle)
-    source, what = _coupling_source(args, car)
+    folder = choose_folder(args, "autopilot", car, course)
+    source, what = _coupling_source(args, car, folder)
+    rec = None
+    if folder is not None:  # every lap to MDF4 at the model rate, written by a background thread
+        meta = run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")
+        rec = open_recorder(args, meta, "autopilot", car, course, folder=folder, background=True)
     print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
           f"{args.laps} laps, {what}", flush=True)
     t0 = time.perf_counter()
@@ -171,9 +178,11 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
 
     try:
         laps, _pilot = learning_session(car, course, args.laps, source, on_lap=on_lap,
-                                        record=not args.no_record)
+                                        record=False, recorder=rec)
     finally:
         getattr(source, "close", lambda: None)()
+        if rec is not None:
+            rec.close()  # waits for the last lap's file; a lap cut short is kept, marked aborted
     best = best_lap(laps)
     wall = time.perf_counter() - t0
     if best is None:
@@ -182,11 +191,8 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
     first = laps[0]
     print(f"best lap {best.total:.3f} s on lap {best.number} (first {first.time:.3f} s); "
           f"{sum(x.time for x in laps if x.finished):.0f} s driven in {wall:.1f} s wall")
-    if not args.no_record:
-        course_id = Path(course.path).stem if course.path else course.name.replace(" ", "_")
-        folder = Path(args.record) / f"autopilot_{Path(vehicle.path).stem}_{course_id}"
-        paths = write_laps(laps, folder)
-        print(f"{len(paths)} lap time series -> {folder}/")
+    if rec is not None:
+        print(f"{len(rec.paths)} laps recorded (MDF4, 1 kHz; `dil compare`, `dil export --csv`) -> {rec.folder}/")
     return 0
 
 
@@ -520,8 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--track", default="autocross_2007", help="course file or shipped name (default: autocross_2007)")
     p.add_argument("--laps", type=int, default=30, help="learning laps (default 30)")
     p.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] until the ECU (default 0)")
-    p.add_argument("--record", default="runs", help="folder for the lap time series (default runs/)")
-    p.add_argument("--no-record", action="store_true", help="do not write the laps")
+    add_record_options(p)
     _add_ecu_options(p)
     p.set_defaults(func=cmd_autopilot)
 

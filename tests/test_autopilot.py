@@ -13,7 +13,6 @@ import pytest
 from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import racing_line
 from dil_app.driver.longitudinal import gear_table
-from dil_app.record.csv_writer import read_csv
 from dil_app.runtime.coupling_source import FixedCoupling
 from dil_app.runtime.session import best_lap, learning_session
 from dil_app.track.course import load_course
@@ -108,10 +107,15 @@ def test_cli_autopilot_prints_laps_and_writes_them(tmp_path):
     lines = r.stdout.splitlines()
     assert any(line.startswith("lap  1 ") for line in lines) and any(line.startswith("lap  2 ") for line in lines)
     assert "best lap" in r.stdout
-    files = sorted(tmp_path.rglob("lap_*.csv"))
+    files = sorted(tmp_path.rglob("lap_*.mf4"))
     assert len(files) == 2
-    names, data = read_csv(files[0])
-    assert "speed" in names and len(data) > 1000
+    from dil_app.record.recording import read_lap
+
+    lap = read_lap(files[0], course="autocross_2007")
+    assert lap.meta["driver"] == "autopilot" and lap.meta["number"] == 1
+    assert len(lap.t) > 60_000  # a 75 s lap at the 1 kHz model rate
+    np.testing.assert_allclose(np.diff(lap.t), 0.001, atol=1e-9)
+    assert lap.meta["time"] == pytest.approx(float(re_lap_time(r.stdout, 1)), abs=1e-3)
 
 
 def test_cli_autopilot_bad_track_is_one_line(tmp_path):
@@ -121,3 +125,11 @@ def test_cli_autopilot_bad_track_is_one_line(tmp_path):
                        capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert str(bad) in r.stderr and "segments[0]" in r.stderr
+
+
+def re_lap_time(stdout: str, n: int) -> str:
+    import re
+
+    m = re.search(rf"^lap +{n} +([0-9.]+) s", stdout, re.M)
+    assert m, stdout
+    return m.group(1)

@@ -37,6 +37,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from dil_app.audio.synth import sound_cues
 from dil_app.errors import DilError, SimulationError
 from dil_app.runtime.coupling_source import CouplingSource, coupling_inputs
 from dil_app.runtime.live import (KeyDrive, LapClock, LiveFrame, LoopStats, Pause, Rate, Reset,
@@ -749,11 +750,11 @@ class LiveApp:
 
     def _sound(self, lp: Loop) -> None:
         out = lp.out
-        rpm = float(out[L.O_ENGINE_RPM])
-        slip = float(np.max(np.abs(out[L.O_KAPPA:L.O_KAPPA + 4])))
+        # combined slip normalised by the tire's force peak (the preset's squeal threshold is in
+        # those units); the limiter only with the throttle open
+        rpm, load, limiter, _gear0, slip = sound_cues(out, self._limiter / 0.99, self.sound.preset.tire)
         shifting = int(lp.S[L.S_GEAR]) != int(lp.S[L.S_GEAR_TARGET]) or float(lp.S[L.S_SHIFT_T]) > 0.0
-        self._guard("sound", lambda: self.sound.update(rpm, float(out[L.O_THROTTLE]), rpm >= self._limiter,
-                                                       shifting, slip))
+        self._guard("sound", lambda: self.sound.update(rpm, load, limiter, shifting, slip))
 
     def _ffb(self, lp: Loop) -> None:
         self._guard("ffb", lambda: self.ffb.update(lp.out))
