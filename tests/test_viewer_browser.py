@@ -161,7 +161,57 @@ def test_page_shows_course_and_car_to_two_clients(session):
 
 
 def test_hold_button_and_hotkey_drive_from_the_browser(session):
-    v, browser = session
+    _hold_and_hotkey(*session)
+
+
+@pytest.fixture(scope="module")
+def process_session():
+    """What `dil drive` runs: the viewer in its own process, fed frames at 30 Hz."""
+    from dil_app.adapters.viewer.process import ViewerProcess
+
+    car = Car.from_vehicle(load_vehicle("fs_racecar"))
+    course = load_course("autocross_2007")
+    x0, y0, h0 = course.start_pose
+    S = car.initial_state(8.0, 2, x0, y0, h0)
+    U = car.inputs(3000)
+    U[:, L.U_THROTTLE] = 0.25
+    U[:, L.U_GEAR] = 2
+    rows = car.run(S, U, every=33)
+    v = ViewerProcess(course, car, port=0, controllers=["open", "ytdc"], gains={"ytdc": {"gain": 5000.0}})
+    stop = threading.Event()
+
+    def loop():
+        i = 0
+        while not stop.is_set():
+            i += 1
+            v.publish(LiveFrame(t=i / 30.0, out=rows[i % len(rows)].copy(), driver="autopilot", controller="ytdc",
+                                lap=LapClock(number=1, current_s=i / 30.0)))
+            stop.wait(1 / 30)
+
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield v, browser
+        browser.close()
+    stop.set()
+    th.join(2.0)
+    v.close()
+
+
+def test_viewer_process_shows_the_car_and_sends_commands_back(process_session):
+    v, browser = process_session
+    ctx, page = _open(browser, v.url)
+    assert _wait(lambda: v.clients == 1), "the browser never connected to the viewer process"
+    _, sky, road, body, _ = _rendered(page, "process_chase")
+    assert sky[SKY].mean() > 0.5 and road[LOW].mean() > 0.15 and body[CAR].mean() > 0.01
+    ctx.close()
+    assert _wait(lambda: v.clients == 0)
+    _hold_and_hotkey(v, browser)
+    assert v.dropped < v.sent  # frames reach the child (a few may be dropped while it is busy)
+
+
+def _hold_and_hotkey(v, browser):
     ctx, page = _open(browser, v.url)
     assert _wait(lambda: v.clients >= 1)
     v.commands()  # drop anything queued so far

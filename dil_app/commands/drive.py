@@ -154,10 +154,11 @@ def cmd_drive(args: argparse.Namespace) -> int:
             say("human driving off: dil_app.driver.human is not available")
         viewer = None
         if not args.no_viewer:
-            from dil_app.adapters.viewer import Viewer
+            from dil_app.adapters.viewer.process import ViewerProcess
 
-            viewer = Viewer(course, car, host=args.host, port=args.port, controllers=menu.names,
-                            gains=menu.viewer_gains())  # DilError: port in use
+            # in a process of its own: viser's threads never hold the loop's interpreter lock
+            viewer = ViewerProcess(course, car, host=args.host, port=args.port, controllers=menu.names,
+                                   gains=menu.viewer_gains())  # DilError: port in use
             adapters.append(viewer)
             if blind is not None:
                 viewer.set_controllers(blind.labels, blind.current.label)
