@@ -214,6 +214,8 @@ class Recorder:
         self._lock = threading.Lock()
         self._pool = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="dil-recorder")
                       if background else None)
+        self._io = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="dil-journal")
+                    if background else None)
         self._pending: list[Future] = []
         self._closed = False
         self.flushed_rows = 0  # rows of the current lap handed to the OS (what a crash keeps)
@@ -254,7 +256,10 @@ class Recorder:
                             "output_columns": [n for n, _u in L.output_columns()]}
         jpath = self._journal_path(self._number)
         try:
-            self._journal = JournalWriter(jpath, self._lap_header)
+            if self._io is not None:
+                self._journal = _JournalInThread(self._io, jpath, self._lap_header, self._written)
+            else:
+                self._journal = JournalWriter(jpath, self._lap_header)
         except OSError as e:
             raise R.RecordingError(jpath, f"cannot write the lap journal: {e.strerror}") from None
         self._n = 0
@@ -307,8 +312,11 @@ class Recorder:
         if self._ecu:
             j.write(b"ECU ", np.vstack(self._ecu))
             self._ecu = []
-        j.flush()
-        self.flushed_rows = self._rows
+        if isinstance(j, _JournalInThread):
+            j.flush(self._rows)  # flushed_rows follows when the thread has written them
+        else:
+            j.flush()
+            self.flushed_rows = self._rows
         now = time.monotonic()
         if now - self._last_sync >= self._sync_wall_s:
             j.sync()
@@ -329,18 +337,23 @@ class Recorder:
         s.update({k: v for k, v in self._lap_header["lap"].items() if k not in s})
         jpath = self._journal.path
         self._journal.write_summary(s)
-        self._journal.close()  # fsync'd: the finished lap is on disk before anything else
+        closed = self._journal.close()  # fsync'd: the finished lap is on disk before anything else
         self._journal = None
         final = self.folder / f"lap_{self._number:02d}.mf4"
         meta = self._lap_header["meta"]
         self._paths.append(final)
         if self._pool is not None:
-            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta))
+            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta, closed))
         else:
             self._finalise(jpath, final, meta)
         return final
 
-    def _finalise(self, jpath: Path, final: Path, meta: dict) -> Path:
+    def _written(self, rows: int) -> None:
+        self.flushed_rows = rows
+
+    def _finalise(self, jpath: Path, final: Path, meta: dict, closed: Future | None = None) -> Path:
+        if closed is not None:
+            closed.result()  # the journal thread has written and closed the lap
         c = read_journal(jpath)
         summary = dict(c.summary or {})
         if len(c.veh):
@@ -377,6 +390,8 @@ class Recorder:
             self.wait()
         finally:
             self._closed = True
+            if self._io is not None:
+                self._io.shutdown(wait=True)
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
         return self.paths
@@ -386,6 +401,40 @@ class Recorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class _JournalInThread:
+    """A :class:`JournalWriter` whose file work (writes, fsyncs, which can take 10-20 ms) runs in
+    a thread of its own, in order: the paced loop only copies a block and queues it. Used by
+    background recorders; an I/O error surfaces at the lap's end (``closed.result()``)."""
+
+    def __init__(self, io: ThreadPoolExecutor, path: Path, header: dict, on_written) -> None:
+        self.path = path
+        self._io = io
+        self._on_written = on_written
+        self._writer: Future = io.submit(JournalWriter, path, header)
+
+    def write(self, tag: bytes, rows: np.ndarray) -> None:
+        block = np.array(rows, dtype="<f8", copy=True)  # the caller reuses its buffer
+        self._io.submit(lambda: self._writer.result().write(tag, block))
+
+    def write_summary(self, summary: dict) -> None:
+        self._io.submit(lambda: self._writer.result().write_summary(summary))
+
+    def flush(self, rows: int | None = None) -> None:
+        def run() -> None:
+            self._writer.result().flush()
+            if rows is not None:
+                self._on_written(rows)
+
+        self._io.submit(run)
+
+    def sync(self) -> None:
+        self._io.submit(lambda: self._writer.result().sync())
+
+    def close(self) -> Future:
+        self.closed = self._io.submit(lambda: self._writer.result().close())
+        return self.closed
 
 
 def _n_signals() -> int:

@@ -29,6 +29,7 @@ with the devices, the viewer and the sound as observers.
 
 from __future__ import annotations
 
+import gc
 import math
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -912,7 +913,12 @@ class LiveApp:
             self._start_stint()
         elif not lp.in_lap:
             lp.begin_lap()
-        lp.warm_up()  # first calls build caches and scenes, not on the clock (observers included)
+        lp.warm_up(blocks=500)  # first calls build caches and scenes, not on the clock (observers included)
+        if not isinstance(pacer, Unpaced):
+            # what exists now lives for the session: move it out of the collector's sight, so a
+            # full collection (tens of ms over numba's and numpy's heaps) never lands on a step
+            gc.collect()
+            gc.freeze()
         pacer.start(lp.k)
         done_laps = 0
         while True:
