@@ -73,7 +73,8 @@ class EngineSound:
                 # reopen with ours; nothing else in the app plays through the mixer
                 pygame.mixer.quit()
             pygame.mixer.pre_init(rate, -16, CHANNELS, buffer)
-            pygame.mixer.init(rate, -16, CHANNELS, buffer)
+            with _quiet_stderr():  # ALSA's own lines when there is no sound card; our message says it
+                pygame.mixer.init(rate, -16, CHANNELS, buffer)
             got = pygame.mixer.get_init()
             if not got:
                 raise pygame.error("the mixer did not open")
@@ -165,3 +166,27 @@ class EngineSound:
         if self._pg is not None:
             self._shutdown()
             self.message = "sound: closed"
+
+
+class _quiet_stderr:
+    """Silence file descriptor 2 for a moment (C libraries such as ALSA write there directly)."""
+
+    def __enter__(self) -> None:
+        import os
+        import sys
+
+        try:
+            sys.stderr.flush()
+            self._saved = os.dup(2)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 2)
+            os.close(devnull)
+        except OSError:
+            self._saved = None
+
+    def __exit__(self, *exc: object) -> None:
+        import os
+
+        if self._saved is not None:
+            os.dup2(self._saved, 2)
+            os.close(self._saved)
