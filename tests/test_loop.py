@@ -348,3 +348,25 @@ def test_reset_to_the_nearest_point_keeps_time_and_marks_the_lap(car, autocross)
             break
     lap = loop.end_lap()
     assert lap.finished and not lap.valid  # a lap with a reset does not count
+
+
+def test_lateness_bands_and_stalls_count_each_stall_once():
+    """Two stalls on a fake clock: 3 ms once, 30 ms once; the bands hold every late step."""
+    from dil_app.runtime.pacer import FakeClock, Pacer
+
+    clock = FakeClock()
+    p = Pacer(0.001, clock=clock)
+    p.start(0)
+    k = 0
+    for stall in [0, 0, 0.003, 0, 0, 0.030] + [0] * 40:
+        p.release(k)
+        clock.advance(0.0002 + stall)  # the block's work (+ a stall)
+        p.finished(k, 2)
+        k += 2
+    f = p.figures()
+    assert f.stalls == 2
+    bands = dict(f.late_histogram)
+    assert sum(bands.values()) == f.late_steps
+    # a 30 ms stall on a 2 ms block makes the next ~15 blocks late by 30, 28, ... ms
+    assert bands["20-50 ms"] >= 2 and bands["tolerance-2 ms"] >= 1
+    assert f.worst_late_ms == pytest.approx(29.2, abs=0.05)  # released at k dt, due at (k + 1) dt

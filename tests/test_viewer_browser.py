@@ -37,9 +37,9 @@ CAR = (slice(int(0.45 * VIEW_H), int(0.85 * VIEW_H)), slice(int(0.4 * VIEW_W), V
 SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
 
 
-@pytest.fixture(scope="module")
-def session():
-    """A viewer with the autocross and a car rolling down the start straight, published at 20 Hz."""
+def _served(make_viewer, hz: float):
+    """A viewer (made by ``make_viewer(course, car)``) with the autocross and a car rolling down
+    the start straight, fed frames at ``hz`` from a thread, and a headless Chromium."""
     car = Car.from_vehicle(load_vehicle("fs_racecar"))
     course = load_course("autocross_2007")
     x0, y0, h0 = course.start_pose
@@ -48,7 +48,7 @@ def session():
     U[:, L.U_THROTTLE] = 0.25
     U[:, L.U_GEAR] = 2
     rows = car.run(S, U, every=33)  # ~30 frames per simulated second
-    v = Viewer(course, car, port=0, controllers=["open", "ytdc", "svc"], gains={"ytdc": {"gain": 5000.0}})
+    v = make_viewer(course, car)
     stop = threading.Event()
 
     def loop():
@@ -58,7 +58,7 @@ def session():
             i += 1
             v.publish(LiveFrame(t=i / 30.0, out=row.copy(), driver="autopilot", controller="ytdc",
                                 lap=LapClock(number=1, current_s=i / 30.0), stats=LoopStats(viewer_fps=30.0)))
-            stop.wait(1 / 20)
+            stop.wait(1 / hz)
 
     th = threading.Thread(target=loop, daemon=True)
     th.start()
@@ -69,6 +69,13 @@ def session():
     stop.set()
     th.join(2.0)
     v.close()
+
+
+@pytest.fixture(scope="module")
+def session():
+    """The viewer in the test's process, published at 20 Hz."""
+    yield from _served(lambda course, car: Viewer(course, car, port=0, controllers=["open", "ytdc", "svc"],
+                                                   gains={"ytdc": {"gain": 5000.0}}), 20.0)
 
 
 def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
@@ -169,34 +176,8 @@ def process_session():
     """What `dil drive` runs: the viewer in its own process, fed frames at 30 Hz."""
     from dil_app.adapters.viewer.process import ViewerProcess
 
-    car = Car.from_vehicle(load_vehicle("fs_racecar"))
-    course = load_course("autocross_2007")
-    x0, y0, h0 = course.start_pose
-    S = car.initial_state(8.0, 2, x0, y0, h0)
-    U = car.inputs(3000)
-    U[:, L.U_THROTTLE] = 0.25
-    U[:, L.U_GEAR] = 2
-    rows = car.run(S, U, every=33)
-    v = ViewerProcess(course, car, port=0, controllers=["open", "ytdc"], gains={"ytdc": {"gain": 5000.0}})
-    stop = threading.Event()
-
-    def loop():
-        i = 0
-        while not stop.is_set():
-            i += 1
-            v.publish(LiveFrame(t=i / 30.0, out=rows[i % len(rows)].copy(), driver="autopilot", controller="ytdc",
-                                lap=LapClock(number=1, current_s=i / 30.0)))
-            stop.wait(1 / 30)
-
-    th = threading.Thread(target=loop, daemon=True)
-    th.start()
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield v, browser
-        browser.close()
-    stop.set()
-    th.join(2.0)
-    v.close()
+    yield from _served(lambda course, car: ViewerProcess(course, car, port=0, controllers=["open", "ytdc"],
+                                                          gains={"ytdc": {"gain": 5000.0}}), 30.0)
 
 
 def test_viewer_process_shows_the_car_and_sends_commands_back(process_session):

@@ -318,6 +318,9 @@ def _print_summary(s: dict, folder: Path) -> None:
     print(f"  {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s wall ({'paced' if s['paced'] else 'unpaced'}); "
           f"steps late {s['late_steps']} of {s['steps']} (> {s['tolerance_ms']:.1f} ms), "
           f"missed {s['missed_steps']}, worst lateness {s['worst_late_ms']:.2f} ms")
+    if s.get("late_histogram"):
+        bands = ", ".join(f"{band} {n}" for band, n in s["late_histogram"].items())
+        print(f"  late steps by lateness: {bands}; in {s.get('stalls', 0)} stalls")
     print(f"  scheduling {s.get('realtime', '')}; viewer {s['viewer_fps']:.1f} frames/s, audio underruns {s['audio_underruns']}, "
           f"CPU {s['cpu_percent']:.0f} % of one core")
     print(f"  stats -> {folder / 'stats.json'}, lap times -> {folder / 'laps.csv'}")

@@ -962,6 +962,7 @@ class LiveApp:
             "paced": f.paced, "realtime": f.realtime, "wall_s": f.wall_s, "sim_s": lp.k * lp.dt, "steps": lp.k,
             "late_steps": f.late_steps, "missed_steps": f.missed_steps, "worst_late_ms": f.worst_late_ms,
             "late_fraction": f.late_steps / lp.k if lp.k else 0.0, "worst_at_s": f.worst_at_s,
+            "stalls": f.stalls, "late_histogram": dict(f.late_histogram),
             "late_blocks": [list(b) for b in f.late_blocks], "tolerance_ms": 1000.0 * lp.pacer.tolerance,
             "cpu_percent": f.cpu_percent, "sleep_s": f.sleep_s,
             "viewer_frames": self.frames_total, "viewer_fps": self.frames_total / f.wall_s if f.wall_s > 0 else 0.0,

@@ -43,6 +43,7 @@ lateness accounting can be checked exactly.
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 import sys
@@ -115,6 +116,15 @@ class FakeClock:
         self.t = max(self.t, t)
 
 
+LATE_BANDS_MS = (0.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)  # [ms] lower edges of the lateness bands
+
+
+def _band(i: int) -> str:
+    lo = LATE_BANDS_MS[i]
+    return f"> {lo:g} ms" if i + 1 == len(LATE_BANDS_MS) else (
+        f"tolerance-{LATE_BANDS_MS[i + 1]:g} ms" if i == 0 else f"{lo:g}-{LATE_BANDS_MS[i + 1]:g} ms")
+
+
 @dataclass(frozen=True)
 class PacerFigures:
     """What the pacer counted so far (a snapshot)."""
@@ -130,6 +140,8 @@ class PacerFigures:
     realtime: str = ""  # the scheduling the loop ran with ("SCHED_FIFO 10", "normal: ...")
     worst_at_s: float = 0.0  # [s] schedule time (step x dt) of the worst step
     late_blocks: tuple[tuple[float, float], ...] = ()  # (schedule time [s], lateness [ms]) of the first late blocks
+    stalls: int = 0  # late episodes: runs of consecutive late blocks (one stall makes many late steps)
+    late_histogram: tuple[tuple[str, int], ...] = ()  # late steps by lateness band ("1-2 ms", ...)
 
 
 class Pacer:
@@ -166,6 +178,9 @@ class Pacer:
         self.worst_late = 0.0  # [s]
         self.worst_at = 0
         self.late_log: list[tuple[float, float]] = []  # the first 200 late blocks, for diagnosis
+        self._hist = [0] * len(LATE_BANDS_MS)  # late steps per lateness band
+        self.stalls = 0
+        self._was_late = False
         self.sleep_s = 0.0
         # the last second, for live figures
         self._win_t = 0.0
@@ -265,8 +280,13 @@ class Pacer:
             self.worst_late = base  # the block's first step is its latest
             self.worst_at = k
         for j in range(n):
-            if base - j * self.dt > self.tolerance:
+            lateness = base - j * self.dt
+            if lateness > self.tolerance:
                 late += 1
+                self._hist[bisect.bisect_right(LATE_BANDS_MS, 1000.0 * lateness) - 1] += 1
+        if late and not self._was_late:
+            self.stalls += 1
+        self._was_late = late > 0
         self.steps += n
         self.late_steps += late
         if late and len(self.late_log) < 200:
@@ -291,7 +311,8 @@ class Pacer:
                             missed_steps=self.missed_steps, worst_late_ms=1000.0 * self.worst_late,
                             cpu_percent=cpu, sleep_s=self.sleep_s, paced=self.paced,
                             realtime=self.realtime if self.paced else "unpaced", worst_at_s=self.worst_at * self.dt,
-                            late_blocks=tuple(self.late_log))
+                            late_blocks=tuple(self.late_log), stalls=self.stalls,
+                            late_histogram=tuple((_band(i), c) for i, c in enumerate(self._hist) if c))
 
 
 class Unpaced(Pacer):
