@@ -37,9 +37,18 @@ CAR = (slice(int(0.45 * VIEW_H), int(0.85 * VIEW_H)), slice(int(0.4 * VIEW_W), V
 SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
 
 
-def _served(make_viewer, hz: float):
+@pytest.fixture(scope="module")
+def chromium():
+    """One headless Chromium for the module (playwright's sync API allows one driver at a time)."""
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield browser
+        browser.close()
+
+
+def _served(make_viewer, hz: float, browser):
     """A viewer (made by ``make_viewer(course, car)``) with the autocross and a car rolling down
-    the start straight, fed frames at ``hz`` from a thread, and a headless Chromium."""
+    the start straight, fed frames at ``hz`` from a thread, and the browser to look at it."""
     car = Car.from_vehicle(load_vehicle("fs_racecar"))
     course = load_course("autocross_2007")
     x0, y0, h0 = course.start_pose
@@ -62,20 +71,17 @@ def _served(make_viewer, hz: float):
 
     th = threading.Thread(target=loop, daemon=True)
     th.start()
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield v, browser
-        browser.close()
+    yield v, browser
     stop.set()
     th.join(2.0)
     v.close()
 
 
 @pytest.fixture(scope="module")
-def session():
+def session(chromium):
     """The viewer in the test's process, published at 20 Hz."""
     yield from _served(lambda course, car: Viewer(course, car, port=0, controllers=["open", "ytdc", "svc"],
-                                                   gains={"ytdc": {"gain": 5000.0}}), 20.0)
+                                                   gains={"ytdc": {"gain": 5000.0}}), 20.0, chromium)
 
 
 def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
@@ -172,12 +178,12 @@ def test_hold_button_and_hotkey_drive_from_the_browser(session):
 
 
 @pytest.fixture(scope="module")
-def process_session():
+def process_session(chromium):
     """What `dil drive` runs: the viewer in its own process, fed frames at 30 Hz."""
     from dil_app.adapters.viewer.process import ViewerProcess
 
     yield from _served(lambda course, car: ViewerProcess(course, car, port=0, controllers=["open", "ytdc"],
-                                                          gains={"ytdc": {"gain": 5000.0}}), 30.0)
+                                                          gains={"ytdc": {"gain": 5000.0}}), 30.0, chromium)
 
 
 def test_viewer_process_shows_the_car_and_sends_commands_back(process_session):
