@@ -241,8 +241,7 @@ class Loop:
         driver = self.driver
         steer, thr, brk, clu, gear = driver.control(out, self.block_dt)
         s, d = driver.s, driver.d
-        if driver.name not in self._drivers:
-            self._drivers.add(driver.name)
+        self._drivers.add(driver.name)
         dpsi = out[L.O_YAW] - course.heading(s)
         sp, cp = math.sin(dpsi), math.cos(dpsi)
         hx, hy = self._hx, self._hy
@@ -297,7 +296,7 @@ class Loop:
             if self._signal_row is not None:
                 self._ecu_list.append(self._signal_row())
         if self.recorder is not None:
-            self.recorder.add(block, U.copy())
+            self.recorder.add(block, U)  # it copies the rows into its own buffer
         self.s, self.d, self.dw = s, d, dw
         if max(abs(dw[0]), abs(dw[1]), abs(dw[2]), abs(dw[3])) > self._road_half:
             self.off_time += self.block_dt
@@ -693,7 +692,7 @@ class LiveApp:
         loop.observers.extend(obs)
         loop.timings.update({o.name: ObserverTiming() for o in obs})
         loop.on_command = self._command
-        self._limiter = float(loop.car.P[L.P_REV_LIMIT]) * 60.0 / (2.0 * math.pi) * 0.99  # [rpm]
+        self._rev_limit = float(loop.car.P[L.P_REV_LIMIT]) * 60.0 / (2.0 * math.pi)  # [rpm]
 
     # ------------------------------------------------------------------ adapters, guarded
     def _guard(self, name: str, fn: Callable[[], Any]) -> Any:
@@ -753,7 +752,7 @@ class LiveApp:
         out = lp.out
         # combined slip normalised by the tire's force peak (the preset's squeal threshold is in
         # those units); the limiter only with the throttle open
-        rpm, load, limiter, _gear0, slip = sound_cues(out, self._limiter / 0.99, self.sound.preset.tire)
+        rpm, load, limiter, _gear0, slip = sound_cues(out, self._rev_limit, self.sound.preset.tire)
         shifting = int(lp.S[L.S_GEAR]) != int(lp.S[L.S_GEAR_TARGET]) or float(lp.S[L.S_SHIFT_T]) > 0.0
         self._guard("sound", lambda: self.sound.update(rpm, load, limiter, shifting, slip))
 

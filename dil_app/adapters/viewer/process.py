@@ -55,6 +55,7 @@ class ViewerProcess:
         self.dropped = 0  # frames not shown because the viewer was behind
         self.sent = 0
         self._clients = 0
+        self._cmds: list = []
         self._closed = False
         kind, payload = "error", f"viewer: the viewer process did not start within {start_timeout:.0f} s"
         end = time.monotonic() + start_timeout
@@ -83,17 +84,21 @@ class ViewerProcess:
             self.dropped += 1
 
     def commands(self) -> list:
-        out = []
+        self._drain()
+        out, self._cmds = self._cmds, []
+        return out
+
+    def _drain(self) -> None:
+        """What the child sent back: browser commands (kept until ``commands``) and the client count."""
         while True:
             try:
                 kind, payload = self._back.get_nowait()
             except (queue.Empty, OSError, ValueError):
-                break
+                return
             if kind == "cmd":
-                out.append(payload)
+                self._cmds.append(payload)
             elif kind == "clients":
                 self._clients = int(payload)
-        return out
 
     def set_ghost(self, t, x, y, yaw) -> None:
         self._call("set_ghost", t, x, y, yaw)
@@ -106,12 +111,8 @@ class ViewerProcess:
 
     @property
     def clients(self) -> int:
-        self.commands()  # the child reports the count with the commands
+        self._drain()  # the child reports the count with the commands (which stay queued)
         return self._clients
-
-    @property
-    def alive(self) -> bool:
-        return self._proc.is_alive()
 
     def close(self) -> None:
         if self._closed:
@@ -186,4 +187,3 @@ def _serve(course_file: str, vehicle_file: str, host: str, port: int, controller
                 back.put(("clients", n))
     finally:
         viewer.close()
-        time.sleep(0.05)
