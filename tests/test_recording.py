@@ -431,6 +431,46 @@ def test_background_writer_finishes_every_lap_on_close(tmp_path, car, course):
     assert [e["number"] for e in read_session(tmp_path)["laps"]] == [1, 2, 3]
 
 
+def test_background_conversion_runs_in_a_worker_of_ordinary_priority(tmp_path, car, course):
+    """The paced loop runs SCHED_FIFO: a recorder made from it must not give its converter that policy,
+    and the conversion must happen in another process (it holds the interpreter lock for ~1 s a lap)."""
+    import os
+
+    try:
+        old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(5))
+    except (AttributeError, OSError) as e:
+        pytest.skip(f"real-time scheduling not allowed here: {e}")
+    try:
+        rec = Recorder(tmp_path, run_metadata(car=car, course=course, driver="autopilot", kind="session"),
+                       background=True)
+        rec._warm.result(timeout=120)
+    finally:
+        os.sched_setscheduler(0, old[0], os.sched_param(old[1]))
+    (pid,) = rec._procs._processes.keys()
+    assert pid != os.getpid()
+    assert os.sched_getscheduler(pid) == os.SCHED_OTHER
+    assert os.getpriority(os.PRIO_PROCESS, pid) >= 10  # niced below the interactive work
+    blocks, _erows, S0 = drive_rows(car, Ecu(car, EcuConfig(controller="ytdc")), 0.5, seed=4)
+    rec.begin_lap(1, initial_state=S0)
+    for o, u in blocks:
+        rec.add(o, u)
+    rec.end_lap({"number": 1, "time": 0.5, "valid": True, "finished": True})
+    rec.close()
+    assert np.array_equal(read_lap(tmp_path / "lap_01.mf4").outputs(), np.vstack([b[0] for b in blocks]))
+    assert read_lap(tmp_path / "lap_01.mf4").summary["t_end"] == pytest.approx(blocks[-1][0][-1, L.O_TIME])
+    assert read_session(tmp_path)["laps"][0]["finished"] is True
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:  # the worker ends with the recorder
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail("the conversion worker outlived its recorder")
+
+
 def test_record_options_open_a_recorder_or_none(tmp_path, car, course):
     import argparse
 

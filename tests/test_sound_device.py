@@ -188,3 +188,137 @@ def test_a_stalled_feeder_is_counted_as_an_underrun():
     info = json.loads(r.stdout.strip().splitlines()[-1])
     assert info["available"]
     assert info["after"] == info["fed"] + 1
+
+
+# ---------------------------------------------------------------------------------------------
+# SoundProcess: the same EngineSound in a child process, fed through shared memory (dil drive)
+
+PROC_FEED = textwrap.dedent("""
+    import json, sys, time
+
+    def main():
+        from dil_app.adapters.sound_process import SoundProcess, STALE_S
+
+        snd = SoundProcess("gsxr600")
+        info = {"available": snd.available, "message": snd.message, "latency_ms": snd.latency_ms,
+                "rate": snd.rate}
+        def feed(rpm, seconds):
+            end = time.perf_counter() + seconds
+            while time.perf_counter() < end:
+                snd.update(rpm, 0.8, False, False)
+                time.sleep(0.002)  # the loop's 2 ms block
+        feed(6000.0, 1.0)
+        info["underruns_fed"] = snd.underruns
+        time.sleep(3 * STALE_S + 0.2)  # the loop pauses: the sound stops, no underrun is counted
+        info["blocks_paused"] = snd.blocks
+        time.sleep(0.2)
+        info["blocks_paused_later"] = snd.blocks
+        feed(9000.0, 1.0)
+        time.sleep(0.1)
+        info["underruns"] = snd.underruns
+        info["blocks"] = snd.blocks
+        snd.close()
+        info["closed"] = snd.message
+        info["child_alive"] = snd._proc.is_alive()
+        print(json.dumps(info))
+
+    if __name__ == "__main__":
+        main()
+""")
+
+
+def run_script(tmp_path, code: str, env_extra: dict[str, str], timeout: float = 90.0):
+    script = tmp_path / "feed_process.py"  # spawn re-imports the main module: it must be a file
+    script.write_text(code)
+    env = {**os.environ, "PYGAME_HIDE_SUPPORT_PROMPT": "1", **env_extra}
+    return subprocess.run([sys.executable, str(script)], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_sound_process_plays_the_engine_through_the_disk_driver_and_rests_when_not_fed(tmp_path):
+    raw = tmp_path / "device.raw"
+    r = run_script(tmp_path, PROC_FEED, {"SDL_AUDIODRIVER": "disk", "SDL_DISKAUDIOFILE": str(raw)})
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    assert info["available"], info["message"]
+    assert "'disk'" in info["message"] and "own process" in info["message"]
+    assert info["latency_ms"] <= 50.0
+    # paused: no blocks queued while not fed, and the restart is not an underrun
+    assert info["blocks_paused_later"] == info["blocks_paused"]
+    if "SCHED_FIFO" in info["message"]:  # the child at real-time priority keeps up on an idle machine
+        assert info["underruns"] == info["underruns_fed"] == 0
+    assert info["closed"] == "sound: closed" and info["child_alive"] is False
+    x = np.frombuffer(raw.read_bytes(), dtype=np.int16).astype(np.float64)
+    rate = info["rate"]
+    loud = np.abs(x) > 0
+    # the stream: about 1 s of sound, a silence of the pause, about 1 s more
+    edges = np.flatnonzero(np.diff(loud.astype(np.int8)))
+    gaps = [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=False) if not loud[a + 1] and b - a > 0.2 * rate]
+    assert len(gaps) == 1, "the sound did not stop once while the loop was not feeding it"
+    g0, g1 = gaps[0]
+    first, second = x[:g0][loud[:g0]], x[g1 + 1:][loud[g1 + 1:]]
+    assert 0.8 * rate < first.size < 1.3 * rate and 0.8 * rate < second.size < 1.3 * rate
+    w = rate // 4  # a quarter second from the middle of each part: the firing frequency rpm / 30
+    for part, rpm in ((first, 6000.0), (second, 9000.0)):
+        mid = part.size // 2
+        assert peak_frequency(part[mid - w // 2: mid + w // 2], rate) == pytest.approx(rpm / 30.0, rel=0.03)
+
+
+def test_sound_process_without_a_device_says_so_in_one_line(tmp_path):
+    code = textwrap.dedent("""
+        import json
+
+        def main():
+            from dil_app.adapters.sound_process import SoundProcess
+            snd = SoundProcess("gsxr600")
+            snd.update(9000.0, 1.0, False, False, 0.0)  # a no-op, never an exception
+            snd.close()
+            print(json.dumps({"available": snd.available, "message": snd.message, "underruns": snd.underruns,
+                              "alive": snd._proc.is_alive()}))
+
+        if __name__ == "__main__":
+            main()
+    """)
+    r = run_script(tmp_path, code, {"SDL_AUDIODRIVER": "nonexistent"})
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    assert info["available"] is False and info["alive"] is False
+    assert "nonexistent" in info["message"] and "no audio device" in info["message"]
+    assert "\n" not in info["message"] and info["underruns"] == 0
+
+
+def test_sound_process_ends_when_its_parent_dies_without_closing(tmp_path):
+    code = textwrap.dedent("""
+        import os
+
+        def main():
+            from dil_app.adapters.sound_process import SoundProcess
+            snd = SoundProcess("gsxr600")
+            snd.update(7000.0, 0.5, False, False)
+            print(snd._proc.pid, flush=True)
+            os._exit(0)  # killed: no close, no clean-up
+
+        if __name__ == "__main__":
+            main()
+    """)
+    r = run_script(tmp_path, code, {"SDL_AUDIODRIVER": "disk", "SDL_DISKAUDIOFILE": os.devnull})
+    assert r.returncode == 0, r.stderr[-2000:]
+    pid = int(r.stdout.strip().splitlines()[-1])
+    import time
+
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.05)
+    pytest.fail("the sound process outlived its parent")
+
+
+def test_sound_process_bad_preset_is_a_config_error_before_any_process():
+    from dil_app.adapters.sound_process import SoundProcess
+    from dil_app.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="no such sound preset"):
+        SoundProcess("gsxr6000")

@@ -148,6 +148,10 @@ class EngineSound:
             self._shutdown()
             self.message = f"sound off: audio device lost (SDL audio driver '{_driver_name()}'): {e}"
 
+    def rest(self) -> None:
+        """The feeder stops on purpose (paused): the channel runs dry, and the next start is no underrun."""
+        self._started = False
+
     def _shutdown(self) -> None:
         self.available = False
         if self._pg is not None:

@@ -164,9 +164,10 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 viewer.set_controllers(blind.labels, blind.current.label)
         sound = None
         if not args.no_sound:
-            from dil_app.adapters.sound import EngineSound
+            from dil_app.adapters.sound_process import SoundProcess
 
-            sound = EngineSound()
+            # in a process of its own: SDL's audio lock is never waited for by the loop
+            sound = SoundProcess()
             adapters.append(sound)
             if not sound.available:
                 say(sound.message or "sound off")

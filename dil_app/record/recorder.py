@@ -27,6 +27,16 @@ conversion, ``dil recover`` rebuilds the lap from the journal, summary included.
 
 Memory: only the current second of rows is held; ``end_lap`` reads one lap back from its
 journal to write the MDF4 file (one lap at a time, never a session).
+
+Background mode (``background=True``, what the paced loop and ``dil autopilot`` use): the
+journal's writes and fsyncs run in a thread of their own (an fsync can take 10-20 ms), and
+the MDF4 conversion of a finished lap runs in a *process* of its own (:func:`_convert_lap`,
+one spawned worker, started with the Recorder so that it exists before the loop is paced
+and takes none of its scheduling). Measured in a thread, the ~1.25 CPU-s conversion of a
+66 s lap stalled the paced loop by up to ~100 ms at every lap end: numpy's and asammdf's
+long calls hold the interpreter lock for longer than the loop's 2 ms block. Only a path
+and the run's metadata cross to the worker (it reads the lap from the journal on disk); the
+session file is still updated by the Recorder's own process, under its lock.
 """
 
 from __future__ import annotations
@@ -38,7 +48,9 @@ import os
 import socket
 import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+import multiprocessing as mp
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -188,7 +200,7 @@ class Recorder:
     def __init__(self, folder: str | Path, meta: dict[str, object], *, background: bool = False,
                  compression: int = R.COMPRESSION, flush_sim_s: float = FLUSH_SIM_S,
                  sync_wall_s: float = SYNC_WALL_S):
-        """``background=True`` converts finished laps to MDF4 in a worker thread (``end_lap`` returns
+        """``background=True`` converts finished laps to MDF4 in a worker process (``end_lap`` returns
         at once with the path the file will have; :meth:`wait` / :meth:`close` block until written):
         for the paced loop, which must not stall for the ~1 s a 66 s lap takes to compress."""
         self.folder = Path(folder)
@@ -216,6 +228,11 @@ class Recorder:
                       if background else None)
         self._io = (ThreadPoolExecutor(max_workers=1, thread_name_prefix="dil-journal")
                     if background else None)
+        self._procs: ProcessPoolExecutor | None = None
+        if background:
+            self._procs = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"),
+                                              initializer=_worker_init)
+            self._warm = self._procs.submit(_worker_ready)  # spawned now, not at the first lap's end
         self._pending: list[Future] = []
         self._closed = False
         self.flushed_rows = 0  # rows of the current lap handed to the OS (what a crash keeps)
@@ -354,18 +371,17 @@ class Recorder:
     def _finalise(self, jpath: Path, final: Path, meta: dict, closed: Future | None = None) -> Path:
         if closed is not None:
             closed.result()  # the journal thread has written and closed the lap
-        c = read_journal(jpath)
-        summary = dict(c.summary or {})
-        if len(c.veh):
-            summary.setdefault("t_start", float(c.veh[0, L.O_TIME]))
-            summary.setdefault("t_end", float(c.veh[-1, L.O_TIME]))
-        tmp = final.with_name(final.name + ".tmp")
-        try:
-            R.write_lap_mdf(tmp, meta, summary, c.veh, c.ecu, compression=self.compression)
-            os.replace(tmp, final)
-        except OSError as e:  # disk full, folder gone: the journal holds the lap, say how to get it
-            raise R.RecordingError(final, f"cannot write the lap file ({e.strerror}); its journal "
-                                          f"{jpath.name} is kept: run dil recover {self.folder}") from None
+        if self._procs is not None:
+            try:
+                summary, failed = self._procs.submit(_convert_lap, str(jpath), str(final), meta,
+                                                     self.compression).result()
+            except BrokenProcessPool:  # the worker was killed (out of memory, a signal)
+                summary, failed = {}, "the conversion process died"
+        else:
+            summary, failed = _convert_lap(jpath, final, meta, self.compression)
+        if failed is not None:  # disk full, folder gone: the journal holds the lap, say how to get it
+            raise R.RecordingError(final, f"cannot write the lap file ({failed}); its journal "
+                                          f"{jpath.name} is kept: run dil recover {self.folder}")
         R.fsync_dir(self.folder)
         jpath.unlink()
         with self._lock:
@@ -394,6 +410,8 @@ class Recorder:
                 self._io.shutdown(wait=True)
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
+            if self._procs is not None:
+                self._procs.shutdown(wait=True)
         return self.paths
 
     def __enter__(self) -> Recorder:
@@ -435,6 +453,42 @@ class _JournalInThread:
     def close(self) -> Future:
         self.closed = self._io.submit(lambda: self._writer.result().close())
         return self.closed
+
+
+def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: int) -> tuple[dict, str | None]:
+    """Journal -> ``final.tmp`` -> ``final`` (in the worker process, or inline). Returns the lap's
+    summary (with t_start / t_end) and None, or the reason the file could not be written."""
+    jpath, final = Path(jpath), Path(final)
+    c = read_journal(jpath)
+    summary = dict(c.summary or {})
+    if len(c.veh):
+        summary.setdefault("t_start", float(c.veh[0, L.O_TIME]))
+        summary.setdefault("t_end", float(c.veh[-1, L.O_TIME]))
+    tmp = final.with_name(final.name + ".tmp")
+    try:
+        R.write_lap_mdf(tmp, meta, summary, c.veh, c.ecu, compression=compression)
+        os.replace(tmp, final)
+    except OSError as e:
+        return summary, str(e.strerror or e)
+    return summary, None
+
+
+def _worker_init() -> None:
+    """The conversion worker: ordinary scheduling, lower priority than anything interactive."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))  # never inherit a real-time policy
+    except (AttributeError, OSError):
+        pass
+    try:
+        os.nice(10)
+    except OSError:
+        pass
+
+
+def _worker_ready() -> bool:
+    import asammdf  # noqa: F401 - imported once, before the first lap needs it
+
+    return True
 
 
 def _n_signals() -> int:
