@@ -370,3 +370,71 @@ def test_lateness_bands_and_stalls_count_each_stall_once():
     # a 30 ms stall on a 2 ms block makes the next ~15 blocks late by 30, 28, ... ms
     assert bands["20-50 ms"] >= 2 and bands["tolerance-2 ms"] >= 1
     assert f.worst_late_ms == pytest.approx(29.2, abs=0.05)  # released at k dt, due at (k + 1) dt
+
+
+def test_a_new_run_from_the_line_is_not_late_but_its_set_up_is_counted_apart(car, autocross):
+    """Closing a lap and putting the car back on the line takes work (lap result, ECU power-up,
+    journal): no step is due meanwhile, so the new run's schedule starts when it is ready; the gap
+    is counted as such, and wall time still counts the whole session."""
+    clock = FakeClock()
+    pacer = Pacer(car.dt, clock=clock, tolerance=0.0005)
+
+    class SlowReset(FixedCoupling):
+        def reset(self):
+            clock.advance(0.040)  # 40 ms of set-up on the loop's thread
+
+    loop = Loop(car, autocross, _Driver(autocross), SlowReset(0.0), block=2, pacer=pacer)
+    loop.begin_lap(1)
+    pacer.start(loop.k)
+    for _ in range(500):
+        assert loop.tick()
+    loop.end_lap("reset")
+    loop.begin_lap()
+    for _ in range(500):
+        assert loop.tick()
+    f = pacer.figures()
+    assert f.late_steps == 0 and f.stalls == 0 and f.worst_late_ms == 0.0
+    assert f.rebases == 1
+    # the last block of the first run was released (and, physics costing no fake time, done) at
+    # 998 ms; the set-up ends at 1038 ms, 38 ms past the old release of step 1000
+    assert f.longest_gap_ms == pytest.approx(38.0, abs=1e-6)
+    assert f.wall_s == pytest.approx(2.036, abs=1e-6)  # the second run's last release: 1038 + 998 ms
+
+
+def test_a_pause_restarts_the_schedule_without_losing_the_session_s_wall_time():
+    p = Pacer(0.001, clock=FakeClock())
+    clock = p.clock
+    p.start(0)
+    for k in range(0, 100, 2):
+        p.release(k)
+        p.finished(k, 2)
+    clock.sleep(5.0)  # paused for 5 s
+    p.rebase(100)
+    for k in range(100, 200, 2):
+        p.release(k)
+        p.finished(k, 2)
+    f = p.figures()
+    assert f.late_steps == 0 and f.rebases == 1
+    assert f.wall_s == pytest.approx(5.196, abs=1e-6)  # last release 98 ms + 5 s + 98 ms after the start
+
+
+def test_the_stall_log_says_when_each_stall_began_how_late_it_got_and_its_late_steps():
+    from dil_app.runtime.pacer import FakeClock, Pacer
+
+    clock = FakeClock()
+    p = Pacer(0.001, clock=clock)
+    p.start(0)
+    k = 0
+    for stall in [0] * 10 + [0.0045] + [0] * 20 + [0.0025] + [0] * 20:
+        p.release(k)
+        clock.advance(stall)
+        p.finished(k, 2)
+        k += 2
+    f = p.figures()
+    assert f.stalls == 2
+    # 4.5 ms at the block of step 20: steps 20, 21 late by 3.5, 2.5 ms; the next block (22, 23),
+    # run at once, by 1.5 and 0.5 ms (tolerance 1 ms); 2.5 ms at step 62: step 62 by 1.5 ms
+    (t1, w1, n1), (t2, w2, n2) = f.stall_log
+    assert (t1, n1, t2, n2) == (pytest.approx(0.020), 3, pytest.approx(0.062), 1)
+    assert w1 == pytest.approx(3.5) and w2 == pytest.approx(1.5)
+    assert n1 + n2 == f.late_steps

@@ -316,12 +316,18 @@ def _plain(x):
 def _print_summary(s: dict, folder: Path) -> None:
     print(f"session ended: {s['ended']}; {s['laps_completed']} laps completed"
           + (f", best {s['best_lap']['total']:.3f} s" if s.get("best_lap") else ""))
-    print(f"  {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s wall ({'paced' if s['paced'] else 'unpaced'}); "
-          f"steps late {s['late_steps']} of {s['steps']} (> {s['tolerance_ms']:.1f} ms), "
+    warm = (s["steps"] - s["paced_steps"]) * s["sim_s"] / s["steps"] if s["paced"] and s["steps"] else 0.0
+    print(f"  {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s wall ({'paced' if s['paced'] else 'unpaced'}"
+          + (f"; the first {warm:.1f} s a warm-up off the clock" if warm > 0 else "") + "); "
+          f"steps late {s['late_steps']} of {s['paced_steps'] if s['paced'] else s['steps']} "
+          f"(> {s['tolerance_ms']:.1f} ms), "
           f"missed {s['missed_steps']}, worst lateness {s['worst_late_ms']:.2f} ms")
     if s.get("late_histogram"):
         bands = ", ".join(f"{band} {n}" for band, n in s["late_histogram"].items())
         print(f"  late steps by lateness: {bands}; in {s.get('stalls', 0)} stalls")
+    if s.get("new_runs") and s["paced"]:
+        print(f"  {s['new_runs']} new runs from the line or resumes, each on a schedule of its own (no step is due "
+              f"between runs); the longest set-up between runs took {s['longest_between_runs_ms']:.0f} ms")
     print(f"  scheduling {s.get('realtime', '')}; viewer {s['viewer_fps']:.1f} frames/s, audio underruns {s['audio_underruns']}, "
           f"CPU {s['cpu_percent']:.0f} % of one core")
     print(f"  stats -> {folder / 'stats.json'}, lap times -> {folder / 'laps.csv'}")

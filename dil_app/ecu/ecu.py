@@ -65,6 +65,14 @@ class Ecu:
         self.config = config or EcuConfig()
         self.car = car
         self.link: CanLink | None = None
+        # the calibration files, read once: a reset (every lap of a session) must not re-read
+        # YAML (measured 40 ms a lap, on the paced loop's thread), and a run's recorded file
+        # hashes must be what it ran with
+        self._sensor_params = load_sensor_params()
+        self._estimator_cal = load_estimator_calibration()
+        self._controller_cal = load_controller_calibration()
+        self._fault_params = FaultParams.load()  # vehicles/ecu/faults.yaml
+        self._slip = None  # the slip estimator (its network file read once), made by the first reset
         self.reset()
 
     def reset(self) -> None:
@@ -73,13 +81,14 @@ class Ecu:
         car = self.car
         if self.link is not None:
             self.link.close()
-        self.sensors = Sensors(load_sensor_params(), seed=cfg.seed)
+        self.sensors = Sensors(self._sensor_params, seed=cfg.seed)
         vname = car.vehicle.path.rsplit("/", 1)[-1].removesuffix(".yaml")
-        self.estimator = Estimator(car.P, load_estimator_calibration(),
-                                   slip=cfg.estimator, car=vname, slip_path=cfg.net_path)
-        self.controller = make_controller(cfg.controller, load_controller_calibration())
-        self.shaping = OutputShaping(load_controller_calibration().shaping)
-        self.faults = FaultMonitor(FaultParams.load())  # the calibration file, vehicles/ecu/faults.yaml
+        self.estimator = Estimator(car.P, self._estimator_cal, slip=self._slip or cfg.estimator, car=vname,
+                                   slip_path=cfg.net_path)
+        self._slip = self.estimator.slip  # stateless (a network, or the oracle): kept for the next run
+        self.controller = make_controller(cfg.controller, self._controller_cal)
+        self.shaping = OutputShaping(self._controller_cal.shaping)
+        self.faults = FaultMonitor(self._fault_params)
         self.link = CanLink(cfg.can)
         self.last: dict[str, float] = dict.fromkeys(SIGNALS, 0.0)
         self.t = 0.0

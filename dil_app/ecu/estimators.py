@@ -148,10 +148,13 @@ class Estimator:
     """All of 3.6 for one run: ``update(readings, truth_row) -> Estimates`` once per tick."""
 
     def __init__(self, P: np.ndarray, calibration: EstimatorCalibration | None = None,
-                 slip: str | None = None, car: str = "fs_racecar", slip_path: str | Path | None = None):
+                 slip: str | OracleSlip | NetSlip | None = None, car: str = "fs_racecar",
+                 slip_path: str | Path | None = None):
         self.P = np.asarray(P, float)
         self.cal = calibration if calibration is not None else EstimatorCalibration()
-        self.slip = make_slip_estimator(slip or self.cal.slip_estimator, car, slip_path)
+        # a name, or an estimator already made (the ECU keeps its network across resets)
+        self.slip = slip if hasattr(slip, "estimate") else make_slip_estimator(slip or self.cal.slip_estimator, car,
+                                                                                slip_path)
         self.i_f = float(P[L.P_IF])
         self.i_r = float(P[L.P_IR])
         self.L = float(P[L.P_WHEELBASE])

@@ -164,7 +164,7 @@ class MenuSource:
     """A menu entry's live coupling source: delegates to the fixed command or the ECU.
 
     ``reset`` (a new lap) powers the ECU up and puts the menu's tuned calibration back into
-    its controller (the ECU itself reloads the file's).
+    its controller (the ECU itself restores the file's, read when it was made).
     """
 
     def __init__(self, name: str, inner, apply: Callable[[object], None]):

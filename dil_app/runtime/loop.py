@@ -206,6 +206,10 @@ class Loop:
         self.in_lap = True
         self.dw = [0.0, 0.0, 0.0, 0.0]
         self.s = self.d = 0.0
+        # a new run from the line: no step was due while the last lap was closed and this one
+        # set up (lap results, ECU power-up, journal, learning), so its schedule starts now;
+        # the pacer counts the gap apart from lateness
+        self.pacer.rebase(self.k)
 
     def end_lap(self, reason: str | None = None) -> LapResult:
         """Close the lap being driven; returns (and keeps) its result."""
@@ -439,7 +443,7 @@ class Loop:
 
     def set_paused(self, paused: bool) -> None:
         if self.paused and not paused:
-            self.pacer.start(self.k)  # a pause is not lateness: the schedule restarts now
+            self.pacer.rebase(self.k)  # a pause is not lateness: the schedule restarts now
         self.paused = bool(paused)
 
     # ------------------------------------------------------------------ running
@@ -963,10 +967,13 @@ class LiveApp:
         best = self.best.summary() if self.best is not None else None
         return {
             "paced": f.paced, "realtime": f.realtime, "wall_s": f.wall_s, "sim_s": lp.k * lp.dt, "steps": lp.k,
+            "paced_steps": f.steps,  # the steps run on the clock (not the warm-up before it starts)
             "late_steps": f.late_steps, "missed_steps": f.missed_steps, "worst_late_ms": f.worst_late_ms,
-            "late_fraction": f.late_steps / lp.k if lp.k else 0.0, "worst_at_s": f.worst_at_s,
+            "late_fraction": f.late_steps / f.steps if f.steps else 0.0, "worst_at_s": f.worst_at_s,
             "stalls": f.stalls, "late_histogram": dict(f.late_histogram),
-            "late_blocks": [list(b) for b in f.late_blocks], "tolerance_ms": 1000.0 * lp.pacer.tolerance,
+            "new_runs": f.rebases, "longest_between_runs_ms": f.longest_gap_ms,
+            "stall_log": [[round(a, 3), round(b, 3), int(c)] for a, b, c in f.stall_log],
+            "tolerance_ms": 1000.0 * lp.pacer.tolerance,
             "cpu_percent": f.cpu_percent, "sleep_s": f.sleep_s,
             "viewer_frames": self.frames_total, "viewer_fps": self.frames_total / f.wall_s if f.wall_s > 0 else 0.0,
             "viewer_clients": _safe(lambda: self.viewer.clients) if self.viewer is not None else 0,

@@ -116,6 +116,7 @@ class FakeClock:
         self.t = max(self.t, t)
 
 
+STALL_LOG = 5000  # stalls kept in the log (each: when, how late, how many steps)
 LATE_BANDS_MS = (0.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)  # [ms] lower edges of the lateness bands
 
 
@@ -139,9 +140,11 @@ class PacerFigures:
     paced: bool
     realtime: str = ""  # the scheduling the loop ran with ("SCHED_FIFO 10", "normal: ...")
     worst_at_s: float = 0.0  # [s] schedule time (step x dt) of the worst step
-    late_blocks: tuple[tuple[float, float], ...] = ()  # (schedule time [s], lateness [ms]) of the first late blocks
+    stall_log: tuple[tuple[float, float, int], ...] = ()  # (start [s], worst lateness [ms], late steps) of the first stalls
     stalls: int = 0  # late episodes: runs of consecutive late blocks (one stall makes many late steps)
     late_histogram: tuple[tuple[str, int], ...] = ()  # late steps by lateness band ("1-2 ms", ...)
+    rebases: int = 0  # runs whose schedule started afresh (after a pause, a new lap from the line)
+    longest_gap_ms: float = 0.0  # [ms] the longest such gap past the old schedule (no step was due)
 
 
 class Pacer:
@@ -170,14 +173,17 @@ class Pacer:
         self._old_switch: float | None = None
         self._helpers: dict[int, tuple[int, int]] = {}  # native thread id -> its old (policy, priority)
         self.t0 = math.nan
+        self.t_start = math.nan  # wall time of start(): what wall_s and cpu_percent count from
         self.cpu0 = 0.0
+        self.rebases = 0  # new runs whose schedule started afresh (pauses, the car back on the line)
+        self.longest_gap = 0.0  # [s] the longest of those gaps past the old schedule (not lateness)
         self.offset = 0  # steps skipped so far: step k is due at t0 + (k + offset + 1) dt
         self.steps = 0
         self.late_steps = 0
         self.missed_steps = 0
         self.worst_late = 0.0  # [s]
         self.worst_at = 0
-        self.late_log: list[tuple[float, float]] = []  # the first 200 late blocks, for diagnosis
+        self.stall_log: list[list[float]] = []  # [start (schedule time) [s], worst lateness [ms], late steps] per stall
         self._hist = [0] * len(LATE_BANDS_MS)  # late steps per lateness band
         self.stalls = 0
         self._was_late = False
@@ -193,8 +199,24 @@ class Pacer:
             self._enter_realtime()
         now = self.clock.now()
         self.t0 = now - first_step * self.dt
+        self.t_start = now
         self.cpu0 = self.clock.cpu()
         self._win_t, self._win_cpu = now, self.cpu0
+
+    def rebase(self, k: int) -> None:
+        """A new run begins with step ``k`` (after a pause, or the car put back on the start line):
+        its schedule starts now. No step was due in between, so the gap is not lateness; it is
+        counted apart (``rebases``, ``longest_gap``: how far past step ``k``'s old release the
+        work between the runs went). Wall time and CPU still count from :meth:`start`."""
+        if math.isnan(self.t0):
+            return  # not started yet: start() will begin the schedule
+        now = self.clock.now()
+        gap = now - self.release_time(k)
+        self.rebases += 1
+        if gap > self.longest_gap:
+            self.longest_gap = gap
+        self.t0 = now - (k + self.offset) * self.dt
+        self._was_late = False
 
     def now(self) -> float:
         return self.clock.now()
@@ -284,13 +306,18 @@ class Pacer:
             if lateness > self.tolerance:
                 late += 1
                 self._hist[bisect.bisect_right(LATE_BANDS_MS, 1000.0 * lateness) - 1] += 1
-        if late and not self._was_late:
-            self.stalls += 1
+        if late:
+            if not self._was_late:
+                self.stalls += 1
+                if len(self.stall_log) < STALL_LOG:
+                    self.stall_log.append([k * self.dt, 1000.0 * base, late])
+            elif self.stalls <= STALL_LOG:  # this stall is the last one logged
+                rec = self.stall_log[-1]
+                rec[1] = max(rec[1], 1000.0 * base)
+                rec[2] += late
         self._was_late = late > 0
         self.steps += n
         self.late_steps += late
-        if late and len(self.late_log) < 200:
-            self.late_log.append((k * self.dt, 1000.0 * base))
         return late
 
     def cpu_percent(self) -> float:
@@ -305,14 +332,15 @@ class Pacer:
 
     def figures(self) -> PacerFigures:
         now = self.clock.now()
-        wall = now - self.t0 if not math.isnan(self.t0) else 0.0
+        wall = now - self.t_start if not math.isnan(self.t_start) else 0.0
         cpu = 100.0 * (self.clock.cpu() - self.cpu0) / wall if wall > 0 else 0.0
         return PacerFigures(wall_s=wall, steps=self.steps, late_steps=self.late_steps,
                             missed_steps=self.missed_steps, worst_late_ms=1000.0 * self.worst_late,
                             cpu_percent=cpu, sleep_s=self.sleep_s, paced=self.paced,
                             realtime=self.realtime if self.paced else "unpaced", worst_at_s=self.worst_at * self.dt,
-                            late_blocks=tuple(self.late_log), stalls=self.stalls,
-                            late_histogram=tuple((_band(i), c) for i, c in enumerate(self._hist) if c))
+                            stall_log=tuple(tuple(r) for r in self.stall_log), stalls=self.stalls,
+                            late_histogram=tuple((_band(i), c) for i, c in enumerate(self._hist) if c),
+                            rebases=self.rebases, longest_gap_ms=1000.0 * max(self.longest_gap, 0.0))
 
 
 class Unpaced(Pacer):
@@ -326,6 +354,9 @@ class Unpaced(Pacer):
 
     def behind(self, k: int) -> float:
         return -1.0  # always slack: observers never deferred
+
+    def rebase(self, k: int) -> None:
+        self.rebases += 1  # nothing is scheduled, so there is no gap to measure
 
     def finished(self, k: int, n: int) -> int:
         self.steps += n
