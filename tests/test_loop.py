@@ -197,9 +197,12 @@ def test_paced_20_s_keeps_up_on_this_machine(car, autocross):
 
     Bounds for a loaded machine (other engineers' test suites and a sweep: load average ~7 on
     2 cores while this was written): at most 1 % of the steps late (> 1 ms after due) and no
-    step later than 25 ms; the loop itself needs ~0.1-0.2 ms of each 2 ms block, the rest is
-    the OS waking it (with SCHED_FIFO, see pacer.py; measured 0.2 % late, worst 6 ms under
-    that load). The figures print (pytest -s) for the record.
+    step later than 100 ms; the loop itself needs ~0.1-0.2 ms of each 2 ms block, the rest is
+    the OS waking it (with SCHED_FIFO, see pacer.py; measured 0.2 % late, worst 6-14 ms). The
+    worst-lateness bound is loose because this is a virtual machine whose host delays its CPUs:
+    with nothing else running, cyclictest (C, SCHED_FIFO, memory locked) saw wake-ups up to
+    54 ms late in 60 s, and ``dil latency`` (this pacer with empty blocks) up to ~10 ms; a
+    blocking call in the loop (a file read, a lock) still fails it. The figures print (pytest -s).
     """
     pacer = Pacer(car.dt, clock=WallClock())
     pilot = Autopilot(car, autocross, AutopilotParams())
@@ -218,7 +221,7 @@ def test_paced_20_s_keeps_up_on_this_machine(car, autocross):
     assert f.steps == 20000
     assert 19.99 < f.wall_s < 20.2  # real time: the run took as long as it simulated
     assert f.late_steps <= 0.01 * f.steps
-    assert f.worst_late_ms < 25.0
+    assert f.worst_late_ms < 100.0
     assert f.sleep_s > 10.0  # most of the time is slack
 
 
