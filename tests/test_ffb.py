@@ -182,3 +182,107 @@ def test_for_preset_finds_the_wheel_by_the_preset_names_and_uses_its_peak(car):
     fb.update(row(-3.0, -2.0))
     assert wheel.uploads[-1][3] == round(32767 * 0.5 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / 2.1)
     assert other.uploads == []
+
+
+def test_force_feedback_follows_the_wheel_s_hot_plug(car):
+    """A real WheelInput (pygame, posted hot-plug events; only the joystick is faked) and the
+    evdev boundary faked: no wheel at start, plugged in, unplugged, plugged in again."""
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    from dil_app.adapters import wheel as W
+    from dil_app.adapters.ffb import WheelForceFeedback
+
+    pg = W.init_pygame()
+    pg.event.clear()
+
+    class Joystick:
+        def __init__(self, iid):
+            self.iid = iid
+
+        def init(self):
+            pass
+
+        def get_name(self):
+            return "Logitech G25 Racing Wheel"
+
+        def get_numaxes(self):
+            return 4
+
+        def get_numbuttons(self):
+            return 20
+
+        def get_numhats(self):
+            return 1
+
+        def get_instance_id(self):
+            return self.iid
+
+        def get_guid(self):
+            return "030000006d04000099c2000011010000"
+
+    sticks = [Joystick(7), Joystick(8)]
+    evdev = FakeEvdev()
+    wheel = W.WheelInput(joystick_factory=lambda i: sticks[i])
+    fb = WheelForceFeedback(car, wheel, evdev_module=evdev)
+    assert not wheel.connected and not fb.available and "waiting" in fb.message
+    fb.update(row(-3.0, -2.0))
+    assert fb.torque < 0.0 and fb.poll_message() is None  # nothing plugged in: nothing opened
+
+    dev = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF)
+    evdev.devices[dev.path] = dev
+    pg.event.post(pg.event.Event(pg.JOYDEVICEADDED, device_index=0))
+    wheel.poll()
+    assert wheel.connected
+    fb.update(row(-3.0, -2.0))  # notices the wheel: opens it in the background
+    fb.wait()
+    assert fb.available and "G25" in fb.poll_message()
+    fb.update(row(-3.0, -2.0))
+    peak = wheel.preset.ffb.max_torque  # the g25 preset's device peak
+    assert dev.uploads[-1][3] == round(32767 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / peak)
+
+    dev.fail_upload = True  # unplugged: the node is gone
+    del evdev.devices[dev.path]
+    pg.event.post(pg.event.Event(pg.JOYDEVICEREMOVED, instance_id=7))
+    wheel.poll()
+    fb.update(row(-4.0, -2.0))
+    fb.wait()
+    assert not fb.available
+    assert "unplugged" in fb.poll_message()
+    fb.update(row(-4.0, -2.0))  # harmless while off
+
+    dev2 = FakeDevice("/dev/input/event6", "Logitech G25 Racing Wheel", WHEEL_FF)
+    evdev.devices[dev2.path] = dev2
+    pg.event.post(pg.event.Event(pg.JOYDEVICEADDED, device_index=1))
+    wheel.poll()
+    fb.update(row(-3.0, -2.0))
+    fb.wait()
+    assert fb.available and "event6" in fb.poll_message()
+    fb.update(row(-6.0, -2.0))
+    assert dev2.uploads[-1][3] == round(32767 * (-8.0 / (RACK_RATIO / RACK_TO_WHEEL)) / peak)
+    fb.close()
+    assert dev2.closed and dev2.erased == [0]
+    wheel.close()
+    pg.event.clear()
+
+
+def test_a_wheel_whose_node_is_not_readable_yet_is_retried(car):
+    from dil_app.adapters.ffb import WheelForceFeedback
+
+    class Plugged:  # the wheel adapter's two attributes that matter here
+        connected = True
+        preset = None
+
+    evdev = FakeEvdev(denied=["/dev/input/event5"])  # udev has not set the permissions yet
+    fb = WheelForceFeedback(car, Plugged(), evdev_module=evdev, retry_calls=3, retries=2)
+    assert not fb.available and "permission" in fb.message
+    dev = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF)
+    evdev.denied.clear()
+    evdev.devices[dev.path] = dev
+    for _ in range(2):
+        fb.update(row())
+    assert not dev.uploads  # not yet: every retry_calls updates
+    fb.update(row())
+    fb.wait()
+    assert fb.available
+    fb.close()

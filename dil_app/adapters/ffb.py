@@ -27,6 +27,7 @@ False with a one-line ``message``, never an exception into the loop.
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any
 
 import numpy as np
@@ -206,6 +207,131 @@ class ForceFeedback:
             except Exception:  # noqa: BLE001 - unplugged meanwhile
                 pass
         self._fail(self.message if not self.available else "force feedback closed")
+
+
+class WheelForceFeedback:
+    """Force feedback that follows the wheel adapter's hot-plug: the effect is opened when a wheel
+    is plugged in (at start or later), dropped when it goes, and opened again on re-plug.
+
+    ``wheel`` is the :class:`~dil_app.adapters.wheel.WheelInput` (read: ``connected``,
+    ``preset``). Opening a device lists and opens /dev/input nodes and uploads an effect (file
+    I/O and ioctls, a few ms): at start it is done at once, later in a short thread of its own
+    so the paced loop never waits for it; :meth:`update` (the loop, 100 Hz) only compares two
+    attributes and forwards to the open :class:`ForceFeedback`. A wheel whose event node cannot
+    be opened yet (udev still setting its permissions) is retried every ``retry_calls`` updates
+    (2 s at 100 Hz), up to ``retries`` times per plug-in. Messages (on, off, why) are queued for
+    :meth:`poll_message`.
+    """
+
+    def __init__(self, car: Any, wheel: Any, *, gain: float = 1.0, evdev_module: Any = None,
+                 retry_calls: int = 200, retries: int = 5) -> None:
+        self.car = car
+        self.wheel = wheel
+        self.gain = float(gain)
+        self._evdev = evdev_module
+        self.retry_calls = int(retry_calls)
+        self.retries = int(retries)
+        self.torque = 0.0
+        self._fb: ForceFeedback | None = None
+        self._key: tuple = (False, None)  # (connected, preset) the current effect was opened for
+        self._thread: threading.Thread | None = None
+        self._calls = 0
+        self._tries = 0
+        self._messages: list[str] = []
+        self.message = "force feedback: waiting for a wheel"
+        key = self._wheel_key()
+        if key[0]:
+            self._reopen(key)  # at start, before the loop is paced: at once
+            self._messages.clear()  # the caller reads ``message`` now
+        self._key = key
+
+    # ------------------------------------------------------------------ state
+    @property
+    def available(self) -> bool:
+        fb = self._fb
+        return fb is not None and fb.available
+
+    @property
+    def level(self) -> int:
+        fb = self._fb
+        return fb.level if fb is not None else 0
+
+    def _wheel_key(self) -> tuple:
+        return bool(self.wheel.connected), self.wheel.preset
+
+    def _say(self, msg: str) -> None:
+        self.message = msg
+        self._messages.append(msg)
+
+    def _open_for(self, key: tuple) -> ForceFeedback:
+        preset = key[1]
+        kw = {"gain": self.gain, "evdev_module": self._evdev}
+        if preset is not None and getattr(preset, "ffb", None) is not None:
+            return ForceFeedback.for_preset(self.car, preset, **kw)
+        return ForceFeedback(self.car, None, **kw)
+
+    def _reopen(self, key: tuple) -> None:
+        old, self._fb = self._fb, None
+        if old is not None:
+            old.close()
+        if not key[0]:
+            self._say("force feedback off: the wheel was unplugged")
+            return
+        fb = self._open_for(key)
+        self._fb = fb
+        self._say(fb.message)
+
+    def _start(self, key: tuple) -> None:
+        self._thread = threading.Thread(target=self._reopen, args=(key,), name="dil-ffb-open", daemon=True)
+        self._thread.start()
+
+    def wait(self, timeout: float | None = 5.0) -> None:
+        """Until a device being opened in the background is open (tests; the loop never waits)."""
+        t = self._thread
+        if t is not None:
+            t.join(timeout)
+
+    # ------------------------------------------------------------------ the loop's calls
+    def update(self, out_row: np.ndarray) -> None:
+        if self._thread is not None:
+            if self._thread.is_alive():
+                self.torque = steering_torque(out_row, self.car)
+                return  # opening: nothing to write to yet
+            self._thread = None
+        key = self._wheel_key()
+        self._calls += 1
+        if key != self._key:
+            self._key = key
+            self._tries = 0
+            self._calls = 0
+            self._start(key)
+            self.torque = steering_torque(out_row, self.car)
+            return
+        fb = self._fb
+        if key[0] and not self.available and self._tries < self.retries and self._calls >= self.retry_calls:
+            self._tries += 1  # plugged in, but its effect could not be opened (yet): try again
+            self._calls = 0
+            self._start(key)
+            self.torque = steering_torque(out_row, self.car)
+            return
+        if fb is not None:
+            was = fb.available
+            fb.update(out_row)
+            self.torque = fb.torque
+            if was and not fb.available:
+                self._say(fb.message)
+        else:
+            self.torque = steering_torque(out_row, self.car)
+
+    def poll_message(self) -> str | None:
+        """The oldest message not yet taken (on, off and why), or None."""
+        return self._messages.pop(0) if self._messages else None
+
+    def close(self) -> None:
+        self.wait()
+        fb, self._fb = self._fb, None
+        if fb is not None:
+            fb.close()
 
 
 def _check_sign() -> None:  # pragma: no cover - documentation aid: python -m dil_app.adapters.ffb

@@ -174,14 +174,13 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 sound = None
         ffb = None
         if args.ffb and wheel is not None:
-            from dil_app.adapters.ffb import ForceFeedback
+            from dil_app.adapters.ffb import WheelForceFeedback
 
-            spec = wheel.preset.ffb if wheel.preset is not None else None  # the preset's device peak, sign
-            ffb = ForceFeedback(car, None, **({"max_torque": spec.max_torque, "invert": spec.invert} if spec else {}))
+            # follows the wheel's hot-plug: opened now if a wheel is there, else when one is plugged in
+            ffb = WheelForceFeedback(car, wheel)
             adapters.append(ffb)
             if not ffb.available:
                 say(ffb.message or "force feedback off")
-                ffb = None
 
         # ---- the run folder, the recorder
         from dil_app.record.recorder import Recorder, run_folder, run_metadata

@@ -9,7 +9,10 @@ its finish. Whatever it counts late, no program can avoid on this machine; a ``d
 session's figures are to be read against it (``cyclictest`` from Debian's ``rt-tests``
 measures the same thing in C).
 
-Measured here (a 2-core Firecracker virtual machine, idle): see the README.
+Measured here (a 2-core Firecracker virtual machine): idle, 126 of 120 000 steps late, worst
+27.9 ms; during a `dil drive` session with a browser, 816 of 600 000, worst 39.5 ms; cyclictest
+saw 26-36 wake-ups a minute more than 2 ms late on each CPU, worst 10-54 ms. The README has
+the `dil drive` figures beside them.
 """
 
 from __future__ import annotations

@@ -769,10 +769,11 @@ class LiveApp:
     def _stats(self, lp: Loop) -> None:
         self.cpu = lp.pacer.cpu_percent()
         under = int(getattr(self.sound, "underruns", 0)) if self.sound is not None else 0
-        poll = getattr(self.sound, "poll_message", None)  # a sound process says when its device went away
-        msg = poll() if poll is not None else None
-        if msg:
-            self.on_message(msg)
+        for adapter in (self.sound, self.ffb):  # the sound process, the wheel's force feedback: what changed
+            poll = getattr(adapter, "poll_message", None)
+            msg = poll() if poll is not None else None
+            if msg:
+                self.on_message(msg)
         self.stats_now = lp.stats(viewer_fps=self.frames.rate(lp.k, lp.dt), audio_underruns=under, cpu=self.cpu)
 
     # ------------------------------------------------------------------ commands
