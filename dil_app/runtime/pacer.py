@@ -10,7 +10,10 @@ after the step was due; its lateness is ``finish - due``. Nothing is re-based: a
 fell behind stays measured against the original ``t0``, runs its blocks back to back
 (no sleeping) and every step it runs late is counted, until it has caught up. With
 ``drop_late`` a loop more than ``max_behind`` behind skips the schedule forward instead,
-and counts every skipped step as **missed** (never silently).
+and counts every skipped step as **missed** (never silently). The one exception is a new
+run (:meth:`Pacer.rebase`): after a pause, or when the car is put back on the start line for
+the next lap (each autocross lap is a standing start), no step is due until the run is set
+up, so its schedule starts then; those gaps are counted apart (``rebases``, ``longest_gap``).
 
 Sleeping is hybrid: ``time.sleep`` until ``spin`` before the release, then a spin on
 ``perf_counter``, because ``time.sleep`` overshoots by 50-100 us on an idle Linux box and by
