@@ -15,16 +15,10 @@ from dil_app.driver.autopilot import racing_line
 from dil_app.driver.longitudinal import gear_table
 from dil_app.runtime.coupling_source import FixedCoupling
 from dil_app.runtime.session import best_lap, learning_session
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def autocross():
-    return load_course("autocross_2007")
 
 
 @pytest.mark.parametrize("name", ["fs_racecar", "fs_racecar_passive", "fs_racecar_rwd"])

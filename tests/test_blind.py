@@ -131,3 +131,90 @@ def test_a_blind_session_runs_the_stints_asks_reveals_and_writes(tmp_path):
     assert doc["order"] == order and doc["seed"] == 3
     assert doc["stints"][1]["rating"] == {"stability": 2, "turn_in": 5, "predictability": 3, "overall": 3}
     assert doc["stints"][0]["mean_total_s"] == pytest.approx(np.mean([lap.total for lap in stint_laps[:2]]))
+
+
+def test_wheel_rating_steps_through_the_criteria_within_1_to_5():
+    from dil_app.runtime.blind import WheelRating
+
+    w = WheelRating("B")
+    assert "[stability 3]" in w.prompt() and "next" in w.prompt()
+    for a in ["shift_up", "shift_up", "shift_up", "controller_next"]:  # 3 -> 5 (clipped at 5)
+        assert w.press(a) is None
+    for a in ["shift_down"] * 4 + ["controller_next", "controller_next"]:  # 3 -> 1 (clipped), then 3 kept
+        assert w.press(a) is None
+    assert "[overall 3]" in w.prompt() and "done" in w.prompt()
+    assert w.press("shift_down") is None
+    assert w.press("reset") is None  # other buttons do nothing here
+    assert w.press("controller_next") == Rate(5, 1, 3, 2)
+
+
+def test_a_driver_rates_each_stint_with_the_wheel_s_buttons(tmp_path):
+    """A real WheelInput (pygame, posted button events; only the joystick faked) in a blind session:
+    the paddles and the controller button give the ratings, the dashboard shows the prompt."""
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    from dil_app.adapters import wheel as W
+    from dil_app.driver.human import HumanDriver
+
+    pg = W.init_pygame()
+    pg.event.clear()
+
+    class Joystick:  # the device boundary: a G25 with instance id 7
+        def init(self):
+            pass
+
+        def get_name(self):
+            return "Logitech G25 Racing Wheel"
+
+        def get_numaxes(self):
+            return 4
+
+        def get_numbuttons(self):
+            return 20
+
+        def get_numhats(self):
+            return 1
+
+        def get_instance_id(self):
+            return 7
+
+        def get_guid(self):
+            return "030000006d04000099c2000011010000"
+
+    pg.event.post(pg.event.Event(pg.JOYDEVICEADDED, device_index=0))
+    car = Car.from_vehicle(load_vehicle("fs_racecar"))
+    course = load_course("acceleration")
+    wheel = W.WheelInput(joystick_factory=lambda i: Joystick(), car=car)
+    assert wheel.connected
+    b = wheel.preset.buttons
+    press = {"up": b.shift_up.button, "down": b.shift_down.button, "next": b.controller_next.button}
+    menu = ControllerMenu(car)
+    blind = BlindComparison(["open (RWD-like)", "locked"], stint_laps=1, seed=3)
+    first = menu.make(blind.stints[0].controller)
+    pilot = Autopilot(car, course, AutopilotParams())
+    loop = Loop(car, course, LiveDriver(car, course, pilot, wheel=wheel, human=HumanDriver(car)), first, block=2,
+                coupling_name=first.name)
+    viewer = _Viewer()
+    scripts = [["up", "next", "down", "down", "next", "next", "up", "up", "up", "next"], ["next"] * 4]
+    prompts = []
+
+    def buttons():  # the driver's thumbs, one button a poll while a rating is asked for
+        if app.wheel_rating is not None and scripts and scripts[0]:
+            prompts.append(loop.message)
+            pg.event.post(pg.event.Event(pg.JOYBUTTONDOWN, instance_id=7, button=press[scripts[0].pop(0)]))
+            if not scripts[0]:
+                scripts.pop(0)
+        return []
+
+    app = LiveApp(loop, menu=menu, viewer=viewer, blind=blind, command_sources=[buttons])
+    try:
+        assert app.run() == "blind comparison complete"
+    finally:
+        wheel.close()
+        pg.event.clear()
+    assert [s.rating for s in blind.stints] == [Rate(4, 1, 3, 5), Rate(3, 3, 3, 3)]
+    assert prompts[0].startswith("rate stint A on the wheel: [stability 3]")
+    assert any("[turn-in 2]" in p for p in prompts) and any("rate stint B" in p for p in prompts)
+    assert any("rate stint A on the wheel" in f.message for f in viewer.frames)  # on the dashboard
+    assert all(not lap.controller.startswith("svc") for lap in loop.laps)  # no menu pick while rating

@@ -17,28 +17,15 @@ import numpy as np
 import pytest
 
 from dil_app.adapters.wheel import HumanControls
-from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.human import HumanDriver
 from dil_app.runtime.controllers_menu import ControllerMenu
 from dil_app.runtime.live import KeyDrive, SelectController, SetGain
 from dil_app.runtime.loop import LiveApp, LiveDriver, Loop
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
-
-
-@pytest.fixture(scope="module")
-def accel():
-    return load_course("acceleration")
 
 
 class FakeWheel:
@@ -193,9 +180,14 @@ def test_dil_drive_unpaced_completes_a_lap_and_writes_stats(tmp_path):
     assert "steps late 0" in r.stdout
 
 
-def test_ctrl_c_ends_cleanly_and_keeps_the_completed_laps(tmp_path):
+@pytest.mark.parametrize("sig, name, extra", [
+    (signal.SIGINT, "Ctrl-C", ["--no-wheel"]),
+    # with the wheel adapter up: SDL would turn SIGTERM into a quit event nobody reads
+    (signal.SIGTERM, "SIGTERM", []),
+])
+def test_ctrl_c_or_sigterm_ends_cleanly_and_keeps_the_completed_laps(tmp_path, sig, name, extra):
     p = subprocess.Popen([sys.executable, "-m", "dil_app.cli", "drive", "--unpaced", "--track", "acceleration",
-                          "--no-viewer", "--no-sound", "--no-wheel", "--record", str(tmp_path)],
+                          "--no-viewer", "--no-sound", *extra, "--record", str(tmp_path)],
                          cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 240
@@ -208,7 +200,7 @@ def test_ctrl_c_ends_cleanly_and_keeps_the_completed_laps(tmp_path):
             assert p.poll() is None, p.communicate()
             time.sleep(0.2)
         assert laps_csv is not None, "no laps in time"
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
         out, err = p.communicate(timeout=120)
     finally:
         if p.poll() is None:
@@ -217,7 +209,7 @@ def test_ctrl_c_ends_cleanly_and_keeps_the_completed_laps(tmp_path):
     assert "Traceback" not in err
     folder = laps_csv.parent
     stats = json.loads((folder / "stats.json").read_text())
-    assert stats["ended"].startswith("interrupted")
+    assert stats["ended"] == f"interrupted ({name})"
     done = stats["laps_completed"]
     assert done >= 2
     rows = list(csv.DictReader(open(laps_csv)))

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.maneuver_driver import run_maneuver
 from dil_app.ecu.can_link import CanConfig
 from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
@@ -17,15 +16,9 @@ from dil_app.ecu.faults import IMU_TIMEOUT
 from dil_app.record.csv_writer import read_csv
 from dil_app.track.maneuver import load_maneuver
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]
 col = SIGNALS.index
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle(None))
 
 
 def test_ecu_signals_are_recorded_and_the_car_sees_the_command_25_ms_later(car):

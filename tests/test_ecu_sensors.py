@@ -13,14 +13,13 @@ import math
 import numpy as np
 import pytest
 
-from dil_app.config.vehicle_file import load_vehicle, read_yaml
+from dil_app.config.vehicle_file import read_yaml
 from dil_app.ecu.contract import ECU_PERIOD, Readings
 from dil_app.ecu.estimators import SLIP_ESTIMATORS, Estimator, NetSlip, make_slip_estimator
 from dil_app.ecu.sensors import (DEFAULT_SENSORS, GearSensor, Sensors, load_estimator_calibration,
                                  load_sensor_params)
 from dil_app.errors import ConfigError
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 RAW = read_yaml(DEFAULT_SENSORS)
 LSB = 5.0 / 1024.0  # [V] 10-bit ADC on the 5 V reference (3.2)
@@ -44,11 +43,6 @@ def quiet(params):
              steering=r(params.steering, noise=0.0), brake_front=r(params.brake_front, noise=0.0),
              brake_rear=r(params.brake_rear, noise=0.0), throttle=r(params.throttle, noise=0.0),
              gear=r(params.gear, noise=0.0))
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle(None))
 
 
 def rows(t0: float, n: int = 10, **cols) -> np.ndarray:

@@ -10,17 +10,10 @@ import pytest
 from evdev import ecodes, ff
 
 from dil_app.adapters.ffb import ForceFeedback, steering_torque
-from dil_app.config.vehicle_file import load_vehicle
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 RACK_RATIO = 92.6  # [rad/m] vehicles/fs_racecar.yaml steering.rack_ratio (thesis 4.2.7)
 RACK_TO_WHEEL = 19.07  # [rad/m] steering.rack_to_wheel
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
 
 
 def row(mz_fl=0.0, mz_fr=0.0, fy_fl=0.0, fy_fr=0.0, mz_rear=0.0):

@@ -14,18 +14,11 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 from dil_app.adapters import wheel as W  # noqa: E402
 from dil_app.adapters.wheel import HumanControls  # noqa: E402
-from dil_app.config.vehicle_file import load_vehicle  # noqa: E402
 from dil_app.driver.human import HumanDriver  # noqa: E402
 from dil_app.vehicle import layout as L  # noqa: E402
-from dil_app.vehicle.pack import Car  # noqa: E402
 
 pg = W.init_pygame()
 TICK = 10  # model steps per driver call (10 ms), as the session runs
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
 
 
 class FakeJoystick:

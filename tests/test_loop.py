@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.ecu.ecu import Ecu, EcuConfig
 from dil_app.errors import SimulationError
@@ -19,17 +18,6 @@ from dil_app.runtime.session import learning_session
 from dil_app.track.course import load_course
 from dil_app.track.timing import LapTimer
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
-
-
-@pytest.fixture(scope="module")
-def autocross():
-    return load_course("autocross_2007")
 
 
 # ----------------------------------------------------------------------------- the reference

@@ -21,21 +21,9 @@ from dil_app.record.recorder import Recorder, can_log_path, run_metadata
 from dil_app.record.recording import (RecordingError, export_csv, read_lap, read_laps, read_session,
                                       recover_folder, write_lap_mdf)
 from dil_app.runtime.coupling_source import coupling_inputs
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 HERE = Path(__file__).resolve().parent
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
-
-
-@pytest.fixture(scope="module")
-def course():
-    return load_course("autocross_2007")
 
 
 def drive_rows(car, ecu, seconds: float, seed: int = 0):

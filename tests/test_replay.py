@@ -26,11 +26,6 @@ DRIVER_COLS = [L.U_STEER, L.U_THROTTLE, L.U_BRAKE, L.U_CLUTCH, L.U_GEAR] + [L.U_
 
 
 @pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
-
-
-@pytest.fixture(scope="module")
 def autocross_lap(tmp_path_factory, car):
     """Six seconds of the autocross with the autopilot and the YTDC ECU (sensor-noise seed 5)."""
     course = load_course("autocross_2007")

@@ -22,16 +22,10 @@ from dil_app.training.dataset import (
     load_dataset, make_training_data, save_dataset,
 )
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"
 col = SIGNALS.index
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle(None))
 
 
 @pytest.fixture(scope="module")

@@ -13,23 +13,10 @@ from dil_app.adapters.viewer import scene as sc
 from dil_app.adapters.viewer.dashboard import DashScale, dashboard_html, fmt_lap
 from dil_app.adapters.viewer.panel import HeldControls, gain_spec
 from dil_app.adapters.viewer.plots import PlotBuffer
-from dil_app.config.vehicle_file import load_vehicle
 from dil_app.errors import DilError
 from dil_app.runtime.live import (KeyDrive, LapClock, LiveFrame, Pause, Rate, Reset, SelectController, SetGain,
                                   Shift)
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
-from dil_app.vehicle.pack import Car
-
-
-@pytest.fixture(scope="module")
-def car():
-    return Car.from_vehicle(load_vehicle("fs_racecar"))
-
-
-@pytest.fixture(scope="module")
-def course():
-    return load_course("autocross_2007")
 
 
 class Clock:

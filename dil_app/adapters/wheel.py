@@ -243,6 +243,9 @@ def init_pygame() -> Any:
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     os.environ["SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS"] = "1"
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    # SDL turns SIGINT and SIGTERM into a quit event by default, which nothing here reads: a
+    # `kill` or a supervisor's stop would be swallowed. The application handles its signals.
+    os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
     import pygame
 
     if not pygame.display.get_init():

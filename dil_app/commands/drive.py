@@ -226,25 +226,26 @@ def cmd_drive(args: argparse.Namespace) -> int:
             print(f"wheel: {hc.device or 'none plugged in (hot-plug works)'}", flush=True)
         print("Ctrl-C ends the session", flush=True)
 
-        # Ctrl-C asks the loop to stop between two blocks (never in the middle of writing a lap);
-        # a second one interrupts at once
-        stop_asked = []
+        # Ctrl-C (or SIGTERM: a supervisor, `timeout`, `kill`) asks the loop to stop between two
+        # blocks (never in the middle of writing a lap); a second one interrupts at once
+        stop_asked: list[str] = []
 
-        def on_sigint(signum, frame):
+        def on_signal(signum, frame):
             if stop_asked:
                 raise KeyboardInterrupt
-            stop_asked.append(True)
+            stop_asked.append("Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name)
 
         why = "interrupted"
-        prev = signal.signal(signal.SIGINT, on_sigint)
+        prev = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             why = app.run(laps=args.laps, duration=args.duration, stop=lambda: bool(stop_asked))
             if why == "stopped":
-                why = "interrupted (Ctrl-C)"
+                why = f"interrupted ({stop_asked[0]})"
         except KeyboardInterrupt:
-            why = "interrupted (Ctrl-C twice)"
+            why = f"interrupted ({stop_asked[0] if stop_asked else 'Ctrl-C'} twice)"
         finally:
-            signal.signal(signal.SIGINT, prev)
+            for sig, handler in prev.items():
+                signal.signal(sig, handler)
             pacer.close()  # normal scheduling again for the clean-up
             old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not lose the laps
             try:

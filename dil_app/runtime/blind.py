@@ -5,7 +5,7 @@ The driver picks two or more controllers of the menu. Each is driven for one sti
 the same order), under the names "A", "B", ... given in driving order, so neither the
 order nor the name tells which is which. After each stint the driver rates it (1..5 for
 stability, turn-in, predictability, overall: a :class:`~dil_app.runtime.live.Rate` from the
-viewer's form, or typed at the terminal). After the last rating the names are revealed and
+viewer's form, typed at the terminal, or set with the wheel's buttons, :class:`WheelRating`). After the last rating the names are revealed and
 the results written beside each stint's lap times: ``blind.csv`` (one row per lap) and
 ``blind.json`` (stints, ratings, laps, the order and seed) in the run folder.
 
@@ -46,6 +46,41 @@ def parse_rating(text: str) -> Rate:
     if len(vals) != 4 or not all(1 <= v <= 5 for v in vals):
         raise DilError(f"rating: expected four whole numbers 1..5 ({', '.join(CRITERIA)}), got {text.strip()!r}")
     return Rate(*vals)
+
+
+class WheelRating:
+    """A stint rated with the wheel's buttons, for a driver who cannot let go of the wheel.
+
+    The criteria come one at a time, each starting at 3: shift up / shift down change it
+    (1..5), the controller button takes the next; after the last, :meth:`press` returns the
+    :class:`Rate`. :meth:`prompt` is the line the dashboard's message shows meanwhile.
+    Pure: the app feeds it the wheel's actions.
+    """
+
+    START = 3
+
+    def __init__(self, label: str):
+        self.label = label
+        self.values = [self.START] * len(CRITERIA)
+        self.index = 0
+
+    def press(self, action: str) -> Rate | None:
+        if action == "shift_up":
+            self.values[self.index] = min(5, self.values[self.index] + 1)
+        elif action == "shift_down":
+            self.values[self.index] = max(1, self.values[self.index] - 1)
+        elif action == "controller_next":
+            if self.index == len(CRITERIA) - 1:
+                return Rate(*self.values)
+            self.index += 1
+        return None
+
+    def prompt(self) -> str:
+        parts = [f"[{n.replace('_', '-')} {v}]" if i == self.index else f"{n.replace('_', '-')} {v}"
+                 for i, (n, v) in enumerate(zip(CRITERIA, self.values, strict=True))]
+        last = self.index == len(CRITERIA) - 1
+        return (f"rate stint {self.label} on the wheel: {'  '.join(parts)}  (shift up/down: change; "
+                f"controller button: {'done' if last else 'next'})")
 
 
 class BlindComparison:

@@ -40,6 +40,7 @@ import numpy as np
 
 from dil_app.audio.synth import sound_cues
 from dil_app.errors import DilError, SimulationError
+from dil_app.runtime.blind import WheelRating
 from dil_app.runtime.coupling_source import CouplingSource, coupling_inputs
 from dil_app.runtime.live import (KeyDrive, LapClock, LiveFrame, LoopStats, Pause, Rate, Reset,
                                   SelectController, SetGain, Shift, UiCommand)
@@ -679,6 +680,7 @@ class LiveApp:
         self._best_t: np.ndarray | None = None
         self._lap_s: list[float] = []
         self.adapter_errors: dict[str, str] = {}
+        self._wheel_rating: WheelRating | None = None  # a stint being rated with the wheel's buttons
         self.stopped = ""
         self.cpu = 0.0
         self.stats_now = LoopStats(paced=loop.pacer.paced)
@@ -697,6 +699,11 @@ class LiveApp:
         loop.timings.update({o.name: ObserverTiming() for o in obs})
         loop.on_command = self._command
         self._rev_limit = float(loop.car.P[L.P_REV_LIMIT]) * 60.0 / (2.0 * math.pi)  # [rpm]
+
+    @property
+    def wheel_rating(self) -> WheelRating | None:
+        """The stint rating being set with the wheel's buttons, if one is asked for."""
+        return self._wheel_rating
 
     # ------------------------------------------------------------------ adapters, guarded
     def _guard(self, name: str, fn: Callable[[], Any]) -> Any:
@@ -802,6 +809,7 @@ class LiveApp:
             return True
         if isinstance(cmd, Rate):
             if self.blind is not None and self.blind.awaiting:
+                self._wheel_rating = None  # rated (in the browser, at the terminal or on the wheel)
                 nxt = self.blind.rate(cmd)
                 if nxt is None:
                     self.on_message(self.blind.reveal())
@@ -837,9 +845,25 @@ class LiveApp:
     def _wheel_commands(self) -> list:
         """The wheel's buttons as commands (polled here too while paused, so 'pause' can resume)."""
         drv = self.loop.driver
+        hc = None
         if self.loop.paused and getattr(drv, "wheel", None) is not None:
-            drv.poll()
+            hc = drv.poll()
             drv.hc = None  # (a stale reading must not drive the next block)
+        wr = self._wheel_rating
+        if wr is not None:
+            # a stint waits for its rating: the wheel's buttons set it (shifts too: nothing drives)
+            if getattr(drv, "ui_actions", None):
+                drv.ui_actions.clear()
+            if self.blind is None or not self.blind.awaiting:
+                self._wheel_rating = None
+                return []
+            for a in (hc.actions if hc is not None else ()):
+                rate = wr.press(a)
+                if rate is not None:
+                    self._wheel_rating = None
+                    return [rate]
+                self.loop.message = wr.prompt()
+            return []
         acts = getattr(drv, "ui_actions", None)
         if not acts:
             return []
@@ -903,6 +927,9 @@ class LiveApp:
                 self._guard("viewer", lambda: self.viewer.ask_rating(label))
             if self.ask_terminal is not None:
                 self.ask_terminal(label)
+            if getattr(lp.driver, "wheel", None) is not None:  # and with the wheel's buttons
+                self._wheel_rating = WheelRating(label)
+                lp.message = self._wheel_rating.prompt()
 
     # ------------------------------------------------------------------ running
     def run(self, laps: int | None = None, duration: float | None = None,
