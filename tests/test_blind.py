@@ -218,3 +218,33 @@ def test_a_driver_rates_each_stint_with_the_wheel_s_buttons(tmp_path):
     assert any("[turn-in 2]" in p for p in prompts) and any("rate stint B" in p for p in prompts)
     assert any("rate stint A on the wheel" in f.message for f in viewer.frames)  # on the dashboard
     assert all(not lap.controller.startswith("svc") for lap in loop.laps)  # no menu pick while rating
+
+
+def test_a_terminal_rating_is_taken_only_for_the_stint_still_waiting_for_it(monkeypatch, capsys):
+    import io
+    import time
+
+    from dil_app.commands.drive import _TerminalRater
+
+    blind = BlindComparison(["open (RWD-like)", "locked"], stint_laps=1, seed=3)
+    rater = _TerminalRater(blind)
+
+    def typed(label, text):  # the driver answers the terminal's prompt for ``label``
+        monkeypatch.setattr("sys.stdin", io.StringIO(text))
+        rater.ask(label)
+        deadline = time.monotonic() + 5.0
+        while rater.q.empty() and time.monotonic() < deadline:
+            time.sleep(0.01)
+
+    lap = {"number": 1, "time": 5.0, "total": 5.0, "valid": True, "finished": True}
+    blind.lap_done(lap)  # stint A done: waits for its rating
+    typed("A", "4 3 4 4\n")
+    (got,) = rater.drain()
+    assert got == Rate(4, 3, 4, 4)
+    blind.rate(got)  # stint B is driven now
+    blind.lap_done(lap)  # and done: waits
+    typed("B", "5 5 5 5\n")  # the terminal's answer is queued...
+    blind.rate(Rate(2, 2, 2, 2))  # ...but the browser's rating came first
+    assert rater.drain() == []  # the late one is dropped, not kept for anything else
+    assert "rating typed for stint B came after it was rated: ignored" in capsys.readouterr().out
+    assert [s.rating for s in blind.stints] == [Rate(4, 3, 4, 4), Rate(2, 2, 2, 2)]

@@ -68,19 +68,30 @@ def _controller_list(text: str) -> list[str]:
 
 
 class _TerminalRater:
-    """Blind ratings typed at the terminal: a reader thread turns a line into a Rate command."""
+    """Blind ratings typed at the terminal: a reader thread turns a line into a Rate command.
 
-    def __init__(self) -> None:
+    Each answer is tagged with the stint it was asked for and is taken only while that stint
+    still waits for its rating: one typed after the stint was rated in the browser or on the
+    wheel is dropped (with a note), never given to the next stint. A prompt for a new stint
+    while the reader still waits re-asks: the next line is for the new one.
+    """
+
+    def __init__(self, blind) -> None:
+        self.blind = blind
         self.q: queue.Queue = queue.Queue()
         self._busy = False
+        self._label = ""
+
+    def _prompt(self) -> None:
+        print(f"rate stint {self._label}: stability turn-in predictability overall, 1..5 each (e.g. 4 3 4 4): ",
+              end="", flush=True)
 
     def ask(self, label: str) -> None:
-        if self._busy:
-            return
-        self._busy = True
-        print(f"rate stint {label}: stability turn-in predictability overall, 1..5 each (e.g. 4 3 4 4): ",
-              end="", flush=True)
-        threading.Thread(target=self._read, daemon=True).start()
+        self._label = label
+        self._prompt()
+        if not self._busy:
+            self._busy = True
+            threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:
         from dil_app.runtime.blind import parse_rating
@@ -91,7 +102,7 @@ class _TerminalRater:
                 print("\n(no terminal input: rate in the browser)", flush=True)
                 break
             try:
-                self.q.put(parse_rating(line))
+                self.q.put((self._label, parse_rating(line)))
                 break
             except DilError as e:
                 print(f"{e}; again: ", end="", flush=True)
@@ -101,9 +112,14 @@ class _TerminalRater:
         out = []
         while True:
             try:
-                out.append(self.q.get_nowait())
+                label, rate = self.q.get_nowait()
             except queue.Empty:
                 return out
+            cur = self.blind.current
+            if self.blind.awaiting and cur is not None and cur.label == label:
+                out.append(rate)
+            else:
+                print(f"(the rating typed for stint {label} came after it was rated: ignored)", flush=True)
 
 
 def cmd_drive(args: argparse.Namespace) -> int:
@@ -199,7 +215,7 @@ def cmd_drive(args: argparse.Namespace) -> int:
         pacer = Unpaced(car.dt) if args.unpaced else Pacer(car.dt, drop_late=args.drop_late)
         loop = Loop(car, course, driver, source, block=BLOCK_STEPS, ecu_steps=10, pacer=pacer,
                     recorder=recorder, coupling_name=source.name)
-        rater = _TerminalRater() if blind is not None else None
+        rater = _TerminalRater(blind) if blind is not None else None
         laps_csv = folder / "laps.csv"
 
         def on_lap(lap) -> None:
