@@ -156,36 +156,15 @@ def test_a_driver_rates_each_stint_with_the_wheel_s_buttons(tmp_path):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     from dil_app.adapters import wheel as W
     from dil_app.driver.human import HumanDriver
+    from fake_devices import FakeJoystick
 
     pg = W.init_pygame()
     pg.event.clear()
 
-    class Joystick:  # the device boundary: a G25 with instance id 7
-        def init(self):
-            pass
-
-        def get_name(self):
-            return "Logitech G25 Racing Wheel"
-
-        def get_numaxes(self):
-            return 4
-
-        def get_numbuttons(self):
-            return 20
-
-        def get_numhats(self):
-            return 1
-
-        def get_instance_id(self):
-            return 7
-
-        def get_guid(self):
-            return "030000006d04000099c2000011010000"
-
     pg.event.post(pg.event.Event(pg.JOYDEVICEADDED, device_index=0))
     car = Car.from_vehicle(load_vehicle("fs_racecar"))
     course = load_course("acceleration")
-    wheel = W.WheelInput(joystick_factory=lambda i: Joystick(), car=car)
+    wheel = W.WheelInput(joystick_factory=lambda i: FakeJoystick(iid=7), car=car)
     assert wheel.connected
     b = wheel.preset.buttons
     press = {"up": b.shift_up.button, "down": b.shift_down.button, "next": b.controller_next.button}

@@ -185,36 +185,12 @@ def test_force_feedback_follows_the_wheel_s_hot_plug(car):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     from dil_app.adapters import wheel as W
     from dil_app.adapters.ffb import WheelForceFeedback
+    from fake_devices import FakeJoystick
 
     pg = W.init_pygame()
     pg.event.clear()
 
-    class Joystick:
-        def __init__(self, iid):
-            self.iid = iid
-
-        def init(self):
-            pass
-
-        def get_name(self):
-            return "Logitech G25 Racing Wheel"
-
-        def get_numaxes(self):
-            return 4
-
-        def get_numbuttons(self):
-            return 20
-
-        def get_numhats(self):
-            return 1
-
-        def get_instance_id(self):
-            return self.iid
-
-        def get_guid(self):
-            return "030000006d04000099c2000011010000"
-
-    sticks = [Joystick(7), Joystick(8)]
+    sticks = [FakeJoystick(iid=7), FakeJoystick(iid=8)]
     evdev = FakeEvdev()
     wheel = W.WheelInput(joystick_factory=lambda i: sticks[i])
     fb = WheelForceFeedback(car, wheel, evdev_module=evdev)

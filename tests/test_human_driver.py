@@ -16,29 +16,10 @@ from dil_app.adapters import wheel as W  # noqa: E402
 from dil_app.adapters.wheel import HumanControls  # noqa: E402
 from dil_app.driver.human import HumanDriver  # noqa: E402
 from dil_app.vehicle import layout as L  # noqa: E402
+from fake_devices import FakeJoystick  # noqa: E402
 
 pg = W.init_pygame()
 TICK = 10  # model steps per driver call (10 ms), as the session runs
-
-
-class FakeJoystick:
-    def __init__(self, iid=3):
-        self.iid = iid
-
-    def get_name(self):
-        return "Logitech G25 Racing Wheel"
-
-    def get_numaxes(self):
-        return 4
-
-    def get_numbuttons(self):
-        return 20
-
-    def get_instance_id(self):
-        return self.iid
-
-    def get_guid(self):
-        return "030000006d04000099c2000011010000"
 
 
 class Sim:
@@ -69,7 +50,7 @@ def hc(connected=True, steer=0.0, throttle=0.0, brake=0.0, clutch=0.0, has_clutc
 
 def test_unplugged_wheel_stops_the_car_and_replug_resumes(car):
     pg.event.clear()
-    wi = W.WheelInput("g25", joystick_factory=lambda i: FakeJoystick(), car=car)
+    wi = W.WheelInput("g25", joystick_factory=lambda i: FakeJoystick(iid=3), car=car)
     hd = HumanDriver(car)
     sim = Sim(car)
     post = lambda kind, **kw: pg.event.post(pg.event.Event(kind, **kw))  # noqa: E731

@@ -18,38 +18,9 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 from dil_app.adapters import wheel as W  # noqa: E402
 from dil_app.commands import calibrate as C  # noqa: E402
 from dil_app.errors import ConfigError, DilError  # noqa: E402
+from fake_devices import G25, FakeJoystick  # noqa: E402
 
 pg = W.init_pygame()
-G25 = "Logitech G25 Racing Wheel"
-
-
-class FakeJoystick:
-    """The device boundary: what pygame.joystick.Joystick(i) would return."""
-
-    def __init__(self, name: str = G25, axes: int = 4, buttons: int = 20, hats: int = 1, iid: int = 7):
-        self.name, self.axes, self.buttons, self.hats, self.iid = name, axes, buttons, hats, iid
-        self.opened = 0
-
-    def init(self):
-        self.opened += 1
-
-    def get_name(self):
-        return self.name
-
-    def get_numaxes(self):
-        return self.axes
-
-    def get_numbuttons(self):
-        return self.buttons
-
-    def get_numhats(self):
-        return self.hats
-
-    def get_instance_id(self):
-        return self.iid
-
-    def get_guid(self):
-        return "030000006d04000099c2000011010000"
 
 
 @pytest.fixture(autouse=True)

@@ -293,35 +293,33 @@ class WheelForceFeedback:
 
     # ------------------------------------------------------------------ the loop's calls
     def update(self, out_row: np.ndarray) -> None:
+        fb = None if self._opening() else self._fb
+        if fb is None:
+            self.torque = steering_torque(out_row, self.car)  # nothing to write to (yet)
+            return
+        was = fb.available
+        fb.update(out_row)
+        self.torque = fb.torque
+        if was and not fb.available:
+            self._say(fb.message)
+
+    def _opening(self) -> bool:
+        """Start (re)opening the device when the wheel changed, or to retry; True while that runs."""
         if self._thread is not None:
             if self._thread.is_alive():
-                self.torque = steering_torque(out_row, self.car)
-                return  # opening: nothing to write to yet
+                return True
             self._thread = None
         key = self._wheel_key()
         self._calls += 1
-        if key != self._key:
-            self._key = key
-            self._tries = 0
-            self._calls = 0
-            self._start(key)
-            self.torque = steering_torque(out_row, self.car)
-            return
-        fb = self._fb
-        if key[0] and not self.available and self._tries < self.retries and self._calls >= self.retry_calls:
-            self._tries += 1  # plugged in, but its effect could not be opened (yet): try again
-            self._calls = 0
-            self._start(key)
-            self.torque = steering_torque(out_row, self.car)
-            return
-        if fb is not None:
-            was = fb.available
-            fb.update(out_row)
-            self.torque = fb.torque
-            if was and not fb.available:
-                self._say(fb.message)
+        if key != self._key:  # plugged in, unplugged, another preset
+            self._key, self._tries = key, 0
+        elif not (key[0] and not self.available and self._tries < self.retries and self._calls >= self.retry_calls):
+            return False
         else:
-            self.torque = steering_torque(out_row, self.car)
+            self._tries += 1  # plugged in, but its effect could not be opened (yet): try again
+        self._calls = 0
+        self._start(key)
+        return True
 
     def poll_message(self) -> str | None:
         """The oldest message not yet taken (on, off and why), or None."""

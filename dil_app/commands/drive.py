@@ -332,7 +332,7 @@ def _plain(x):
 def _print_summary(s: dict, folder: Path) -> None:
     print(f"session ended: {s['ended']}; {s['laps_completed']} laps completed"
           + (f", best {s['best_lap']['total']:.3f} s" if s.get("best_lap") else ""))
-    warm = (s["steps"] - s["paced_steps"]) * s["sim_s"] / s["steps"] if s["paced"] and s["steps"] else 0.0
+    warm = s["warm_up_s"]
     print(f"  {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s wall ({'paced' if s['paced'] else 'unpaced'}"
           + (f"; the first {warm:.1f} s a warm-up off the clock" if warm > 0 else "") + "); "
           f"steps late {s['late_steps']} of {s['paced_steps'] if s['paced'] else s['steps']} "

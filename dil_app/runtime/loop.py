@@ -995,7 +995,8 @@ class LiveApp:
         best = self.best.summary() if self.best is not None else None
         return {
             "paced": f.paced, "realtime": f.realtime, "wall_s": f.wall_s, "sim_s": lp.k * lp.dt, "steps": lp.k,
-            "paced_steps": f.steps,  # the steps run on the clock (not the warm-up before it starts)
+            "paced_steps": f.steps,  # the steps run on the clock
+            "warm_up_s": (lp.k - f.steps) * lp.dt if f.paced else 0.0,  # [s] simulated before the clock started
             "late_steps": f.late_steps, "missed_steps": f.missed_steps, "worst_late_ms": f.worst_late_ms,
             "late_fraction": f.late_steps / f.steps if f.steps else 0.0, "worst_at_s": f.worst_at_s,
             "stalls": f.stalls, "late_histogram": dict(f.late_histogram),
