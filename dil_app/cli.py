@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -196,6 +197,21 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _balance_window(text: str | None) -> tuple[float | None, float | None] | None:
+    """``--balance``: None (not asked), (None, None) for the samples near peak |ay|, or (t0, t1)."""
+    if text is None:
+        return None
+    if text == "peak":
+        return None, None
+    try:
+        a, b = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise DilError(f"--balance: expected T0:T1 in seconds, e.g. 2:4, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and 0.0 <= a < b):
+        raise DilError(f"--balance: need 0 <= T0 < T1, got {text!r}")
+    return a, b
+
+
 def cmd_maneuver(args: argparse.Namespace) -> int:
     """Run one scripted maneuver (thesis 4.3) and print its figures."""
     import numpy as np
@@ -209,6 +225,7 @@ def cmd_maneuver(args: argparse.Namespace) -> int:
     from dil_app.driver.maneuver_driver import maneuver_metadata
     from dil_app.record.wiring import choose_folder, open_recorder
 
+    window = _balance_window(args.balance)
     vehicle = load_vehicle(args.vehicle)
     maneuver = load_maneuver(args.maneuver)
     car = Car.from_vehicle(vehicle)
@@ -224,6 +241,16 @@ def cmd_maneuver(args: argparse.Namespace) -> int:
         if rec is not None:
             rec.close()
     print(format_result(result))
+    if window is not None:
+        from dil_app.analysis.balance import balance, format_balance
+        from dil_app.vehicle import layout as L
+
+        P = car.P
+        try:
+            b = balance(result.rows, P[L.P_HPX:L.P_HPX + 4], P[L.P_HPY:L.P_HPY + 4], float(P[L.P_I + 8]), *window)
+        except ValueError as e:
+            raise DilError(f"--balance: {e} (the run is {result.rows[-1, L.O_TIME]:.2f} s long)") from None
+        print(format_balance(b))
     if rec is not None:
         print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
     if args.out:
@@ -535,6 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default=None, help="vehicle YAML file or shipped name (default: fs_racecar)")
     p.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] (default 0)")
     p.add_argument("--out", default=None, help="write the run's 100 Hz time series (and ECU signals) to this CSV")
+    p.add_argument("--balance", nargs="?", const="peak", default=None, metavar="T0:T1",
+                   help="print the car's balance: each wheel's load, forces, grip used and slip, and the yaw "
+                        "moments by source, over T0:T1 [s] (default: where |ay| is within 10 %% of its peak)")
     add_record_options(p)
     _add_ecu_options(p)
     p.set_defaults(func=cmd_maneuver)

@@ -340,11 +340,29 @@ def test_study_overrides_reach_the_run():
     assert jobs["ytdc"].overrides == (("coupling.hydraulic_lag", 0.15), ("driver.accel_max", 3.0))
     assert jobs["passive"].overrides == (("driver.accel_max", 3.0),)  # the viscous car has no hydraulic lag
     slow = run_job(Job("maneuver", "passive", "step_steer_left", overrides=(("driver.accel_max", 3.0),)))
-    fast = run_job(Job("maneuver", "passive", "step_steer_left"))
+    fast = run_job(Job("maneuver", "passive", "step_steer_left", overrides=(("driver.accel_max", math.inf),)))
+    shipped = run_job(Job("maneuver", "passive", "step_steer_left"))
     from dil_app.vehicle import layout as L
 
     at = lambda r: float(r.result.rows[int(np.argmin(np.abs(r.result.rows[:, L.O_TIME] - 3.5))), L.O_SPEED])
     assert at(slow) < 0.6 * at(fast)  # 3 m/s^2 from rest for 3.5 s is ~38 km/h; full demand ~85
+    # the shipped driver puts the step where figures 5.9-5.10 do: v = ay / r = 12.4-16 m/s
+    assert 12.4 < at(shipped) < 16.0
+
+
+def test_autopilot_overrides_reach_the_session():
+    """``autopilot.`` settings change the sessions' learning driver (how the noise floor of
+    table 5.1 is measured: an imperceptible change to the driver, the same car)."""
+    from dil_app.analysis.study import Job, autopilot_params, run_job
+
+    assert autopilot_params(()) is None
+    assert autopilot_params((("autopilot.learn_rate", 0.1001),)).learn_rate == 0.1001
+    with pytest.raises(ConfigError, match="unknown autopilot setting"):
+        autopilot_params((("autopilot.nonsense", 1.0),))
+    with pytest.raises(ConfigError, match="finite number"):
+        autopilot_params((("autopilot.grip_start", "fast"),))
+    first = lambda over: run_job(Job("session", "rwd", laps=1, overrides=over)).laps[0]["total"]
+    assert first((("autopilot.grip_start", 0.5),)) > first(()) + 3.0  # a first lap at 0.5 of the grip, not 0.7
 
 
 def test_tornado_tables_and_report_from_synthetic_scores(tmp_path):
@@ -372,7 +390,8 @@ def test_study_report_and_tables_carry_the_claims(tmp_path, capsys):
                  "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "[  holds] lc-rwd-loses" in text
-    assert "claims held: 1 of 1 (34 more not run)" in text  # only the RWD lane change was run
+    more = len(C.load_claims()) - 1
+    assert f"claims held: 1 of 1 ({more} more not run)" in text  # only the RWD lane change was run
     page = (out / "index.html").read_text()
     assert "The thesis&#x27;s claims: 1 of 1 hold" in page and "lc-rwd-loses" in page
 

@@ -226,7 +226,7 @@ def test_left_and_right_step_steer_are_nearly_mirror_images(runs):
 
 def test_a_car_that_cannot_do_it_is_a_result_not_a_crash():
     rwd = Car.from_vehicle(load_vehicle("fs_racecar_rwd"))
-    r = run_maneuver(rwd, load_maneuver("corner_exit_left"), FixedCoupling(0.0))
+    r = run_maneuver(rwd, load_maneuver("lane_change_left"), FixedCoupling(0.0))  # thesis 5.1.2: RWD cannot
     assert r.status == "lost control" and r.lost_control and r.figures.lost.reason
     assert "lost control" in format_result(r)
 
@@ -268,3 +268,28 @@ def test_speed_trigger_and_fixed_gear(awd, tmp_path):
     assert r.event_times["sine"] == pytest.approx(t2 + 0.5, abs=1e-6)
     after = R[(R[:, L.O_TIME] > t2 + 0.3) & (R[:, L.O_TIME] < r.event_times["sine_done"]), L.O_GEAR]
     assert set(np.unique(after)) <= {2.0}
+
+
+@pytest.mark.parametrize("gear, accel", [(1, 3.0), (2, 4.0), (3, 2.0)])
+def test_accelerate_makes_the_acceleration_it_asks_for(awd, tmp_path, gear, accel):
+    """"accelerate" at ``accel_max`` moves the car's mass *and* its rotating drivetrain (~200 kg
+    more in 1st gear): asked for a, the car makes a (within 10 %) in a straight line; with the
+    bare mass in the feed-forward it made 58 % of it in 1st gear and 71 % in 2nd."""
+    p = _write(tmp_path, f"""
+name: straight_accel
+start: {{speed: 30.0, gear: {gear}}}
+road_mu: 0.8
+area_half_size: 800.0
+events:
+  - at: 0.0
+    gear: {gear}
+    speed: accelerate
+  - at: 2.0
+    label: end
+    end: true
+""")
+    r = run_maneuver(awd, load_maneuver(p), FixedCoupling(0.0), driver={"accel_max": accel})
+    t, v = r.rows[:, L.O_TIME], r.rows[:, L.O_SPEED]
+    sel = (t > 0.5) & (t < 1.9)
+    a = np.polyfit(t[sel], v[sel], 1)[0]  # [m/s^2] mean acceleration
+    assert a == pytest.approx(accel, rel=0.10)

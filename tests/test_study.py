@@ -24,6 +24,19 @@ def test_full_plan_is_the_thesis_study():
     assert {j.laps for j in S.quick_plan(5).jobs() if j.kind == "session"} == {5}
 
 
+def test_sessions_are_reported_in_table_5_1s_order():
+    """The thesis lists passive, RWD, YTDC, SVC (table 5.1); our table and plots follow it."""
+    thesis = list(TR.TABLE_5_1)
+    ours = [TR.thesis_key(c) for c in S.SESSION_CONFIGS]
+    assert [k for k in dict.fromkeys(ours) if k in thesis] == thesis
+    res = S.StudyResult(S.StudyPlan(maneuver_configs=()), {}, {
+        c: S.SessionRun(S.Job("session", c, laps=1), [{"number": 1, "time": 66.0 + i, "penalty": 0.0,
+                        "total": 66.0 + i, "valid": True, "finished": True}], None, None, 1.0)
+        for i, c in enumerate(reversed(S.SESSION_CONFIGS))}, 1.0, 1)
+    _h, rows = S.table_5_1(res)
+    assert [r[0] for r in rows] == [S.CONFIGS[c].label for c in S.SESSION_CONFIGS]
+
+
 def test_table_5_1_agrees_with_table_b2():
     """The transcription checks itself: table 5.1's best lap is table B.2's minimum, on its lap."""
     for key, best in TR.TABLE_5_1.items():

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 from dil_app.config.vehicle_file import VEHICLES_DIR, load_vehicle, read_yaml
-from dil_app.errors import SimulationError
+from dil_app.errors import ConfigError, SimulationError
 from dil_app.vehicle import coupling as C
 from dil_app.vehicle import layout as L
 from dil_app.vehicle import model
@@ -305,6 +305,27 @@ def test_haldex_torque_hand_values():
     # Cc = 5000 reaches the cap at 1.98 rad/s (coupling.py)
     dw_cap = math.sqrt(cap / (k * 5000.0))
     assert dw_cap == pytest.approx(1.98, abs=0.01)
+
+
+def test_haldex_linear_reading_hand_values():
+    """pressure_law: linear (eq. 3.1 as Pc = Cc dn / Kc): torque / speed difference is the
+    commanded "stiffness" times a constant, and 5000 MBengt reaches the cap at 37.5 rad/s."""
+    from dil_app.analysis.sweep import vehicle_overrides
+
+    car = Car.from_vehicle(load_vehicle("fs_racecar", vehicle_overrides({"coupling.pressure_law": "linear"})))
+    k, cap, law = car.P[L.P_HX_K], car.P[L.P_HX_CAP], car.P[L.P_HX_LAW]
+    assert law == 1.0 and Car.from_vehicle(load_vehicle("fs_racecar")).P[L.P_HX_LAW] == 2.0
+    for Cc, dw in [(1000.0, 3.0), (5000.0, 7.0), (250.0, -40.0)]:
+        pc = Cc * dw * RPM / RAW["coupling"]["Kc"]  # [MPa]
+        hand = _haldex_k() * pc * 1e6
+        t, s = C.haldex_torque(Cc, dw, k, cap, law)
+        assert t == pytest.approx(hand, rel=1e-12) and abs(hand) < cap
+        assert s == pytest.approx(t / dw, rel=1e-12)  # linear: the slope is the ratio
+    assert C.haldex_torque(5000.0, 1.0, k, cap, law)[0] == pytest.approx(8.0, abs=0.05)  # [N m per rad/s]
+    assert cap / (k * 5000.0) == pytest.approx(37.5, abs=0.1)  # [rad/s] across the coupling
+    assert C.haldex_torque(5000.0, -60.0, k, cap, law)[0] == -cap
+    with pytest.raises(ConfigError, match="pressure_law"):
+        load_vehicle("fs_racecar", vehicle_overrides({"coupling.pressure_law": "cubic"}))
 
 
 def test_haldex_torque_zero_and_cap():

@@ -26,49 +26,73 @@
 # measures it again. A claim shows its diagnosis when it fails. These describe the current model,
 # not the thesis: when the model changes, rerun the command and update them.
 diagnoses:
+  balance: &balance >-
+    at the limit our car is held by its front axle: in every AWD run the front tires use 1.39-1.47
+    of their load in side force and run 6-12 deg of slip angle (the tire peaks at 8.5-11) while
+    the rear uses 0.94-1.25 at 2-4 deg, so the body slip stays 0.02-0.05 rad. The thesis's
+    0.07-0.2 rad (past "peak slip angle", 5.1.1) needs the rear at or past its peak. Measured by
+    the yaw-moment budget: on the corner exit's circle the rear LSD sends drive to the slower
+    inner wheel (243 against 74 N, a -104 N m moment against the turn) and the loaded outer
+    front wheel, steered ~0.2 rad, loses ~16 % of its lever, so the front carries more side
+    force than its share of the weight; under acceleration the load moves rearward as well.
+    Within their ranges no single guess takes the body slip of a completed run past 0.065 rad
+    (LKY 1.3 the most; the other yaw-error reading gives YTDC 0.09 in the lane change, but spins
+    it in the corner exit and the step steer) (`dil maneuver
+    corner_exit_left --controller ytdc --balance 2:4`, `... step_steer_left --balance`,
+    `dil validate --tornado`)
   authority: &authority >-
-    the coupling's authority ends near 300 MBengt: above it the car no longer changes, and
-    locked the front takes at most ~35 % of the axle torque because the unloaded inner front
-    wheel (120-330 N at 1.3 g) spins under the 2.5 bias LSD; YTC, YDC and YTDC command
-    2000-5000 MBengt and SVC 500-1000, so all four drive like a locked centre (|beta| 0.04-0.05)
-    (`dil validate --authority`)
+    the coupling's authority ends near 300 MBengt: above it the car no longer changes (peak
+    slip within 0.001 rad, speed within 0.3 km/h from 300 to 5000), and locked the front
+    takes at most 33-37 % of the axle torque because the unloaded inner front wheel spins under
+    the 2.5 bias LSD; YTC, YDC and YTDC command 2000-5000 MBengt and SVC 450-550, so all four
+    drive like a locked centre (`dil validate --authority`); with eq. 3.1 read as linear
+    (`--set fs_racecar:coupling.pressure_law=linear`) 5000 MBengt passes 8 N m per rad/s and
+    the commands differ: SVC's lane-change slip rises to 0.08-0.09 rad, YTDC's stays 0.02
   ytc_saturates: &ytc_saturates >-
     YTC's error (r_ref - r) sgn(ay) stays positive through every maneuver: at the limit our car
-    yaws ~0.2-1.0 rad/s less than the neutral reference, so YTC sits at 5000 MBengt and the
-    centre is locked (the thesis's YTDC released it and let the slip grow); with the other
-    reading of the error YTDC spins in every maneuver (`dil validate --set
-    ecu.estimators.yaw_error="measured - target"`, `--authority`)
+    yaws ~0.2-1.0 rad/s less than the neutral reference (see balance), so YTC sits at 5000
+    MBengt and the centre is locked (the thesis's YTDC released it and let the slip grow). With
+    the other reading of the error YTDC lets the lane change's slip grow to 0.09-0.11 rad
+    (nearer the thesis's 0.16) but spins in the step steer, and YTC alone spins in the lane
+    change: 5 of 31 hold against 8 (`dil validate --set ecu.estimators.yaw_error="measured -
+    target"`, `--authority`)
   speed: &speed >-
-    our lane change runs the sine at 50 -> 87 km/h ("accelerate" is full demand in 2nd gear);
-    the thesis's 7.8-8.3 m is what a car following the sine at 40 km/h moves sideways
-    (v^2 A T^2 / (2 pi L) = 7.8 m), so the thesis's car was near 40 km/h. With the driver
-    capped at 3 m/s^2 ours is 9.4 m (`dil validate --set driver.accel_max=3`); the SVC command
-    and slip-angle velocity grow with the speed likewise
+    at the driver's 4 m/s^2 (figures 5.9-5.10's pace) our sine runs from 47 to 72 km/h. The
+    thesis's 7.8-8.3 m is what a sine of lateral acceleration at the grip moves a car sideways
+    (a T^2 / 2 pi = 7.9 m at 12.4 m/s^2, T = 2 s; also the kinematic figure at 40 km/h); ours
+    is held at the grip through most of each half period (a square wave: a T^2 / 4 = 12.4 m)
+    and moves 10.5-10.7 m; the SVC command and slip-angle velocity grow with the speed likewise.
+    Keeping "accelerate" inside the friction circle does not change it (`dil validate --set
+    driver.grip_fraction=1`: 10.6-10.8 m)
+  pace: &pace >-
+    with the driver at 4 m/s^2 (the step steer's pace, figures 5.9-5.10) our RWD drives the
+    corner exit out at 36 km/h and stays in control; at full demand (`dil validate --set
+    driver.accel_max=inf`) it spins, as the thesis's did ("maximize acceleration", 4.3.0.2,
+    may mean the corner exit was driven harder than the step steer; one driver serves all
+    three maneuvers here)
   open_spins: &open_spins >-
-    with the coupling open our car spins in every maneuver and with 30-100 MBengt or more it is
-    stable (`dil validate --authority`): the RWD-like car is far less stable than the thesis's
-    RWD, which drove the step steer; the rear LSD bias (1.5) or LMUY (0.6) within their ranges
-    let it through (`dil validate --tornado`)
-  full_throttle_exit: &full_throttle_exit >-
-    "accelerate" is full demand: the car is at 63 km/h by 5.5 s and shifts to 2nd; the passive
-    car spins from 6.4 s (inside figure 5.1's window, at ~70 km/h, its viscous coupling passing
-    only 25-45 N m at the 5-9 rad/s it sees), SVC from 7.4-7.5 s at ~80 km/h (its command
-    already at 500-1000 MBengt, where the coupling has no more authority); YTDC, locked at
-    2700-4000 MBengt, completes (`dil maneuver corner_exit_left --vehicle fs_racecar_passive`,
-    `dil validate --authority`)
+    with the coupling open our car spins in the lane change and the step steer and with 30
+    MBengt or more it is stable (`dil validate --authority`); our RWD spins in the step steer
+    at 53 km/h where the thesis's drove it: the rear-driven car at the limit of a front-limited
+    car (see balance) has no margin left at the rear once the throttle adds drive
   grip: &grip >-
-    our car reaches 13.1-13.3 m/s^2 in the step steer against the thesis's 12.4-12.8; LMUY 0.70
-    (inside its range) gives 12.1-12.2 but then the autocross best laps rise to 67.7-68.2 s
-    (+2.3-3.4 % on table 5.1): with our autopilot the thesis's lap times and its maneuver grip
-    cannot both be met by the friction scale (`dil validate --sessions --laps 30 --set
-    tires.scaling.LMUY=0.70`)
+    our car reaches 13.0-13.4 m/s^2 in the step steer against the thesis's 12.4-12.8; LMUY 0.70
+    (inside its range) gives ~12.2 but then the autocross best laps rise by 2-3 % over table
+    5.1: with our autopilot the thesis's lap times and its maneuver grip cannot both be met by
+    the friction scale (`dil validate --sessions --laps 30 --set tires.scaling.LMUY=0.70`)
   first_lap: &first_lap >-
     the autopilot's first lap is driven at 0.70 of its grip estimate (driver/autopilot.py
-    grip_start, a guess): 75.2-75.5 s, 1.8-2.1 % above 73.891 s; alike across the
-    configurations (within 0.3 s) as in the thesis (`dil validate --sessions`)
+    grip_start, a guess): 74.6-75.0 s, 1.0-1.4 % above 73.891 s; alike across the
+    configurations (within 0.35 s) as in the thesis (`dil validate --sessions`)
   laps: &laps >-
-    RWD, passive and SVC best laps lie within 0.15 s of each other (learning noise); YTDC is
-    0.6 s slower because YTC sits at 5000 MBengt most of the lap (see ytc_saturates)
+    three sessions per configuration that differ only by an imperceptible change to the
+    autopilot (`dil study`; `dil validate --sessions --set autopilot.learn_rate=0.1001`, and
+    `autopilot.edge_margin=1.051`) set best laps 0.20-0.25 s apart: SVC 65.77-65.97 s (the
+    fastest each time, as the thesis's), RWD 65.98-66.15, passive 65.98-66.23, YTDC 66.16-66.35;
+    laps to the best lap move by 10 or more (SVC 42-52, YTDC 36-44). Only SVC's lead repeats:
+    the thesis's YTDC, RWD and passive lie 0.2-0.43 s apart, at our noise floor, so one session
+    cannot order them. A fixed command moves the best lap as little (0 MBengt 66.26 s, 5000
+    MBengt 66.13 s: `dil autopilot --coupling 5000 --laps 55`)
 
 claims:
   # --------------------------------------------------------------- 5.1.1 corner exit (p. 71)
@@ -80,6 +104,8 @@ claims:
     configs: [rwd]
     metric: {stat: lost_control}
     holds: {is: true}
+    diagnosis: *pace
+
   - id: ce-others-complete
     section: "5.1.1, p. 71"
     quote: "three configurations were tested: yaw target and damping control, slip angle velocity
@@ -89,7 +115,7 @@ claims:
     configs: [passive, ytdc, svc-net]
     metric: {stat: lost_control}
     holds: {is: false}
-    diagnosis: *full_throttle_exit
+    diagnosis: *pace
   - id: ce-ytdc-beyond-peak
     section: "5.1.1, p. 71; fig. 5.1"
     quote: "YTDC allowing a large slip angle to develop immediately after the throttle is applied
@@ -110,7 +136,7 @@ claims:
     metric: {stat: mean, signal: beta, from: exit + 0.5, to: exit + 2.5}
     holds: {near: 0.07, tol: 0.02}
     note: tolerance ours (+-0.02 rad, fig. 5.1's SVC trace stays within it)
-    diagnosis: *authority
+    diagnosis: *balance
   - id: ce-passive-back-to-zero
     section: "5.1.1, p. 71"
     quote: "The passive center coupling did not overshoot peak slip angle as much, but quickly
@@ -121,7 +147,7 @@ claims:
     metric: {stat: end, signal: beta, from: exit, to: exit + 3}
     holds: {below: 0.02}
     note: '"near zero" read as below 0.02 rad (ours)'
-    diagnosis: *full_throttle_exit
+    diagnosis: *pace
   - id: ce-slip-order
     section: "5.1.1, p. 71; fig. 5.1"
     quote: "YTDC allowing a large slip angle ... passive center coupling did not overshoot peak slip angle as much"
@@ -188,7 +214,7 @@ claims:
     metric: {stat: peak, signal: beta, from: sine, to: sine + 3}
     holds: {near: 0.08, tol: 0.02}
     note: printed 0.8 rad; fig. 5.3 tops out at 0.15 rad, so read as 0.08 rad; tolerance ours
-    diagnosis: *authority
+    diagnosis: *balance
   - id: lc-passive-peak-004
     section: "5.1.2, p. 73"
     quote: "the lowest peak slip angle of 0.04 rad"
@@ -198,7 +224,7 @@ claims:
     metric: {stat: peak, signal: beta, from: sine, to: sine + 3}
     holds: {near: 0.04, tol: 0.015}
     note: tolerance ours
-    diagnosis: *open_spins
+    diagnosis: *balance
   - id: lc-slip-order
     section: "5.1.2, p. 73; fig. 5.3"
     quote: "YTDC ... large peak slip angle ... SVC moderate ... passive the lowest"
@@ -377,9 +403,18 @@ claims:
 
   # --------------------------------------------------------------- 5.1.4 autocross (p. 79)
     diagnosis: *ytc_saturates
-  - id: ax-best-order
+  - id: ax-svc-fastest
     section: "5.1.4, table 5.1, p. 79"
     quote: "not only was SVC fastest"
+    claim: SVC sets the fastest best autocross lap
+    session: autocross
+    configs: [svc-net, ytdc, rwd, passive]
+    metric: {stat: best_lap}
+    holds: {least: svc-net}
+    diagnosis: *laps
+  - id: ax-best-order
+    section: "5.1.4, table 5.1, p. 79"
+    quote: "SVC 65.810, YTDC 65.955, RWD 66.154, passive 66.581"
     claim: best autocross lap, SVC < YTDC < RWD < passive
     session: autocross
     configs: [svc-net, ytdc, rwd, passive]
@@ -403,6 +438,7 @@ claims:
     configs: [svc-net, ytdc, rwd, passive]
     metric: {stat: laps_to_best}
     holds: {least: svc-net}
+    diagnosis: *laps
   - id: ax-first-lap
     section: "5.1.4, p. 79"
     quote: "Each configuration had an identical initial laptime of 73.891 s."

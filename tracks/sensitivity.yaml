@@ -53,6 +53,14 @@ guesses:
     why: >-
       slave piston area of eq. 3.2 (44-71 mm bore); stands for the whole unstated product
       mu_c R_c A_s, i.e. the torque a given stiffness command passes
+  - path: coupling.pressure_law
+    vehicles: [fs_racecar]
+    low: square
+    high: linear
+    shipped: square
+    why: >-
+      reading of eq. 3.1: Pc = Cc dn^2 / Kc (the "2" above it in the text) or Pc = Cc dn / Kc
+      (torque / speed difference = "stiffness", as 3.4 defines the word)
   - path: coupling.curve
     vehicles: [fs_racecar_passive]
     low: [[0.0, 0.0], [15.0, 75.0], [30.0, 125.0]]
@@ -81,13 +89,13 @@ guesses:
       whether "accelerate using IPG driver" keeps to a friction circle of the car's grip
       (4.3.0.1: the driver knew the car's maximum traction and lateral acceleration); 0 = no circle
   - path: driver.accel_max
-    low: 3.0
-    high: .inf
-    shipped: .inf
+    low: 3.5
+    high: 4.5
+    shipped: 4.0
     why: >-
-      how hard "accelerate using IPG driver" accelerates [m/s^2]; shipped: full demand. 3-4 m/s^2
-      puts the step steer's step near the ~50 km/h that figures 5.9-5.10 imply (ay / yaw rate =
-      12.4 / ~0.9 rad/s); full demand puts it at 85 km/h
+      how hard "accelerate using IPG driver" accelerates [m/s^2]: figures 5.9-5.10 put the step
+      steer's step at v = ay / r = 12.4-16 m/s, 3.5 s after a standing start (3.5-4.6 m/s^2);
+      full demand (the earlier reading, --set driver.accel_max=inf) puts it at 85 km/h
   - path: ecu.estimators.yaw_error
     vehicles: [fs_racecar]
     low: target - measured

@@ -118,6 +118,9 @@ coupling:                   # Haldex LSC, thesis 3.4 (equations: dil_app/vehicle
   effective_radius: 0.055   # [m] estimated: mean radius of a ~130 mm plate pack
   piston_area: 2.5e-3       # [m^2] estimated: ~56 mm slave piston
   torque_cap: 300.0         # [N m] 3.4, relief valve protecting the clutches
+  pressure_law: square      # reading of eq. 3.1: Pc = Cc dn^2 / Kc (square: the "2" the text shows
+                            # above it) or Pc = Cc dn / Kc (linear: torque / speed difference is the
+                            # "stiffness", as 3.4 defines it); dil_app/vehicle/coupling.py
   max_stiffness: 5000.0     # [MBengt] 3.7, command saturation
   hydraulic_lag: 0.06       # [s] estimated: first-order pressure build-up of the electro-hydraulic pump
   inertia_in: 1.72e-3       # [kg m^2] table 4.3 "Coupling In"

@@ -7,7 +7,7 @@ What runs (thesis 4.3 and 5.1):
   passive viscous coupling (``fs_racecar_passive``), and the Haldex car (``fs_racecar``) with the
   ECU running YTC, YDC, YTDC, and SVC with the network estimate and with the oracle (the true
   slip-angle velocity);
-* the autocross learning session for :data:`SESSION_CONFIGS` (RWD, passive, YTDC, SVC network
+* the autocross learning session for :data:`SESSION_CONFIGS` (passive, RWD, YTDC, SVC network
   and oracle), each as many laps as the thesis drove that configuration (table B.2: 52-55).
 
 Every run is one job; jobs go to a local process pool (``spawn``: each worker loads the
@@ -25,14 +25,14 @@ import os
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from dil_app.analysis import thesis_results as TR
-from dil_app.errors import DilError
+from dil_app.errors import ConfigError, DilError
 
 # ----------------------------------------------------------------------------- configurations
 
@@ -62,7 +62,7 @@ CONFIGS: dict[str, Config] = {c.key: c for c in (
     Config("svc-net", "Slip Velocity Control (network)", "fs_racecar", "svc", "net", short="SVC net"),
     Config("svc-oracle", "Slip Velocity Control (oracle)", "fs_racecar", "svc", "oracle", short="SVC oracle"),
 )}
-SESSION_CONFIGS = ("rwd", "passive", "ytdc", "svc-net", "svc-oracle")
+SESSION_CONFIGS = ("passive", "rwd", "ytdc", "svc-net", "svc-oracle")  # table 5.1's order (p. 79)
 MANEUVERS = ("corner_exit", "lane_change", "step_steer")  # thesis 4.3.0.2-4.3.0.4
 SIDES = ("left", "right")
 COURSE = "autocross_2007"
@@ -86,7 +86,8 @@ class Job:
     # parameter changes of this run: (path, value) pairs; a path under ``ecu.estimators.`` changes
     # the estimators (vehicles/ecu/sensors.yaml), under ``ecu.`` otherwise the controller
     # calibration (vehicles/ecu/controllers.yaml), under ``driver.`` the maneuver
-    # driver (driver.maneuver_driver.DRIVER_DEFAULTS), any other the vehicle file
+    # driver (driver.maneuver_driver.DRIVER_DEFAULTS), under ``autopilot.`` the learning
+    # driver of the sessions (driver.autopilot.AutopilotParams), any other the vehicle file
     overrides: tuple[tuple[str, Any], ...] = ()
 
     @property
@@ -203,12 +204,28 @@ def car_for(cfg: Config, overrides: tuple[tuple[str, Any], ...] = ()):
     from dil_app.vehicle.pack import Car
 
     over = None
-    values = {p: v for p, v in overrides if not p.startswith(("ecu.", "driver."))}
+    values = {p: v for p, v in overrides if not p.startswith(("ecu.", "driver.", "autopilot."))}
     if values:
         from dil_app.analysis.sweep import vehicle_overrides
 
         over = vehicle_overrides(values)
     return Car.from_vehicle(load_vehicle(cfg.vehicle, over))
+
+
+def autopilot_params(overrides: tuple[tuple[str, Any], ...] = ()):
+    """The sessions' learning driver with the ``autopilot.`` overrides (None: the defaults)."""
+    from dil_app.driver.autopilot import AutopilotParams
+
+    values = {p[len("autopilot."):]: v for p, v in overrides if p.startswith("autopilot.")}
+    if not values:
+        return None
+    known = {f.name: f.type for f in fields(AutopilotParams)}
+    for k, v in values.items():
+        if k not in known:
+            raise ConfigError("--set", f"autopilot.{k}", f"unknown autopilot setting; known: {', '.join(known)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError("--set", f"autopilot.{k}", f"must be a finite number, got {v!r}")
+    return replace(AutopilotParams(), **{k: float(v) for k, v in values.items()})
 
 
 def _run_maneuver(job: Job) -> ManeuverRun:
@@ -268,7 +285,8 @@ def _run_session(job: Job, report: Callable[[tuple], None]) -> SessionRun:
         report(("lap", job, lap.number, float(total) if lap.finished else math.nan))
 
     try:
-        learning_session(car, course, job.laps, source, on_lap=on_lap, record=True)
+        learning_session(car, course, job.laps, source, params=autopilot_params(job.overrides),
+                         on_lap=on_lap, record=True)
     finally:
         getattr(source, "close", lambda: None)()
     return SessionRun(job, laps, kept["best"], kept["corner"], time.perf_counter() - t0)

@@ -65,6 +65,7 @@ def check_overrides(plan: S.StudyPlan) -> None:
     for p, _v, _only in plan.overrides:
         if p.startswith("driver.") and p[len("driver."):] not in DRIVER_DEFAULTS:
             raise ConfigError("--set", p, f"unknown maneuver-driver setting; known: {', '.join(DRIVER_DEFAULTS)}")
+    S.autopilot_params(tuple((p, v) for p, v, _only in plan.overrides))  # a bad autopilot. setting
     for key in dict.fromkeys((*plan.maneuver_configs, *plan.session_configs)):
         over = plan.overrides_for(key)
         car = S.car_for(S.CONFIGS[key], over)

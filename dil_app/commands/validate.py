@@ -102,7 +102,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
     p.add_argument("--set", action="append", metavar="[VEHICLE:]PATH=VALUE",
                    help="change a parameter for this scorecard, e.g. tires.scaling.LMUY=0.65 or "
-                        "fs_racecar:coupling.hydraulic_lag=0.1 or ecu.shaping.lag_weight=previous (repeatable)")
+                        "fs_racecar:coupling.hydraulic_lag=0.1 or ecu.shaping.lag_weight=previous; driver.accel_max=4 "
+                        "changes the maneuver driver, autopilot.learn_rate=0.1001 the sessions' (repeatable)")
     p.add_argument("--tornado", nargs="?", const="", default=None, metavar="FILE",
                    help="sensitivity of every claim to each guessed parameter over its range "
                         "(default tracks/sensitivity.yaml)")

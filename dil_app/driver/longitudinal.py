@@ -27,6 +27,9 @@ class GearTable:
     force: np.ndarray  # [N] best full-throttle tractive force at each grid speed (no slip)
     rolling_radius: float  # [m]
     total_ratio: tuple[float, ...]  # engine / wheel speed per gear (index 0 = neutral: 0)
+    # [kg] the car's mass plus its rotating drivetrain as mass at the wheels, per gear (index 0:
+    # clutch open, the engine side not counted); () = the bare mass
+    mass_eq: tuple[float, ...] = ()
 
     def gear_for(self, v: float, current: int, hysteresis: float = 1.0) -> int:
         """The best gear for speed ``v``, keeping ``current`` within ``hysteresis`` m/s."""
@@ -62,7 +65,24 @@ def gear_table(car: Car, dv: float = 0.1) -> GearTable:
         idx = np.nonzero(best > g)[0]
         up[g] = speeds[idx[0]] if len(idx) else np.inf
     return GearTable(speeds=speeds, best=best, upshift=up, force=force, rolling_radius=re,
-                     total_ratio=(0.0, *(r * i_fd for r in ratios)))
+                     total_ratio=(0.0, *(r * i_fd for r in ratios)), mass_eq=equivalent_masses(P, re))
+
+
+def equivalent_masses(P: np.ndarray, re: float) -> tuple[float, ...]:
+    """[kg] mass plus rotating inertia seen at the wheels, per gear: m + sum J i^2 / re^2 over
+    the drivetrain's shafts (``model.drivetrain_masses``). In 1st gear the engine side alone
+    adds ~200 kg (vehicles/fs_racecar.yaml, clutch), so a driver asking for an acceleration
+    with the bare mass gets little more than half of it."""
+    M = np.empty(5)
+    i_r, i_f = float(P[L.P_IR]), float(P[L.P_IF])
+    out = []
+    for g in range(int(P[L.P_NGEARS]) + 1):
+        model.drivetrain_masses(P, g, M)
+        rot = M[1] * i_r ** 2 + M[2] * i_f ** 2  # gearbox-out shaft (with the rear) and front shaft
+        if g > 0:
+            rot += M[0] * (P[L.P_GEAR_RATIO + g] * i_r) ** 2  # the engine side, clutch closed
+        out.append(float(P[L.P_MH]) + rot / re ** 2)
+    return tuple(out)
 
 
 @dataclass
@@ -81,7 +101,7 @@ class Longitudinal:
     # [m/s^2] the combined grip the driver knows the car has (IPG Driver's "maximum traction,
     # braking, and lateral acceleration", thesis 4.3.0.1): "accelerate" asks at most the
     # longitudinal acceleration the friction circle leaves beside the lateral one
-    # (:meth:`envelope`); inf = no limit (full demand, the shipped maneuver driver).
+    # (:meth:`envelope`); inf = no limit (the shipped maneuver driver).
     grip: float = math.inf
     # [m/s^2] the most acceleration "accelerate" asks for (a driver's style, not the car's
     # limit); inf = full demand. The friction circle's longitudinal semi-axis is the smaller
@@ -118,7 +138,8 @@ class Longitudinal:
         err = v_target - v
         if abs(err) < self.integ_band:
             self._integ = min(max(self._integ + err * dt, -4.0), 4.0)
-        a = min(a_ff + self.kp * err + self.ki * self._integ, a_max)
+        a_fb = self.kp * err + self.ki * self._integ
+        a = min(a_ff + a_fb, a_max)
         # gears: the best gear for the speed, or the fixed one
         if fixed_gear > 0:
             self.gear = fixed_gear
@@ -132,7 +153,18 @@ class Longitudinal:
         w_e = engine_rpm / model.RPM
         if a > 0.0 or ratio == 0.0:
             if ratio > 0.0:
-                t_need = self.mass * a * self.table.rolling_radius / ratio
+                # the wheel force the demand needs. The planned acceleration (the profile's
+                # feed-forward, or "accelerate"'s cap) moves the mass with its rotating drivetrain
+                # (equivalent_masses), so that an acceleration asked for is the one the car makes;
+                # the speed-error feedback keeps the bare mass its gains were tuned with (the
+                # hold loop's gain unchanged), and the drag is fed forward.
+                m_eq = self.table.mass_eq[gear_in] if self.table.mass_eq else self.mass
+                if a_ff + a_fb > a_max:  # the cap binds: a = a_max is the acceleration planned
+                    force = m_eq * a
+                else:
+                    force = m_eq * max(a_ff, 0.0) + self.mass * (a - max(a_ff, 0.0))
+                drag = 0.5 * self.P[L.P_RHO] * self.P[L.P_CDA] * v * v
+                t_need = (force + drag) * self.table.rolling_radius / ratio
                 t0 = model.engine_torque(self.P, w_e, 0.0)
                 t1 = model.engine_torque(self.P, w_e, 1.0)
                 throttle = (t_need - t0) / max(t1 - t0, 1.0)

@@ -29,7 +29,7 @@ from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
 PERIOD = 0.01  # [s] driver / ECU period
-ACCEL_TARGET = 100.0  # [m/s] speed target of "accelerate": far above reach, so full demand
+ACCEL_TARGET = 100.0  # [m/s] speed target of "accelerate": far above reach, so the cap (accel_max) binds
 
 
 @dataclass
@@ -89,8 +89,17 @@ DRIVER_DEFAULTS = {
     # 0 = full demand whatever the lateral acceleration (shipped: 5.1.1 has the throttle
     # itself raise the slip angle at 4 s, which a driver on the circle would not do)
     "grip_fraction": 0.0,
-    # [m/s^2] the most acceleration "accelerate" asks for; inf = full demand
-    "accel_max": math.inf,
+    # [m/s^2] the most acceleration "accelerate" asks for (inf = full demand). Estimated from
+    # the thesis's own figures, range 3.5-4.5: figure 5.9's yaw-rate axis tops at 1 rad/s (data
+    # in 0.8-1.0) while figure 5.10's lateral acceleration peaks at 12.4-12.8 m/s^2, so the car
+    # was at v = ay / r = 12.4-16 m/s (45-58 km/h) when the step came 3.5 s after the start:
+    # 3.5-4.6 m/s^2 on average. Full demand puts it at 85 km/h (r 0.53 rad/s) and in the lane
+    # change takes the sine from 50 to 87 km/h, where the thesis's 7.8-8.3 m of deviation (a
+    # sine of lateral acceleration at the grip, a T^2 / 2 pi = 7.9 m; ours saturated, 13-14 m)
+    # cannot be met. The demand moves the car's mass with its rotating drivetrain
+    # (driver.longitudinal.equivalent_masses), so 4 m/s^2 asked is ~4 m/s^2 made: the step comes
+    # at 14.7 m/s. Measured (issue 13): claims held 5 of 31 at full demand, 8 with 4.
+    "accel_max": 4.0,
     # [m/s] a held speed's PI integrates only within this error (anti-wind-up). Without it the
     # integral fills during a standing start and "accelerate to 40 km/h" (table 4.8) overshot to
     # 44.6 km/h; with 1 m/s it arrives at 39.5 km/h by 4.0 s and holds it (measured, lane change)
@@ -196,7 +205,7 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource, recor
         else:
             v_target = v
         # "accelerate using IPG driver": at most the driver's cap, and within its friction circle
-        # when it keeps one (DRIVER_DEFAULTS; both off as shipped: full demand)
+        # when it keeps one (DRIVER_DEFAULTS; shipped: 4 m/s^2, no circle)
         a_max = lon.envelope(float(last[L.O_AY])) if isinstance(mode, M.Accelerate) else math.inf
         throttle, brake, clutch, gear = lon.update(period, v, v_target, 0.0, float(last[L.O_ENGINE_RPM]),
                                                    int(last[L.O_GEAR]), fixed_gear,

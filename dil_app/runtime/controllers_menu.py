@@ -17,7 +17,7 @@ Entries (names as the driver sees them):
   ``vehicles/fs_racecar_passive.yaml``: 75 N m at 15 rad/s, 125 N m at 30 rad/s, 10 N m s/rad
   beyond) emulated through the Haldex: each 10 ms the command is the stiffness at which the
   Haldex law ``tau = k Cc dw |dw|`` (:mod:`dil_app.vehicle.coupling`) gives the viscous curve's
-  torque at the coupling's present speed difference, ``Cc = T_vc(|dw|) / (k dw^2)``. Below
+  torque at the coupling's present speed difference, ``Cc = T_vc(|dw|) / (k |dw|^e)`` (e = 2 or 1, the reading of eq. 3.1). Below
   ``dw_floor`` (0.5 rad/s, estimated) the command is held at its value there: the law would
   ask for an unbounded stiffness as dw -> 0 (a viscous coupling's torque is linear in dw,
   the Haldex's quadratic), which would lock the centre on every straight. A fixed mid
@@ -128,7 +128,8 @@ class PassiveLike:
 
     def __init__(self, car: Car, curve: tuple[tuple[float, float], ...], drag: float, scale: float = 1.0,
                  dw_floor: float = DW_FLOOR):
-        self.k = float(car.P[L.P_HX_K])  # [N m / (MBengt (rad/s)^2)] Haldex law constant
+        self.k = float(car.P[L.P_HX_K])  # [N m / (MBengt (rad/s)^e)] Haldex law constant
+        self.law = float(car.P[L.P_HX_LAW])  # e: the exponent of the speed difference (eq. 3.1 reading)
         self.cmax = float(car.P[L.P_HX_CMAX])  # [MBengt] the Haldex's command limit
         self.x = np.array([p[0] for p in curve], float)  # [rad/s]
         self.y = np.array([p[1] for p in curve], float)  # [N m]
@@ -149,7 +150,7 @@ class PassiveLike:
         a = max(abs(dw), self.dw_floor)
         if self.k <= 0.0:
             return 0.0
-        return min(max(self.scale * self.torque(a) / (self.k * a * a), 0.0), self.cmax)
+        return min(max(self.scale * self.torque(a) / (self.k * a ** self.law), 0.0), self.cmax)
 
     def command(self, t: float, outputs: np.ndarray) -> float:
         row = outputs[-1] if outputs.ndim == 2 else outputs

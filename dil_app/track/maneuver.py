@@ -22,7 +22,7 @@ hold until a later event changes them::
         steer: {to: 60.0, over: 0.2}    # [deg steering wheel, + left] ramp to an angle over [s]
         speed: {hold: 40.0}      # [km/h] the driver holds this speed (throttle, brake, gears)
       - after: 4.0
-        speed: accelerate        # the driver at full demand (thesis "accelerate using IPG driver")
+        speed: accelerate        # the driver accelerates at its cap (thesis "accelerate using IPG driver")
         steer: {to: 0.0, over: 3.0}
       - after: 0.5
         steer: {sine: 45.0, period: 2.0, cycles: 1}   # [deg] amplitude, [s]: a sine about the
@@ -85,7 +85,7 @@ class SpeedHold:
 
 @dataclass(frozen=True)
 class Accelerate:
-    """The driver at full demand (best gear, or the fixed one)."""
+    """The driver accelerating at its cap, the maneuver driver's ``accel_max`` (best gear, or the fixed one)."""
 
 
 @dataclass(frozen=True)

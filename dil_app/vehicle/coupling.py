@@ -8,6 +8,7 @@ Haldex LSC (3.4). Text extraction garbled equations 3.1-3.2; the reading used
 here, chosen to be physically consistent and to give the figures 3.4 states:
 
     Pc  = Cc * dn^2 / Kc                   [MPa]  (3.1), dn = speed difference in rpm
+                                                  (``pressure_law: square``, shipped)
     tau = n_faces * mu_c * R_c * A_s * Pc   [N m]  (3.2), with sign(dn), |tau| <= 300 N m
 
 The annular pump driven by the speed difference delivers a flow proportional to
@@ -24,6 +25,14 @@ error) have real authority, and no torque passes at zero speed difference. The
 "stiffness" torque/speed-difference ratio therefore grows with slip. The command
 reaches the clutch through a first-order hydraulic lag; the lagged stiffness is
 the "feedback coupling stiffness" the coupling reports on CAN.
+
+The other reading (``pressure_law: linear``): Pc = Cc * dn / Kc, so that torque / speed
+difference is the "stiffness" as 3.4 defines the word ("valves bled hydraulic pressure to
+maintain a coupling torque to delta speed ratio called stiffness"); the "2" the extraction
+left above eq. 3.1 is then not an exponent of dn. With the same constants Cc = 5000 passes
+8.0 N m per rad/s and reaches the 300 N m cap only at 37.5 rad/s across the coupling (10 rad/s
+between the axles): the whole command range changes the car, where the square law locks the
+centre from ~300 MBengt up. ``dil validate --tornado`` measures both.
 
 Viscous coupling (3.8.1): torque from a curve over |dw| (75 N m at 15 rad/s,
 125 N m at 30 rad/s), continued beyond its last point at the drag slope.
@@ -44,17 +53,23 @@ NONE, HALDEX, VISCOUS = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def haldex_torque(stiffness: float, dw: float, k: float, cap: float) -> tuple[float, float]:
+def haldex_torque(stiffness: float, dw: float, k: float, cap: float, law: float = 2.0) -> tuple[float, float]:
     """Haldex torque [N m] and its slope [N m s/rad] for stiffness [MBengt], dw [rad/s].
 
-    ``k`` = n_faces * mu_c * R_c * A_s * 1e6 / Kc * (60 / 2 pi)^2, so tau = k * Cc * dw * |dw|.
+    ``law`` 2 (square reading of eq. 3.1): ``k`` = n_faces mu_c R_c A_s 1e6 / Kc (60 / 2 pi)^2 and
+    tau = k Cc dw |dw|; ``law`` 1 (linear): ``k`` = ... / Kc (60 / 2 pi) and tau = k Cc dw.
     """
-    t = k * stiffness * dw * abs(dw)
+    if law == 1.0:
+        t = k * stiffness * dw
+        slope = k * stiffness
+    else:
+        t = k * stiffness * dw * abs(dw)
+        slope = 2.0 * k * stiffness * abs(dw)
     if t > cap:
         return cap, 0.0
     if t < -cap:
         return -cap, 0.0
-    return t, 2.0 * k * stiffness * abs(dw)
+    return t, slope
 
 
 @njit(cache=True, error_model="numpy")
@@ -84,7 +99,7 @@ def coupling_torque(P: np.ndarray, stiffness: float, dw: float) -> tuple[float, 
     """Torque [N m] and slope d(torque)/d(dw) [N m s/rad] of whichever coupling the car has."""
     kind = int(P[L.P_CPL_TYPE])
     if kind == HALDEX:
-        return haldex_torque(stiffness, dw, P[L.P_HX_K], P[L.P_HX_CAP])
+        return haldex_torque(stiffness, dw, P[L.P_HX_K], P[L.P_HX_CAP], P[L.P_HX_LAW])
     if kind == VISCOUS:
         return viscous_torque(dw, P)
     return 0.0, 0.0

@@ -65,7 +65,7 @@ PARAMS = Layout("P", [
     "REV_LIMIT", "IDLE", "J_E",
     "CL_MAX", "NGEARS", f"GEAR_RATIO*{GEAR_N}", "J_GBIN", "J_GBOUT", "SHIFT_TIME",
     "IF", "IR", "J_FDIN_F", "J_FDOUT_F", "J_FDIN_R", "J_FDOUT_R", "LSD_F", "LSD_R",
-    "CPL_TYPE", "HX_K", "HX_CAP", "HX_CMAX", "HX_LAG", "VC_NPTS", f"VC_X*{VC_N}", f"VC_T*{VC_N}",
+    "CPL_TYPE", "HX_K", "HX_LAW", "HX_CAP", "HX_CMAX", "HX_LAG", "VC_NPTS", f"VC_X*{VC_N}", f"VC_T*{VC_N}",
     "VC_SLOPE", "J_CIN", "J_COUT",
     "JW_F", "JW_R",
     "PB_F", "PB_R", "KB_F", "KB_R",

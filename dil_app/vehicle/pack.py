@@ -17,7 +17,7 @@ from dil_app.config.vehicle_file import Vehicle
 from dil_app.errors import SimulationError
 from dil_app.vehicle import layout as L
 from dil_app.vehicle import model
-from dil_app.vehicle.params import HaldexCoupling, MassBody, NoCoupling, VehicleParams, ViscousCoupling
+from dil_app.vehicle.params import PRESSURE_LAWS, HaldexCoupling, MassBody, NoCoupling, VehicleParams, ViscousCoupling
 
 G = 9.81  # [m/s^2] standard gravity (rounded as CarMaker uses it)
 
@@ -165,9 +165,11 @@ def pack(vehicle: Vehicle) -> np.ndarray:
     cp = vp.coupling
     P[L.P_CPL_TYPE] = type(cp).code
     if isinstance(cp, HaldexCoupling):
-        # tau = n mu R A Pc, Pc [MPa] = Cc dn^2 / Kc with dn [rpm] -> tau = k Cc dw |dw|
+        # tau = n mu R A Pc, Pc [MPa] = Cc dn^e / Kc with dn [rpm] -> tau = k Cc dw |dw|^(e-1)
+        e = PRESSURE_LAWS[cp.pressure_law]
         P[L.P_HX_K] = (cp.clutch_faces * cp.friction * cp.effective_radius * cp.piston_area * 1e6
-                       / cp.Kc * model.RPM**2)
+                       / cp.Kc * model.RPM**e)
+        P[L.P_HX_LAW] = e
         P[L.P_HX_CAP] = cp.torque_cap
         P[L.P_HX_CMAX] = cp.max_stiffness
         P[L.P_HX_LAG] = cp.hydraulic_lag

@@ -173,12 +173,14 @@ class Aero:
 
 # --- centre coupling models: looked up by `type` -----------------------------------
 
+PRESSURE_LAWS = {"square": 2, "linear": 1}  # eq. 3.1's exponent of the speed difference, by reading
+
 @dataclass(frozen=True)
 class HaldexCoupling:
     """Haldex limited-slip coupling (thesis 3.4); see ``vehicle.coupling`` for the equations."""
 
     code: ClassVar[int] = 1
-    Kc: float = quantity("MBengt rpm^2/MPa", gt=0.0)
+    Kc: float = quantity("MBengt rpm^2/MPa", gt=0.0, doc="[MBengt rpm/MPa] with pressure_law linear")
     clutch_faces: int = quantity("-", gt=0)
     friction: float = quantity("-", gt=0.0)
     effective_radius: float = quantity("m", gt=0.0)
@@ -188,7 +190,16 @@ class HaldexCoupling:
     hydraulic_lag: float = quantity("s", gt=0.0)
     inertia_in: float = quantity("kg m^2", ge=0.0)
     inertia_out: float = quantity("kg m^2", ge=0.0)
+    # reading of eq. 3.1: Pc = Cc dn^2 / Kc (square) or Pc = Cc dn / Kc (linear: torque / speed
+    # difference = stiffness, as 3.4 defines the word); see vehicle.coupling
+    pressure_law: str = quantity("", default="square", doc="eq. 3.1 reading: square | linear")
     type: str = "haldex"
+
+    def validate(self, file: str, path: str) -> None:
+        if self.pressure_law not in PRESSURE_LAWS:
+            p = f"{path}." if path else ""
+            raise ConfigError(file, f"{p}pressure_law", f"must be one of {', '.join(PRESSURE_LAWS)}, "
+                                                        f"got {self.pressure_law!r}")
 
 
 @dataclass(frozen=True)
