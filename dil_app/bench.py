@@ -5,7 +5,8 @@ rate (1 kHz) on one core: simulated seconds per wall-clock second over 60 s of
 demanding driving (launches, shifts, limit cornering that slides, hard braking),
 with start-up and JIT compilation reported separately. The last line reads
 ``real-time factor: NNNx`` (the best of ``--repeat`` runs, as timing noise only
-ever slows a run down).
+ever slows a run down). ``--session [--laps N]``: the session benchmark instead (physics
+alone against sessions without and with the ECU, and where a tick goes; ``bench_session``).
 """
 
 from __future__ import annotations
@@ -29,7 +30,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--vehicle", default=None, help="vehicle file (default: the shipped AWD car)")
     ap.add_argument("--inputs", default=str(BENCH_INPUTS), help="input script (default: 60 s bench drive)")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs; the best is reported")
+    ap.add_argument("--session", action="store_true",
+                    help="instead: what a learning session costs beside its physics (dil_app/bench_session.py)")
+    ap.add_argument("--laps", type=int, default=5, help="with --session: learning laps a session (default 5)")
     args = ap.parse_args(argv)
+    if args.session:
+        from dil_app.bench_session import run
+
+        run(laps=max(1, args.laps), repeat=max(1, args.repeat), vehicle=args.vehicle)
+        return 0
 
     t0 = time.perf_counter()
     car = Car.from_vehicle(load_vehicle(args.vehicle))

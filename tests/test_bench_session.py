@@ -1,0 +1,19 @@
+"""The session benchmark runs and accounts for its parts (its figures are timing: not asserted)."""
+
+from __future__ import annotations
+
+from dil_app import bench_session as B
+
+
+def test_session_bench_replays_the_same_laps_and_names_every_part():
+    lines: list[str] = []
+    figs = {f.name: f for f in B.run(laps=1, repeat=1, say=lines.append, course="acceleration")}
+    assert set(figs) == {"physics alone", "session, fixed command", "session, YTDC", "session, SVC (network)"}
+    # the physics replays exactly the steps the fixed-command session ran
+    assert figs["physics alone"].sim_s == figs["session, fixed command"].sim_s > 3.0
+    assert all(f.wall_s > 0.0 and f.us_per_ms > 0.0 for f in figs.values())
+    text = "\n".join(lines)
+    for part in ("physics (car.run)", "driver (autopilot)", "ECU: sensors", "ECU: CAN link", "ECU: controller",
+                 "ECU: estimators", "ECU: output shaping", "lap timer", "rest of the loop tick"):
+        assert part in text, part
+    assert "x physics" in text and "1.00x" in text
