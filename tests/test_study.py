@@ -106,3 +106,44 @@ def test_small_study_report_contains_every_plot_it_lists(tmp_path, capsys):
     assert main(["study", "--from-results", str(out / "results.pkl"), "--out", str(again)]) == 0
     assert sorted(p.name for p in again.glob("*.png")) == on_disk
     assert main(["study", "--from-results", str(out / "index.html"), "--out", str(again)]) == 2
+
+
+def test_repeated_sessions_nudge_the_autopilot_and_table_the_spread(capsys):
+    """--repeat N: each session config N times, run k with the learning rate x (1 + 1e-3 k) (an
+    override given on the command line is nudged, not replaced); the noise table shows each run's
+    best lap, the mean and the spread."""
+    plan = S.StudyPlan(maneuvers=(), session_configs=("rwd", "ytdc"), laps=2, repeats=3,
+                       overrides=(("autopilot.learn_rate", 0.2, ()),))
+    jobs = [j for j in plan.jobs() if j.kind == "session"]
+    assert len(jobs) == 6 and {j.repeat for j in jobs} == {0, 1, 2}
+    rate = {(j.config, j.repeat): dict(j.overrides)["autopilot.learn_rate"] for j in jobs}
+    assert rate[("rwd", 0)] == 0.2 and rate[("rwd", 2)] == pytest.approx(0.2 * 1.002)
+    assert "repeat 2" in next(j for j in jobs if j.repeat == 2).name
+    with pytest.raises(S.DilError, match="--repeat"):
+        S.StudyPlan(repeats=0).validate()
+
+    def run(config, k, best):
+        laps = [{"number": i + 1, "time": t, "penalty": 0.0, "total": t, "valid": True, "finished": True}
+                for i, t in enumerate((70.0, best))]
+        return S.SessionRun(S.Job("session", config, laps=2, repeat=k), laps, None, None, 1.0)
+
+    res = S.StudyResult(plan, {}, {"rwd": run("rwd", 0, 66.0), "ytdc": run("ytdc", 0, 66.4)}, 1.0, 1,
+                        repeats={"rwd": [run("rwd", 1, 66.2), run("rwd", 2, 65.9)],
+                                 "ytdc": [run("ytdc", 1, 66.3), run("ytdc", 2, 66.5)]})
+    h, rows = S.noise_table(res)
+    assert h[1:4] == ["run 1 [s]", "run 2 [s]", "run 3 [s]"] and h[-2] == "spread [s]"
+    rwd = rows[0]
+    assert rwd[0] == S.CONFIGS["rwd"].label and rwd[1:4] == ["66.000", "66.200", "65.900"]
+    assert rwd[4] == "66.033" and rwd[5] == "0.300" and rwd[6] == "2, 2, 2"
+    assert "noise floor" in S.format_tables(res)
+    assert main(["validate", "--repeat", "2"]) == 2
+    assert "add --sessions" in capsys.readouterr().err
+
+
+def test_repeats_reach_the_study_result():
+    plan = S.StudyPlan(maneuvers=(), session_configs=("rwd",), laps=1, repeats=2)
+    res = S.run_study(plan, workers=1, say=None)
+    assert set(res.sessions) == {"rwd"} and len(res.repeats["rwd"]) == 1
+    assert res.repeats["rwd"][0].job.repeat == 1 and res.sessions["rwd"].job.repeat == 0
+    _h, rows = S.noise_table(res)
+    assert len(rows) == 1 and rows[0][1] != "no valid lap"

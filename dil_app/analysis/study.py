@@ -63,6 +63,7 @@ CONFIGS: dict[str, Config] = {c.key: c for c in (
     Config("svc-oracle", "Slip Velocity Control (oracle)", "fs_racecar", "svc", "oracle", short="SVC oracle"),
 )}
 SESSION_CONFIGS = ("passive", "rwd", "ytdc", "svc-net", "svc-oracle")  # table 5.1's order (p. 79)
+REPEAT_NUDGE = 1e-3  # [-] the autopilot's learning rate, relative, per repeat of a session
 MANEUVERS = ("corner_exit", "lane_change", "step_steer")  # thesis 4.3.0.2-4.3.0.4
 SIDES = ("left", "right")
 COURSE = "autocross_2007"
@@ -89,9 +90,12 @@ class Job:
     # driver (driver.maneuver_driver.DRIVER_DEFAULTS), under ``autopilot.`` the learning
     # driver of the sessions (driver.autopilot.AutopilotParams), any other the vehicle file
     overrides: tuple[tuple[str, Any], ...] = ()
+    repeat: int = 0  # a session's repeat (0: the study's own; k > 0: the autopilot nudged, see StudyPlan.repeats)
 
     @property
     def name(self) -> str:
+        if self.kind == "session" and self.repeat:
+            return f"autocross {CONFIGS[self.config].name} ({self.laps} laps, repeat {self.repeat})"
         return f"{self.maneuver} {CONFIGS[self.config].name}" if self.kind == "maneuver" else \
             f"autocross {CONFIGS[self.config].name} ({self.laps} laps)"
 
@@ -115,6 +119,10 @@ class StudyPlan:
     # parameter changes for every run: (path, value, vehicles); ``vehicles`` empty = every
     # configuration's car, else only the configurations on those vehicle files
     overrides: tuple[tuple[str, Any, tuple[str, ...]], ...] = ()
+    # sessions per configuration: repeat k > 0 runs the same car with the autopilot's learning
+    # rate times (1 + REPEAT_NUDGE k), a change no driver could feel, so the spread of the best
+    # laps is the noise floor under any lap-time difference between configurations
+    repeats: int = 1
 
     def overrides_for(self, config: str) -> tuple[tuple[str, Any], ...]:
         v = CONFIGS[config].vehicle
@@ -132,14 +140,28 @@ class StudyPlan:
                 raise DilError(f"--sides: unknown side {s!r}; known: left, right")
         if self.laps is not None and self.laps < 1:
             raise DilError(f"--laps: must be at least 1, got {self.laps}")
+        if not 1 <= self.repeats <= 20:
+            raise DilError(f"--repeat: must be 1 to 20 sessions per configuration, got {self.repeats}")
         return self
 
     def session_laps(self, config: str) -> int:
         return self.laps or TR.session_laps(config) or 30
 
+    def repeat_overrides(self, config: str, k: int) -> tuple[tuple[str, Any], ...]:
+        """Repeat ``k``'s overrides: the plan's, with the autopilot's learning rate nudged."""
+        over = self.overrides_for(config)
+        if k == 0:
+            return over
+        from dil_app.driver.autopilot import AutopilotParams
+
+        base = dict(over).get("autopilot.learn_rate", AutopilotParams().learn_rate)
+        rest = tuple(o for o in over if o[0] != "autopilot.learn_rate")
+        return (*rest, ("autopilot.learn_rate", float(base) * (1.0 + REPEAT_NUDGE * k)))
+
     def jobs(self) -> list[Job]:
-        out = [Job("session", c, laps=self.session_laps(c), course=self.course, overrides=self.overrides_for(c))
-               for c in self.session_configs]
+        out = [Job("session", c, laps=self.session_laps(c), course=self.course,
+                   overrides=self.repeat_overrides(c, k), repeat=k)
+               for c in self.session_configs for k in range(max(1, self.repeats))]
         out += [Job("maneuver", c, f"{m}_{s}", overrides=self.overrides_for(c)) for m in self.maneuvers
                 for s in self.sides for c in self.maneuver_configs]
         return sorted(out, key=lambda j: -j.cost)  # longest first: the pool finishes together
@@ -337,6 +359,7 @@ class StudyResult:
     cpu: str = field(default_factory=lambda: f"{os.cpu_count()} cores")
     cpu_s: float = math.nan  # [s] CPU time of the study (all processes)
     load: str = ""  # the machine's load averages (1, 5, 15 min) when the study ended
+    repeats: dict[str, list[SessionRun]] = field(default_factory=dict)  # config -> repeats 1.. (plan.repeats)
 
 
 def _clock(seconds: float) -> str:
@@ -442,10 +465,13 @@ def run_study(plan: StudyPlan, workers: int | None = None,
     wall = time.perf_counter() - t0
     cpu = _cpu_seconds() - cpu0
     man = {(r.job.config, r.job.maneuver): r for r in results if isinstance(r, ManeuverRun)}
-    ses = {r.job.config: r for r in results if isinstance(r, SessionRun)}
+    ses = {r.job.config: r for r in results if isinstance(r, SessionRun) and r.job.repeat == 0}
+    reps: dict[str, list[SessionRun]] = {}
+    for r in sorted((r for r in results if isinstance(r, SessionRun) and r.job.repeat), key=lambda r: r.job.repeat):
+        reps.setdefault(r.job.config, []).append(r)
     out(f"study done: {len(results)} runs in {_clock(wall)} wall ({wall:.1f} s; {cpu:.0f} s CPU)")
     return StudyResult(plan=plan, maneuvers=man, sessions=ses, wall=wall, workers=workers, cpu_s=cpu,
-                       load=_load())
+                       load=_load(), repeats=reps)
 
 
 def _cpu_seconds() -> float:
@@ -596,6 +622,25 @@ def table_5_1(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
                      f"{d:+.3f}" if math.isfinite(d) else "–",
                      f"{100 * d / th.time:+.2f}" if th and math.isfinite(d) else "–",
                      TR.FIRST_LAP if th else math.nan, first, len(run.laps)])
+    return headers, rows
+
+
+def noise_table(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
+    """Each configuration's best lap over its repeated sessions (``StudyPlan.repeats``): the runs,
+    their mean and spread (max - min), and the laps each took to its best."""
+    cfgs = [c for c in res.plan.session_configs if c in res.sessions and res.repeats.get(c)]
+    n = max([1 + len(res.repeats[c]) for c in cfgs] + [1])
+    headers = ["configuration", *[f"run {k + 1} [s]" for k in range(n)], "mean [s]", "spread [s]",
+               "laps to best"]
+    rows = []
+    for c in cfgs:
+        runs = [res.sessions[c], *res.repeats[c]]
+        best = [r.best_lap() for r in runs]
+        t = [b["total"] for b in best if b]
+        cells = [f"{b['total']:.3f}" if b else "no valid lap" for b in best] + ["–"] * (n - len(best))
+        rows.append([CONFIGS[c].label, *cells, f"{np.mean(t):.3f}" if t else "–",
+                     f"{max(t) - min(t):.3f}" if len(t) > 1 else "–",
+                     ", ".join(str(b["number"]) if b else "–" for b in best)])
     return headers, rows
 
 
@@ -881,6 +926,12 @@ def write_report(res: StudyResult, out: str | Path) -> Path:
                            f"first lap {TR.FIRST_LAP} s, {TR.FIRST_LAP_SOURCE})")
         rep.text("Difference = ours - thesis. Laps run: the thesis's count for each configuration "
                  "(table B.2) unless the study was run with --laps.", note=True)
+        if res.repeats:
+            h, rows = noise_table(res)
+            rep.table(h, rows, f"The noise floor: each configuration's best lap over {res.plan.repeats} sessions "
+                               f"that differ only by the autopilot's learning rate, nudged by "
+                               f"{100 * REPEAT_NUDGE:g} % each (run 1 is the one above). A lap-time difference "
+                               "between configurations smaller than the spread is not resolved by one session.")
         rep.plot(_progression_figure(res), "lap_progression", "Lap-time progression, ours and table B.2")
         if sum(1 for c in res.sessions.values() if c.best) >= 1:
             rep.plot(_best_laps_figure(res), "best_laps_delta", "Best laps of each configuration, delta time "
@@ -939,6 +990,11 @@ def format_tables(res: StudyResult) -> str:
                                                                 "beside ours"))
         h, rows = maneuver_rows(res)
         parts.append(text_table(h, rows, "Maneuver figures"))
+    if res.repeats:
+        h, rows = noise_table(res)
+        parts.append(text_table(h, rows, f"The noise floor: each configuration's best lap over {res.plan.repeats} "
+                                         f"sessions, the autopilot's learning rate nudged by "
+                                         f"{100 * REPEAT_NUDGE:g} % each"))
     if res.sessions:
         h, rows = table_b2(res)
         parts.append(text_table(h, rows, "Lap-time progression, table B.2 equivalent"))

@@ -26,7 +26,7 @@ DEFAULT_SENSITIVITY = C.ROOT / "tracks" / "sensitivity.yaml"
 
 
 def plan_for(claims: Sequence[C.Claim], sessions: bool = False, laps: int | None = None,
-             overrides: tuple = ()) -> S.StudyPlan:
+             overrides: tuple = (), repeats: int = 1) -> S.StudyPlan:
     """The study plan that runs every maneuver and configuration ``claims`` need."""
     man = [c for c in claims if not c.is_session]
     ses = [c for c in claims if c.is_session] if sessions else []
@@ -35,7 +35,7 @@ def plan_for(claims: Sequence[C.Claim], sessions: bool = False, laps: int | None
     mconf = tuple(k for k in S.CONFIGS if any(k in c.configs for c in man))
     sconf = tuple(k for k in S.SESSION_CONFIGS if any(k in c.configs for c in ses))
     return S.StudyPlan(maneuvers=maneuvers, sides=sides or S.SIDES, maneuver_configs=mconf,
-                       session_configs=sconf, laps=laps, overrides=overrides)
+                       session_configs=sconf, laps=laps, overrides=overrides, repeats=repeats)
 
 
 def runs_of(res: S.StudyResult) -> dict[tuple[str, str], Any]:
@@ -73,9 +73,9 @@ def check_overrides(plan: S.StudyPlan) -> None:
 
 
 def run_validation(claims: Sequence[C.Claim], *, sessions: bool = False, laps: int | None = None,
-                   workers: int | None = None, overrides: tuple = (),
+                   workers: int | None = None, overrides: tuple = (), repeats: int = 1,
                    say: Callable[[str], None] | None = print) -> tuple[list[C.Score], S.StudyResult]:
-    plan = plan_for(claims, sessions, laps, overrides)
+    plan = plan_for(claims, sessions, laps, overrides, repeats).validate()
     check_overrides(plan)
     res = S.run_study(plan, workers=workers, say=say)
     return scorecard(res, claims), res

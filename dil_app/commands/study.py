@@ -32,7 +32,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     base = S.quick_plan(args.laps or 5) if args.quick else S.StudyPlan()
     configs = _names(args.configs)
     plan = S.plan_from(base, maneuvers=_names(args.maneuvers), sides=_names(args.sides),
-                       maneuver_configs=configs, laps=args.laps,
+                       maneuver_configs=configs, laps=args.laps, repeats=args.repeat,
                        session_configs=_names(args.session_configs) or (
                            tuple(c for c in configs if c in S.SESSION_CONFIGS) if configs else None))
     if args.no_sessions:
@@ -65,7 +65,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--configs", default=None,
                    help="comma list of rwd, passive, ytc, ydc, ytdc, svc-net, svc-oracle (default all)")
     p.add_argument("--session-configs", default=None,
-                   help="configurations of the learning sessions (default rwd, passive, ytdc, svc-net, svc-oracle)")
+                   help="configurations of the learning sessions (default passive, rwd, ytdc, svc-net, svc-oracle)")
+    p.add_argument("--repeat", type=int, default=None, metavar="N",
+                   help="drive each configuration's session N times, the autopilot's learning rate nudged by "
+                        "0.1 %% each time, and table the spread of the best laps: the noise floor under a "
+                        "lap-time difference (default 1)")
     p.add_argument("--no-sessions", action="store_true", help="maneuvers only")
     p.add_argument("--no-maneuvers", action="store_true", help="learning sessions only")
     p.add_argument("--from-results", default=None, metavar="PKL",

@@ -30,6 +30,7 @@ def _setting(text: str) -> tuple[str, Any, tuple[str, ...]]:
 def cmd_validate(args: argparse.Namespace) -> int:
     """Score the thesis's chapter-5 claims on our car: maneuvers in a minute, --sessions for the autocross."""
     from dil_app.analysis import claims as C
+    from dil_app.analysis import study as S
     from dil_app.analysis import validate as V
 
     if args.workers is not None and args.workers < 1:
@@ -76,10 +77,19 @@ def cmd_validate(args: argparse.Namespace) -> int:
         if args.progress or line.startswith("study"):
             print(line, flush=True)
 
+    if args.repeat is not None and not args.sessions:
+        raise DilError("--repeat: repeats the learning sessions; add --sessions")
     scores, res = V.run_validation(claims, sessions=args.sessions, laps=args.laps, workers=args.workers,
-                                   overrides=overrides, say=say)
+                                   overrides=overrides, repeats=args.repeat or 1, say=say)
     print()
     print(C.format_scorecard(scores))
+    if res.repeats:
+        from dil_app.analysis.report import text_table
+
+        h, rows = S.noise_table(res)
+        print()
+        print(text_table(h, rows, f"The noise floor: best laps over {res.plan.repeats} sessions a configuration "
+                                  "(the claims are scored on run 1)"))
     out.mkdir(parents=True, exist_ok=True)
     (out / "scorecard.json").write_text(json.dumps(
         {"overrides": [list(o[:2]) + [list(o[2])] for o in overrides], "sessions": bool(args.sessions),
@@ -97,6 +107,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--only", default=None, help="comma list of claim ids to score")
     p.add_argument("--sessions", action="store_true",
                    help="also run the autocross learning sessions of 5.1.4 (minutes)")
+    p.add_argument("--repeat", type=int, default=None, metavar="N",
+                   help="with --sessions: drive each session N times, the autopilot's learning rate nudged "
+                        "by 0.1 %% each, and table the spread of the best laps (the noise floor)")
     p.add_argument("--laps", type=int, default=None,
                    help="learning laps per session (default the thesis's count, 52-55)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
