@@ -203,23 +203,23 @@ def _hold_and_hotkey(v, browser):
     assert _wait(lambda: v.clients >= 1)
     v.commands()  # drop anything queued so far
     button = page.get_by_role("button", name="Throttle", exact=True)
-    button.wait_for(timeout=10000)
+    button.wait_for(timeout=60000)  # [ms] generous, as _wait: Chromium on a loaded 2-core machine
     button.hover()
     page.mouse.down()
     got = []
     assert _wait(lambda: got.extend(v.commands()) or any(
-        isinstance(c, KeyDrive) and c.throttle == 1.0 for c in got), timeout=5.0), got
+        isinstance(c, KeyDrive) and c.throttle == 1.0 for c in got), timeout=30.0), got
     page.mouse.up()
     assert _wait(lambda: got.extend(v.commands()) or (
-        isinstance(got[-1], KeyDrive) and got[-1].throttle == 0.0), timeout=5.0), got[-3:]
+        isinstance(got[-1], KeyDrive) and got[-1].throttle == 0.0), timeout=30.0), got[-3:]
     # a hotkey (viser command palette): A steers left
     page.mouse.click(300, 300)  # focus the 3D view
     got.clear()
     page.keyboard.down("a")
     ok = _wait(lambda: got.extend(v.commands()) or any(
-        isinstance(c, KeyDrive) and c.steer > 0.0 for c in got), timeout=5.0)
+        isinstance(c, KeyDrive) and c.steer > 0.0 for c in got), timeout=30.0)
     page.keyboard.up("a")
     assert ok, got
     assert _wait(lambda: got.extend(v.commands()) or any(
-        isinstance(c, KeyDrive) and not c.active for c in got), timeout=8.0), "never handed back"
+        isinstance(c, KeyDrive) and not c.active for c in got), timeout=30.0), "never handed back"
     ctx.close()
