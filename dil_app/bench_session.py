@@ -171,7 +171,7 @@ def _breakdown(car: Car, course, laps: int, controller: str, estimator: str) -> 
         finally:
             Autopilot.control = orig_control
     finally:
-        car.run = orig_run
+        del car.run  # the instance attribute goes; the class's method shows through again
         timing.LapTimer.update = orig_update
         LOOP.Loop.tick = orig_loop_tick
         src.close()

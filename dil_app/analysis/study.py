@@ -241,7 +241,7 @@ def autopilot_params(overrides: tuple[tuple[str, Any], ...] = ()):
     values = {p[len("autopilot."):]: v for p, v in overrides if p.startswith("autopilot.")}
     if not values:
         return None
-    known = {f.name: f.type for f in fields(AutopilotParams)}
+    known = [f.name for f in fields(AutopilotParams)]
     for k, v in values.items():
         if k not in known:
             raise ConfigError("--set", f"autopilot.{k}", f"unknown autopilot setting; known: {', '.join(known)}")
