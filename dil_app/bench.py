@@ -7,6 +7,8 @@ with start-up and JIT compilation reported separately. The last line reads
 ``real-time factor: NNNx`` (the best of ``--repeat`` runs, as timing noise only
 ever slows a run down). ``--session [--laps N]``: the session benchmark instead (physics
 alone against sessions without and with the ECU, and where a tick goes; ``bench_session``).
+``--recording [--seconds S]``: the recording benchmark instead (a lap file's size, write and
+read CPU time; ``bench_recording``).
 """
 
 from __future__ import annotations
@@ -33,7 +35,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--session", action="store_true",
                     help="instead: what a learning session costs beside its physics (dil_app/bench_session.py)")
     ap.add_argument("--laps", type=int, default=5, help="with --session: learning laps a session (default 5)")
+    ap.add_argument("--recording", action="store_true",
+                    help="instead: size, write and read time of a lap's MDF4 file (dil_app/bench_recording.py)")
+    ap.add_argument("--seconds", type=float, default=10.0, help="with --recording: seconds of 1 kHz rows")
     args = ap.parse_args(argv)
+    if args.recording:
+        from dil_app.bench_recording import run as run_recording
+
+        run_recording(seconds=max(0.1, args.seconds), vehicle=args.vehicle)
+        return 0
     if args.session:
         from dil_app.bench_session import run
 

@@ -261,7 +261,7 @@ def test_trajectory_lap_and_sector_times_match_the_lap_timer(real_lap):
 
 
 def test_mdf4_recordings_are_compared_and_another_course_is_skipped(tmp_path):
-    rec_mod = pytest.importorskip("dil_app.record.recorder")
+    from dil_app.record import recorder as rec_mod
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.maneuver_driver import maneuver_metadata, run_maneuver
     from dil_app.runtime.coupling_source import FixedCoupling

@@ -19,7 +19,7 @@ from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig, ecu_columns
 from dil_app.record import channels as CH
 from dil_app.record.recorder import Recorder, can_log_path, run_metadata
 from dil_app.record.recording import (RecordingError, export_csv, read_lap, read_laps, read_session,
-                                      recover_folder, write_lap_mdf)
+                                      recover_folder)
 from dil_app.runtime.coupling_source import coupling_inputs
 from dil_app.vehicle import layout as L
 
@@ -378,22 +378,6 @@ def test_can_log_path_and_metadata(tmp_path, car, course):
     frames = list(can.BLFReader(str(log)))
     assert len(frames) > 20  # the bus traffic of the run, beside its lap
     assert read_lap(folder / "lap_01.mf4").meta["can_log"] == str(log)
-
-
-def test_write_size_and_time_figures(tmp_path, car):
-    """Not a speed assert: prints the size and write time of 10 s at 1 kHz (scale x6.6 for a lap)."""
-    S = car.initial_state(gear=1)
-    U = car.inputs(10000)
-    U[:, L.U_THROTTLE] = 0.6
-    U[:, L.U_GEAR] = 1
-    U[:, L.U_STEER] = 0.5 * np.sin(np.arange(10000) / 700)
-    O = car.run(S, U, 1)
-    t0 = time.perf_counter()
-    p = write_lap_mdf(tmp_path / "x.mf4", {"format": "dil-lap/1"}, {"number": 1}, np.hstack([O, U]), None)
-    wall = time.perf_counter() - t0
-    print(f"\n10 s at 1 kHz ({O.shape[1] + U.shape[1]} channels): {p.stat().st_size / 1e6:.2f} MB, "
-          f"written in {wall:.2f} s")
-    assert read_lap(p).outputs().shape == O.shape
 
 
 def test_background_writer_finishes_every_lap_on_close(tmp_path, car, course):

@@ -178,7 +178,6 @@ def test_training_without_an_input_and_one_hidden_layer(tmp_path):
 
 def test_plot_training_curve(tmp_path):
     pytest.importorskip("torch")
-    pytest.importorskip("matplotlib")
     from dil_app.training.train import plot_training_curve
 
     png = plot_training_curve([(0, 1.0, 0.0), (1, 0.1, 0.1), (2, 1e-3, 0.2)], tmp_path / "c.png", goal=1e-3)

@@ -27,26 +27,6 @@ class Clock:
         return self.t
 
 
-class FakeClient:
-    client_id = 7
-
-
-def fire(handle, kind="update"):
-    """Run a viser handle's callbacks as if a browser had sent the event."""
-    import viser
-    from viser._gui_handles import CommandEvent
-
-    if kind == "trigger":
-        for cb in handle._impl.trigger_cb:
-            cb(CommandEvent(client=FakeClient(), client_id=7, target=handle))
-        return
-    ev = viser.GuiEvent(client=FakeClient(), client_id=7, target=handle)
-    cbs = handle._impl.update_cb if kind == "update" else [
-        f for fs in handle._button_impl.hold_cbs_from_freq.values() for f in fs]
-    for cb in cbs:
-        cb(ev)
-
-
 @pytest.fixture()
 def viewer(course, car):
     clock = Clock()
@@ -203,17 +183,11 @@ def test_gui_callbacks_queue_ui_commands(viewer):
     assert viewer.commands() == []
     viewer._ctrl.value = "svc"  # set by the viewer itself: no command echo
     assert viewer.commands() == []
-    viewer._ctrl._impl.value = "ytdc"
-    fire(viewer._ctrl)
-    sl = viewer._gain_sliders["ytdc"]["ytc_gain"]
-    sl._impl.value = 7500.0
-    fire(sl)
-    fire(viewer._buttons["Shift up"])
-    fire(viewer._buttons["Shift down"])
-    fire(viewer._buttons["Reset car"])
-    fire(viewer._buttons["Back on course here"])
-    fire(viewer._buttons["Pause"])
-    fire(viewer._hotkeys["E"], "trigger")
+    viewer.gui_event("controller", "update", "ytdc")
+    viewer.gui_event("ytdc gains/ytc_gain", "update", 7500.0)
+    for label in ("Shift up", "Shift down", "Reset car", "Back on course here", "Pause"):
+        viewer.gui_event(label)
+    viewer.gui_event("key E", "trigger")
     assert viewer.commands() == [SelectController("ytdc"), SetGain("ytc_gain", 7500.0), Shift(+1), Shift(-1),
                                  Reset(False), Reset(True), Pause(True), Shift(+1)]
     assert viewer.commands() == []
@@ -235,23 +209,23 @@ def test_gain_slider_ranges(viewer):
 
 def test_hold_buttons_drive_and_letting_go_hands_back(viewer):
     clock = viewer.test_clock
-    fire(viewer._buttons["Throttle"], "hold")
+    viewer.gui_event("Throttle", "hold")
     assert viewer.commands() == [KeyDrive(steer=0.0, throttle=1.0, brake=0.0, active=True)]
     for _ in range(10):  # held: repeats at 20 Hz, no new command
         clock.t += 0.05
-        fire(viewer._buttons["Throttle"], "hold")
+        viewer.gui_event("Throttle", "hold")
         assert viewer.commands() == []
-    fire(viewer._buttons["Steer left"], "hold")
+    viewer.gui_event("Steer left", "hold")
     steer = []
     for _ in range(30):
         clock.t += 0.01
-        fire(viewer._buttons["Steer left"], "hold")
-        fire(viewer._buttons["Throttle"], "hold")
+        viewer.gui_event("Steer left", "hold")
+        viewer.gui_event("Throttle", "hold")
         steer += [c.steer for c in viewer.commands()]
     assert steer == sorted(steer) and steer[-1] == pytest.approx(viewer.keys.steer_amount)  # ramps to the amount
     assert len(steer) <= 16  # rate-limited to 50 Hz while ramping
-    fire(viewer._buttons["Throttle"])  # the click on release
-    fire(viewer._buttons["Steer left"])
+    viewer.gui_event("Throttle")  # the click on release
+    viewer.gui_event("Steer left")
     cmds = []
     for _ in range(100):
         clock.t += 0.02
@@ -281,8 +255,8 @@ def test_rating_form_returns_a_rate_command(viewer):
     viewer.ask_rating("B")
     assert viewer._rating.visible and "stint B" in viewer._rating_md.content
     for name, value in zip(("stability", "turn_in", "predictability", "overall"), (4, 2, 5, 3)):
-        viewer._rating_sliders[name]._impl.value = value
-    fire(viewer._buttons["Submit rating"])
+        viewer._rating_sliders[name].value = value
+    viewer.gui_event("Submit rating")
     assert viewer.commands() == [Rate(stability=4, turn_in=2, predictability=5, overall=3)]
     assert not viewer._rating.visible
 
@@ -291,8 +265,7 @@ def test_blind_mode_hides_controller_names_and_gains(viewer):
     viewer.set_controllers(["A", "B"], "A")
     assert tuple(viewer._ctrl.options) == ("A", "B") and viewer._ctrl.value == "A"
     assert not any(f.visible for f in viewer._gain_folders.values())
-    viewer._ctrl._impl.value = "B"
-    fire(viewer._ctrl)
+    viewer.gui_event("controller", "update", "B")
     assert viewer.commands() == [SelectController("B")]
 
 

@@ -16,7 +16,9 @@ import socket
 import threading
 import time
 import warnings
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +34,18 @@ from dil_app.vehicle import layout as L
 # a browser closing mid-frame: viser warns once per queued message until its disconnect
 # handler has run; the view carries on either way (issue 6: a closing browser never ends a session)
 warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection")
+
+_REGISTER = {"click": lambda h, cb: h.on_click(cb), "update": lambda h, cb: h.on_update(cb),
+             "trigger": lambda h, cb: h.on_trigger(cb)}  # viser's public registration per event kind
+
+
+@dataclass(frozen=True)
+class GuiInput:
+    """One browser event as the viewer's handlers see it: the control's value and who sent it."""
+
+    value: Any = None
+    client_id: int | None = None
+
 
 RATING_ASPECTS = ("stability", "turn_in", "predictability", "overall")
 
@@ -274,11 +288,49 @@ class Viewer:
 
     # ------------------------------------------------------------------ GUI
 
+    def _bind(self, name: str, handle, kind: str, fn: Callable[[GuiInput], object]) -> None:
+        """Call ``fn`` on ``kind`` events of ``handle`` from a browser, and on :meth:`gui_event` ``name``.
+
+        ``kind`` is ``click``, ``hold`` (repeated at 20 Hz while held), ``update`` (a new value)
+        or ``trigger`` (a hotkey). Events viser sends for values the viewer set itself (no
+        client) are ignored, as are events after :meth:`close`.
+        """
+        self._handlers[(name, kind)] = fn
+        self._controls[name] = handle
+
+        def cb(event):
+            client = getattr(event, "client", None)
+            if client is None or self._closed:
+                return None
+            return fn(GuiInput(getattr(event.target, "value", None), client.client_id))
+
+        if kind == "hold":
+            handle.on_hold(cb, callback_hz=20.0)
+        else:
+            _REGISTER[kind](handle, cb)
+
+    def gui_event(self, name: str, kind: str = "click", value=None, client_id: int = 0):
+        """Deliver one browser event to the control ``name`` (what a browser's message does).
+
+        The handlers are the ones :meth:`_bind` gave viser; a ``value`` is first set on the
+        control as the browser's would be. The port for tests and scripted sessions, so that
+        neither reaches into viser's private API.
+        """
+        fn = self._handlers.get((name, kind))
+        if fn is None:
+            known = ", ".join(sorted(f"{n} ({k})" for n, k in self._handlers))
+            raise DilError(f"viewer: no control '{name}' with {kind} events (known: {known})")
+        if value is not None:
+            self._controls[name].value = value  # its echo has no client: ignored
+        return fn(GuiInput(value, client_id))
+
     def _build_gui(self, title: str) -> None:
         gui = self.server.gui
         gui.configure_theme(dark_mode=True, control_width="medium", show_share_button=False, show_logo=False,
                             brand_color=sc.COLOURS["body"])
         gui.set_panel_label(title)
+        self._handlers: dict[tuple[str, str], Callable[[GuiInput], object]] = {}
+        self._controls: dict[str, object] = {}
         self._buttons: dict[str, object] = {}
         self._hotkeys: dict[str, object] = {}
         # blind comparison rating: hidden until asked
@@ -288,7 +340,7 @@ class Viewer:
             self._rating_sliders = {a: gui.add_slider(a.replace("_", "-"), min=1, max=5, step=1, initial_value=3)
                                     for a in RATING_ASPECTS}
             submit = self._buttons["Submit rating"] = gui.add_button("Submit rating", color="green")
-            submit.on_click(self._guard(lambda _e: self._submit_rating()))
+            self._bind("Submit rating", submit, "click", lambda _e: self._submit_rating())
         self._dash = gui.add_html(dashboard_html(self._blank_frame(), self.scale), order=2)
         tabs = gui.add_tab_group(order=3)
         with tabs.add_tab("Drive"):
@@ -297,24 +349,23 @@ class Viewer:
             for label, control in (("Throttle", "throttle"), ("Brake", "brake"),
                                    ("Steer left", "left"), ("Steer right", "right")):
                 b = self._buttons[label] = gui.add_button(label, color="gray")
-                b.on_hold(self._guard(lambda _e, c=control: self.keys.press(c, self._clock(), "button")),
-                          callback_hz=20.0)
-                b.on_click(self._guard(lambda _e, c=control: self.keys.release(c)))
+                self._bind(label, b, "hold", lambda _e, c=control: self.keys.press(c, self._clock(), "button"))
+                self._bind(label, b, "click", lambda _e, c=control: self.keys.release(c))
             self._key_steer = gui.add_slider("key steering", min=0.1, max=1.0, step=0.05,
                                              initial_value=self.keys.steer_amount, hint="fraction of full lock")
-            self._key_steer.on_update(self._guard(lambda e: setattr(self.keys, "steer_amount",
-                                                                     float(e.target.value))))
+            self._bind("key steering", self._key_steer, "update",
+                       lambda e: setattr(self.keys, "steer_amount", float(e.value)))
             for label, ui, colour in (("Shift up", Shift(+1), None), ("Shift down", Shift(-1), None),
                                       ("Reset car", Reset(False), "orange"),
                                       ("Back on course here", Reset(True), None)):
                 b = self._buttons[label] = gui.add_button(label, color=colour)
-                b.on_click(self._guard(lambda _e, u=ui: self.queue.put(u)))
+                self._bind(label, b, "click", lambda _e, u=ui: self.queue.put(u))
             self._pause = self._buttons["Pause"] = gui.add_button("Pause", color="yellow")
-            self._pause.on_click(self._guard(lambda _e: self._toggle_pause()))
+            self._bind("Pause", self._pause, "click", lambda _e: self._toggle_pause())
         with tabs.add_tab("Controller"):
             opts = self._controllers or ["(none)"]
             self._ctrl = gui.add_dropdown("controller", options=opts, initial_value=opts[0])
-            self._ctrl.on_update(self._guard(lambda e: self._select(str(e.target.value))))
+            self._bind("controller", self._ctrl, "update", lambda e: self._select(str(e.value)))
             self._gain_folders: dict[str, object] = {}
             self._gain_sliders: dict[str, dict[str, object]] = {}
             for cname, specs in self._gain_specs.items():
@@ -324,7 +375,8 @@ class Viewer:
                 with folder:
                     for gname, spec in specs.items():
                         sl = gui.add_slider(gname, min=spec.lo, max=spec.hi, step=spec.step, initial_value=spec.value)
-                        sl.on_update(self._guard(lambda e, g=gname: self.queue.put(SetGain(g, float(e.target.value)))))
+                        self._bind(f"{cname} gains/{gname}", sl, "update",
+                                   lambda e, g=gname: self.queue.put(SetGain(g, float(e.value))))
                         self._gain_sliders[cname][gname] = sl
         with tabs.add_tab("Plots"):
             self._plots = []
@@ -344,14 +396,14 @@ class Viewer:
         # hotkeys
         for key, control in DRIVE_KEYS.items():
             cmd = self._hotkeys[key] = gui.add_command(f"drive: {control}", hotkey=key)
-            cmd.on_trigger(self._guard(lambda _e, c=control: self.keys.press(c, self._clock(), "key")))
+            self._bind(f"key {key}", cmd, "trigger", lambda _e, c=control: self.keys.press(c, self._clock(), "key"))
         for key, (label, ui) in ACTION_KEYS.items():
             cmd = self._hotkeys[key] = gui.add_command(label, hotkey=key)
-            cmd.on_trigger(self._guard(lambda _e, u=ui: self.queue.put(u)))
+            self._bind(f"key {key}", cmd, "trigger", lambda _e, u=ui: self.queue.put(u))
         cmd = self._hotkeys["P"] = gui.add_command("pause / resume", hotkey="P")
-        cmd.on_trigger(self._guard(lambda _e: self._toggle_pause()))
+        self._bind("key P", cmd, "trigger", lambda _e: self._toggle_pause())
         cmd = self._hotkeys["C"] = gui.add_command("next camera", hotkey="C")
-        cmd.on_trigger(self._guard(self._next_camera))
+        self._bind("key C", cmd, "trigger", self._next_camera)
 
     def _series(self, p, ecu: bool) -> tuple[dict, ...]:
         return ({"label": "t [s]"},) + tuple(
@@ -359,14 +411,6 @@ class Viewer:
 
     def _blank_frame(self) -> LiveFrame:
         return LiveFrame(t=0.0, out=np.zeros(L.O_SIZE), driver="", controller="")
-
-    def _guard(self, fn):
-        """Wrap a GUI callback: ignore the echo of values the viewer set itself (client None)."""
-        def cb(event):
-            if getattr(event, "client", None) is None or self._closed:
-                return None
-            return fn(event)
-        return cb
 
     def _select(self, name: str) -> None:
         if name in self._controllers:
@@ -408,9 +452,8 @@ class Viewer:
         with self._lock:
             self._views.pop(client.client_id, None)
 
-    def _next_camera(self, event) -> None:
-        client = getattr(event, "client", None)
-        view = self._views.get(getattr(client, "client_id", -1))
+    def _next_camera(self, event: GuiInput) -> None:
+        view = self._views.get(event.client_id)
         if view is not None:
             names = list(CAMERAS)
             view["dropdown"].value = names[(names.index(view["mode"]) + 1) % len(names)]
@@ -489,7 +532,7 @@ class Viewer:
             self._pause.label = label
         cur = frame.controller
         if cur in self._ctrl.options and self._ctrl.value != cur:
-            self._ctrl.value = cur  # echo ignored by _guard (client None)
+            self._ctrl.value = cur  # its echo has no client: ignored (_bind)
             self._show_gains(cur)
         sliders = self._gain_sliders.get(cur, {})
         for g, v in frame.gains.items():
