@@ -20,6 +20,7 @@ def _numba_cache_dir() -> None:
     import hashlib
     import os
     import shutil
+    import sys
     from pathlib import Path
 
     if os.environ.get("NUMBA_CACHE_DIR"):
@@ -43,10 +44,12 @@ def _numba_cache_dir() -> None:
             shutil.rmtree(d, ignore_errors=True)
     except OSError:
         return  # read-only home: numba falls back to __pycache__
-    import numba
-
-    numba.config.CACHE_DIR = str(target)
-    os.environ["NUMBA_CACHE_DIR"] = str(target)  # subprocesses (tests, pools) share it
+    # numba reads it when first imported (not here: `dil --help` need not load it); subprocesses
+    # (tests, pools) share it
+    os.environ["NUMBA_CACHE_DIR"] = str(target)
+    numba = sys.modules.get("numba")
+    if numba is not None:  # imported before dil_app: its configuration is already read
+        numba.config.CACHE_DIR = str(target)
 
 
 _numba_cache_dir()
