@@ -462,16 +462,31 @@ def test_background_conversion_runs_in_a_worker_of_ordinary_priority(tmp_path, c
 def test_record_options_open_a_recorder_or_none(tmp_path, car, course):
     import argparse
 
-    from dil_app.record.wiring import add_record_options, open_recorder
+    from dil_app.commands.options import add_record_options, record_folder
+    from dil_app.commands.recorded_run import RecordedRun
 
     p = argparse.ArgumentParser()
     add_record_options(p)
     meta = run_metadata(car=car, course=course, driver="autopilot", kind="session")
     assert p.parse_args([]).record == "runs"
-    assert open_recorder(p.parse_args(["--no-record"]), meta, "session", car, course) is None
-    rec = open_recorder(p.parse_args(["--record", str(tmp_path)]), meta, "session", car, course)
-    assert rec.folder.parent == tmp_path and rec.folder.name.startswith("session_fs_racecar_autocross_2007_")
-    assert read_session(rec.folder)["meta"] == meta
-    rec.close()
+    assert record_folder(p.parse_args(["--no-record"]), "session", car, course) is None
+    with RecordedRun(None, lambda: pytest.fail("no metadata without a recording")) as rec:
+        assert rec is None
+    closed = []
+
+    class Source:
+        def close(self):
+            closed.append(rec.lap_open)  # the source is closed before the recorder
+
+    folder = record_folder(p.parse_args(["--record", str(tmp_path)]), "session", car, course)
+    with pytest.raises(KeyboardInterrupt), RecordedRun(folder, lambda: meta, source=Source()) as rec:
+        assert rec.folder.parent == tmp_path and rec.folder.name.startswith("session_fs_racecar_autocross_2007_")
+        assert read_session(rec.folder)["meta"] == meta
+        S, U = car.initial_state(gear=1), car.inputs(10)
+        rec.begin_lap(1, initial_state=S)
+        rec.add(car.run(S, U, 1), U)
+        raise KeyboardInterrupt
+    assert closed == [True] and not rec.lap_open  # the lap cut short is kept, marked aborted
+    assert read_session(rec.folder)["laps"][0]["reason"] == "aborted"
     with pytest.raises(RecordingError, match="cannot create the recording folder"):
         Recorder(rec.folder / "session.json" / "x", meta)  # a file where a folder should be

@@ -62,7 +62,6 @@ import json
 import math
 import os
 import socket
-import sys
 import time
 import typing
 import zlib
@@ -829,13 +828,3 @@ def plot(sweep: Sweep, out: str | Path, png: str | Path) -> Path:
     fig.savefig(png, dpi=110)
     plt.close(fig)
     return png
-
-
-def main(argv: list[str] | None = None) -> int:  # python -m dil_app.analysis.sweep FILE
-    from dil_app.cli import main as cli_main
-
-    return cli_main(["sweep", *(argv if argv is not None else sys.argv[1:])])
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

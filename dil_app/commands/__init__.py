@@ -1,17 +1,33 @@
-"""Subcommands that live in their own modules: each module here defines ``register(sub)``.
+"""The subcommands of ``dil``: one module a command, named after it (``train-data``: ``train_data.py``).
 
-``dil_app.cli`` discovers them (a registry, not a list to edit): a module ``foo.py`` with
-``def register(sub: argparse._SubParsersAction) -> None`` adds its parser(s) and sets
-``func``. The CLI's error handling (one line, exit status) applies to them as to the rest.
+Every command module exposes the same two functions::
+
+    def add_arguments(parser: argparse.ArgumentParser) -> None: ...   # its options (and description)
+    def run(args: argparse.Namespace) -> int: ...                      # the command; the exit status
+
+and keeps its heavy imports (numba physics, torch, viser, pygame) inside ``run``.
+:mod:`dil_app.cli` lists the commands in a table and imports a module only when its command
+is chosen; the one-line help of each command is in that table. What several commands share
+lives beside them: :mod:`~dil_app.commands.options` (vehicle, recording and ECU options),
+:mod:`~dil_app.commands.recorded_run` (a run's recorder, closed with its coupling source) and
+:mod:`~dil_app.commands.lap_text` (a recorded lap in a line).
+
+Nothing outside this package imports it.
 """
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
+import argparse
+from typing import Protocol
 
 
-def register_all(sub) -> None:
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        module.register(sub)
+class CommandModule(Protocol):
+    """What :mod:`dil_app.cli` needs of a command's module."""
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        """Add the command's arguments to its subparser."""
+        ...
+
+    def run(self, args: argparse.Namespace) -> int:
+        """Run the command; the exit status (0 ok, 1 a result that is not)."""
+        ...

@@ -196,7 +196,8 @@ def write_preset(preset: W.DevicePreset, out: Path, device_name: str) -> W.Devic
     return W.load_preset(out)
 
 
-def cmd_calibrate(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Walk the user through the device's axes and buttons and write the preset ``--out``."""
     src = JoystickEvents(args.device)
     try:
         preset = run_calibration(src, print, input, button_timeout=args.button_timeout)
@@ -209,11 +210,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: Any) -> None:
-    p = sub.add_parser("calibrate", help="walk through a wheel's / gamepad's axes and buttons and write a preset",
-                       description="Reads live joystick events (pygame, no window) while you turn the wheel, "
-                                   "press each pedal and button; writes a device preset YAML.")
-    p.add_argument("--out", default="my_wheel.yaml", help="preset file to write (default my_wheel.yaml)")
-    p.add_argument("--device", type=int, default=0, help="joystick index (default 0)")
-    p.add_argument("--button-timeout", type=float, default=10.0, help="[s] wait for each button before skipping")
-    p.set_defaults(func=cmd_calibrate)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil calibrate``."""
+    parser.description = ("Reads live joystick events (pygame, no window) while you turn the wheel, "
+                          "press each pedal and button; writes a device preset YAML.")
+    parser.add_argument("--out", default="my_wheel.yaml", help="preset file to write (default my_wheel.yaml)")
+    parser.add_argument("--device", type=int, default=0, help="joystick index (default 0)")
+    parser.add_argument("--button-timeout", type=float, default=10.0,
+                        help="[s] wait for each button before skipping")

@@ -9,7 +9,7 @@ from pathlib import Path
 from dil_app.errors import DilError
 
 
-def cmd_compare(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Align laps by distance along the course; HTML report with overlaid plots, delta time, lap/sector times."""
     from dil_app.analysis import compare as C
     from dil_app.analysis.report import text_table
@@ -53,13 +53,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("compare", help=cmd_compare.__doc__)
-    p.add_argument("laps", nargs="+", metavar="LAP",
-                   help="lap recordings (.mf4, or lap_NN.csv of dil autopilot), or folders of them")
-    p.add_argument("--ref", default=None, metavar="LAP", help="the reference lap (default: the fastest)")
-    p.add_argument("--track", default=None,
-                   help="course the laps were driven on (default: from the recordings; CSV laps: autocross_2007)")
-    p.add_argument("--ds", type=float, default=1.0, help="distance grid step [m] (default 1)")
-    p.add_argument("--out", default="runs/compare", help="report folder (default runs/compare)")
-    p.set_defaults(func=cmd_compare)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``dil compare``."""
+    parser.add_argument("laps", nargs="+", metavar="LAP",
+                        help="lap recordings (.mf4, or lap_NN.csv of dil autopilot), or folders of them")
+    parser.add_argument("--ref", default=None, metavar="LAP", help="the reference lap (default: the fastest)")
+    parser.add_argument("--track", default=None,
+                        help="course the laps were driven on (default: from the recordings; CSV laps: "
+                             "autocross_2007)")
+    parser.add_argument("--ds", type=float, default=1.0, help="distance grid step [m] (default 1)")
+    parser.add_argument("--out", default="runs/compare", help="report folder (default runs/compare)")

@@ -27,38 +27,36 @@ from dil_app.errors import DilError
 BLOCK_STEPS = 2  # model steps per block when driving: inputs polled every 2 ms (issue 6: <= 4 ms)
 
 
-def register(sub) -> None:
-    p = sub.add_parser("drive", help="real-time driving: wheel or keys, browser view, engine sound, "
-                                     "live controller switching, blind comparison",
-                       description="The real-time driver-in-the-loop application: the car on the course at "
-                                   "1 kHz paced against the wall clock, driven by a wheel, the browser's keys or "
-                                   "(when nobody is at the controls) the autopilot; the viewer URL is printed. "
-                                   "Ctrl-C ends it, keeping every completed lap and writing stats.json.")
-    p.add_argument("--vehicle", default="fs_racecar", help="vehicle file or shipped name (default fs_racecar)")
-    p.add_argument("--track", default="autocross_2007", help="course file or shipped name (default autocross_2007)")
-    p.add_argument("--controller", default="ytdc",
-                   help="controller to start with: open, passive-like, locked, ytc, ydc, ytdc, 'svc (net)', "
-                        "'svc (oracle)', fuzzy, legacy-map (default ytdc)")
-    p.add_argument("--preset", default=None, help="device preset name or file (default: pick by the device's name)")
-    p.add_argument("--no-wheel", action="store_true", help="no wheel or gamepad (keys in the browser, or autopilot)")
-    p.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1: this machine only)")
-    p.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
-    p.add_argument("--no-viewer", action="store_true", help="no browser view")
-    p.add_argument("--no-sound", action="store_true", help="no engine sound")
-    p.add_argument("--ffb", action=argparse.BooleanOptionalAction, default=True,
-                   help="force feedback on the wheel where it supports it (default on)")
-    p.add_argument("--laps", type=int, default=None, help="end after this many completed laps")
-    p.add_argument("--duration", type=float, default=None, help="end after this many seconds driven")
-    p.add_argument("--record", default="runs", metavar="DIR", help="run folders go here (default runs/)")
-    p.add_argument("--no-record", action="store_true", help="no lap recordings (stats and lap times still written)")
-    p.add_argument("--blind", default=None, metavar="A,B[,C]",
-                   help="blind comparison of these controllers (stints in a random order under neutral names)")
-    p.add_argument("--stint-laps", type=int, default=3, help="laps per blind stint (default 3)")
-    p.add_argument("--seed", type=int, default=0, help="blind order and sensor noise seed (default 0)")
-    p.add_argument("--unpaced", action="store_true", help="as fast as the machine goes (no real-time pacing)")
-    p.add_argument("--drop-late", action="store_true",
-                   help="when more than 50 ms behind, skip steps (counted as missed) instead of catching up")
-    p.set_defaults(func=cmd_drive)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil drive``."""
+    parser.description = ("The real-time driver-in-the-loop application: the car on the course at "
+                          "1 kHz paced against the wall clock, driven by a wheel, the browser's keys or "
+                          "(when nobody is at the controls) the autopilot; the viewer URL is printed. "
+                          "Ctrl-C ends it, keeping every completed lap and writing stats.json.")
+    parser.add_argument("--vehicle", default="fs_racecar", help="vehicle file or shipped name (default fs_racecar)")
+    parser.add_argument("--track", default="autocross_2007", help="course file or shipped name (default autocross_2007)")
+    parser.add_argument("--controller", default="ytdc",
+                        help="controller to start with: open, passive-like, locked, ytc, ydc, ytdc, 'svc (net)', "
+                             "'svc (oracle)', fuzzy, legacy-map (default ytdc)")
+    parser.add_argument("--preset", default=None, help="device preset name or file (default: pick by the device's name)")
+    parser.add_argument("--no-wheel", action="store_true", help="no wheel or gamepad (keys in the browser, or autopilot)")
+    parser.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1: this machine only)")
+    parser.add_argument("--port", type=int, default=8080, help="viewer port (default 8080)")
+    parser.add_argument("--no-viewer", action="store_true", help="no browser view")
+    parser.add_argument("--no-sound", action="store_true", help="no engine sound")
+    parser.add_argument("--ffb", action=argparse.BooleanOptionalAction, default=True,
+                        help="force feedback on the wheel where it supports it (default on)")
+    parser.add_argument("--laps", type=int, default=None, help="end after this many completed laps")
+    parser.add_argument("--duration", type=float, default=None, help="end after this many seconds driven")
+    parser.add_argument("--record", default="runs", metavar="DIR", help="run folders go here (default runs/)")
+    parser.add_argument("--no-record", action="store_true", help="no lap recordings (stats and lap times still written)")
+    parser.add_argument("--blind", default=None, metavar="A,B[,C]",
+                        help="blind comparison of these controllers (stints in a random order under neutral names)")
+    parser.add_argument("--stint-laps", type=int, default=3, help="laps per blind stint (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="blind order and sensor noise seed (default 0)")
+    parser.add_argument("--unpaced", action="store_true", help="as fast as the machine goes (no real-time pacing)")
+    parser.add_argument("--drop-late", action="store_true",
+                        help="when more than 50 ms behind, skip steps (counted as missed) instead of catching up")
 
 
 def _controller_list(text: str) -> list[str]:
@@ -122,7 +120,8 @@ class _TerminalRater:
                 print(f"(the rating typed for stint {label} came after it was rated: ignored)", flush=True)
 
 
-def cmd_drive(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """The real-time session: checks, adapters, the paced loop, and the clean-up that keeps every lap."""
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.autopilot import Autopilot, AutopilotParams
     from dil_app.runtime.blind import BlindComparison
@@ -199,16 +198,19 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 say(ffb.message or "force feedback off")
 
         # ---- the run folder, the recorder
-        from dil_app.record.recorder import Recorder, run_folder, run_metadata
+        from dil_app.commands.recorded_run import RecordedRun
+        from dil_app.record.recorder import run_folder, run_metadata
 
         folder = run_folder(args.record, "drive", car, course)
         folder.mkdir(parents=True, exist_ok=True)
-        recorder = None
-        if not args.no_record:
-            meta = run_metadata(car=car, course=course, coupling=source.inner, driver="drive", seed=args.seed,
+
+        def meta() -> dict:
+            return run_metadata(car=car, course=course, coupling=source.inner, driver="drive", seed=args.seed,
                                 kind="drive", extra={"controller": source.name, "blind": bool(blind)})
-            recorder = Recorder(folder, meta, background=True)
-            adapters.append(recorder)
+
+        recording = RecordedRun(None if args.no_record else folder, meta, background=True)
+        adapters.append(recording)  # closed below, once the lap in progress has ended
+        recorder = recording.recorder
 
         pilot = Autopilot(car, course, AutopilotParams())
         driver = LiveDriver(car, course, pilot, wheel=wheel, human=human)
@@ -270,9 +272,8 @@ def cmd_drive(args: argparse.Namespace) -> int:
                 if loop.in_lap:
                     loop.end_lap("interrupted" if why.startswith("interrupted") else f"session ended ({why})")
                     summary["laps"] = [lap.summary() for lap in loop.laps]
-                if recorder is not None:
-                    recorder.close()
-                    adapters.remove(recorder)
+                recording.close()
+                adapters.remove(recording)
                 summary["ended"] = why
                 summary["run_folder"] = str(folder)
                 summary["messages"] = messages[-50:]

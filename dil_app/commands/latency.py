@@ -25,14 +25,13 @@ from pathlib import Path
 from dil_app.errors import DilError
 
 
-def register(sub) -> None:
-    p = sub.add_parser("latency", help="how late this machine wakes a real-time loop (the floor under dil drive's figures)",
-                       description="Runs the real-time pacer of dil drive with no work in its blocks and counts "
-                                   "late steps the same way: the machine's own scheduling latency.")
-    p.add_argument("--duration", type=float, default=30.0, help="seconds to measure (default 30)")
-    p.add_argument("--block-ms", type=float, default=2.0, help="block length [ms] (default 2, as dil drive)")
-    p.add_argument("--json", default=None, metavar="FILE", help="also write the figures to this JSON file")
-    p.set_defaults(func=cmd_latency)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil latency``."""
+    parser.description = ("Runs the real-time pacer of dil drive with no work in its blocks and counts "
+                          "late steps the same way: the machine's own scheduling latency.")
+    parser.add_argument("--duration", type=float, default=30.0, help="seconds to measure (default 30)")
+    parser.add_argument("--block-ms", type=float, default=2.0, help="block length [ms] (default 2, as dil drive)")
+    parser.add_argument("--json", default=None, metavar="FILE", help="also write the figures to this JSON file")
 
 
 def measure(pacer, seconds: float, block_steps: int) -> dict:
@@ -76,7 +75,8 @@ def _virtual() -> bool | None:
         return None
 
 
-def cmd_latency(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Measure the machine's scheduling latency with the paced loop of ``dil drive`` doing no work."""
     from dil_app.runtime.pacer import Pacer
 
     if not args.duration > 0:

@@ -17,7 +17,7 @@ def _names(value: str | None) -> tuple[str, ...] | None:
     return names
 
 
-def cmd_study(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """The thesis's study: maneuvers of 4.3 and autocross learning for each configuration, one HTML report."""
     from dil_app.analysis import study as S
 
@@ -52,26 +52,25 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("study", help=cmd_study.__doc__)
-    p.add_argument("--out", default="runs/study", help="report folder (default runs/study)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
-    p.add_argument("--quick", action="store_true",
-                   help="a small study: left side only, 5-lap sessions (or --laps)")
-    p.add_argument("--laps", type=int, default=None,
-                   help="learning laps per session (default: the thesis's count, table B.2: 52-55)")
-    p.add_argument("--maneuvers", default=None, help="comma list of corner_exit, lane_change, step_steer")
-    p.add_argument("--sides", default=None, help="comma list of left, right")
-    p.add_argument("--configs", default=None,
-                   help="comma list of rwd, passive, ytc, ydc, ytdc, svc-net, svc-oracle (default all)")
-    p.add_argument("--session-configs", default=None,
-                   help="configurations of the learning sessions (default passive, rwd, ytdc, svc-net, svc-oracle)")
-    p.add_argument("--repeat", type=int, default=None, metavar="N",
-                   help="drive each configuration's session N times, the autopilot's learning rate nudged by "
-                        "0.1 %% each time, and table the spread of the best laps: the noise floor under a "
-                        "lap-time difference (default 1)")
-    p.add_argument("--no-sessions", action="store_true", help="maneuvers only")
-    p.add_argument("--no-maneuvers", action="store_true", help="learning sessions only")
-    p.add_argument("--from-results", default=None, metavar="PKL",
-                   help="rebuild the report from an earlier study's results.pkl instead of running")
-    p.set_defaults(func=cmd_study)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil study``."""
+    parser.add_argument("--out", default="runs/study", help="report folder (default runs/study)")
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
+    parser.add_argument("--quick", action="store_true",
+                        help="a small study: left side only, 5-lap sessions (or --laps)")
+    parser.add_argument("--laps", type=int, default=None,
+                        help="learning laps per session (default: the thesis's count, table B.2: 52-55)")
+    parser.add_argument("--maneuvers", default=None, help="comma list of corner_exit, lane_change, step_steer")
+    parser.add_argument("--sides", default=None, help="comma list of left, right")
+    parser.add_argument("--configs", default=None,
+                        help="comma list of rwd, passive, ytc, ydc, ytdc, svc-net, svc-oracle (default all)")
+    parser.add_argument("--session-configs", default=None,
+                        help="configurations of the learning sessions (default passive, rwd, ytdc, svc-net, svc-oracle)")
+    parser.add_argument("--repeat", type=int, default=None, metavar="N",
+                        help="drive each configuration's session N times, the autopilot's learning rate nudged by "
+                             "0.1 %% each time, and table the spread of the best laps: the noise floor under a "
+                             "lap-time difference (default 1)")
+    parser.add_argument("--no-sessions", action="store_true", help="maneuvers only")
+    parser.add_argument("--no-maneuvers", action="store_true", help="learning sessions only")
+    parser.add_argument("--from-results", default=None, metavar="PKL",
+                        help="rebuild the report from an earlier study's results.pkl instead of running")

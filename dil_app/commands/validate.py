@@ -27,7 +27,7 @@ def _setting(text: str) -> tuple[str, Any, tuple[str, ...]]:
     return path, yaml.safe_load(value), vehicles
 
 
-def cmd_validate(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Score the thesis's chapter-5 claims on our car: maneuvers in a minute, --sessions for the autocross."""
     from dil_app.analysis import claims as C
     from dil_app.analysis import study as S
@@ -101,28 +101,27 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("validate", help=cmd_validate.__doc__)
-    p.add_argument("--claims", default=None, help="claims file (default tracks/claims.yaml)")
-    p.add_argument("--only", default=None, help="comma list of claim ids to score")
-    p.add_argument("--sessions", action="store_true",
-                   help="also run the autocross learning sessions of 5.1.4 (minutes)")
-    p.add_argument("--repeat", type=int, default=None, metavar="N",
-                   help="with --sessions: drive each session N times, the autopilot's learning rate nudged "
-                        "by 0.1 %% each, and table the spread of the best laps (the noise floor)")
-    p.add_argument("--laps", type=int, default=None,
-                   help="learning laps per session (default the thesis's count, 52-55)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
-    p.add_argument("--set", action="append", metavar="[VEHICLE:]PATH=VALUE",
-                   help="change a parameter for this scorecard, e.g. tires.scaling.LMUY=0.65 or "
-                        "fs_racecar:coupling.hydraulic_lag=0.1 or ecu.shaping.lag_weight=previous; driver.accel_max=4 "
-                        "changes the maneuver driver, autopilot.learn_rate=0.1001 the sessions' (repeatable)")
-    p.add_argument("--tornado", nargs="?", const="", default=None, metavar="FILE",
-                   help="sensitivity of every claim to each guessed parameter over its range "
-                        "(default tracks/sensitivity.yaml)")
-    p.add_argument("--authority", action="store_true",
-                   help="instead of the claims: each maneuver at fixed Haldex commands 0-5000 MBengt, to show "
-                        "over which commands the coupling changes the car at all")
-    p.add_argument("--progress", action="store_true", help="a line per finished run (default: the first and last)")
-    p.add_argument("--out", default="runs/validate", help="folder for scorecard.json / tornado files")
-    p.set_defaults(func=cmd_validate)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil validate``."""
+    parser.add_argument("--claims", default=None, help="claims file (default tracks/claims.yaml)")
+    parser.add_argument("--only", default=None, help="comma list of claim ids to score")
+    parser.add_argument("--sessions", action="store_true",
+                        help="also run the autocross learning sessions of 5.1.4 (minutes)")
+    parser.add_argument("--repeat", type=int, default=None, metavar="N",
+                        help="with --sessions: drive each session N times, the autopilot's learning rate nudged "
+                             "by 0.1 %% each, and table the spread of the best laps (the noise floor)")
+    parser.add_argument("--laps", type=int, default=None,
+                        help="learning laps per session (default the thesis's count, 52-55)")
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
+    parser.add_argument("--set", action="append", metavar="[VEHICLE:]PATH=VALUE",
+                        help="change a parameter for this scorecard, e.g. tires.scaling.LMUY=0.65 or "
+                             "fs_racecar:coupling.hydraulic_lag=0.1 or ecu.shaping.lag_weight=previous; driver.accel_max=4 "
+                             "changes the maneuver driver, autopilot.learn_rate=0.1001 the sessions' (repeatable)")
+    parser.add_argument("--tornado", nargs="?", const="", default=None, metavar="FILE",
+                        help="sensitivity of every claim to each guessed parameter over its range "
+                             "(default tracks/sensitivity.yaml)")
+    parser.add_argument("--authority", action="store_true",
+                        help="instead of the claims: each maneuver at fixed Haldex commands 0-5000 MBengt, to show "
+                             "over which commands the coupling changes the car at all")
+    parser.add_argument("--progress", action="store_true", help="a line per finished run (default: the first and last)")
+    parser.add_argument("--out", default="runs/validate", help="folder for scorecard.json / tornado files")

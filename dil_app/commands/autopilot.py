@@ -1,0 +1,81 @@
+"""``dil autopilot``: a headless learning session, the autopilot driving laps and getting faster."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+from dil_app.commands.options import (
+    add_ecu_options,
+    add_record_options,
+    add_vehicle_option,
+    coupling_source,
+    record_folder,
+)
+from dil_app.commands.recorded_run import RecordedRun
+from dil_app.errors import DilError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil autopilot``."""
+    add_vehicle_option(parser)
+    parser.add_argument("--track", default="autocross_2007",
+                        help="course file or shipped name (default: autocross_2007)")
+    parser.add_argument("--laps", type=int, default=30, help="learning laps (default 30)")
+    parser.add_argument("--coupling", type=float, default=0.0,
+                        help="fixed Haldex command [MBengt] until the ECU (default 0)")
+    add_record_options(parser)
+    add_ecu_options(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Headless learning session: the autopilot drives laps of a course and gets faster."""
+    from dil_app.config.vehicle_file import load_vehicle
+    from dil_app.record.recorder import run_metadata
+    from dil_app.runtime.session import best_lap, learning_session
+    from dil_app.track.course import load_course
+    from dil_app.vehicle.pack import Car
+
+    vehicle = load_vehicle(args.vehicle)
+    course = load_course(args.track)
+    if args.laps < 1:
+        raise DilError("--laps: must be at least 1")
+    car = Car.from_vehicle(vehicle)
+    folder = record_folder(args, "autopilot", car, course)
+    source, what = coupling_source(args, car, folder)
+
+    def meta() -> dict:
+        return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")
+
+    # every lap to MDF4 at the model rate, written by a background thread; on leaving, the
+    # last lap's file is waited for and a lap cut short is kept, marked aborted
+    with RecordedRun(folder, meta, source=source, background=True) as rec:
+        print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
+              f"{args.laps} laps, {what}", flush=True)
+        t0 = time.perf_counter()
+
+        def on_lap(lap) -> None:
+            if lap.finished:
+                sectors = "  ".join(f"{x:6.2f}" for x in lap.sectors)
+                flags = "" if lap.valid else "  INVALID"
+                cones = f"  cones {lap.cones} (+{lap.penalty:.0f} s)" if lap.cones else ""
+                print(f"lap {lap.number:2d}  {lap.time:7.3f} s   sectors {sectors}   "
+                      f"max slip {math.degrees(lap.max_beta):4.1f} deg{cones}{flags}"
+                      f"   [{time.perf_counter() - t0:5.1f} s]", flush=True)
+            else:
+                print(f"lap {lap.number:2d}  DNF ({lap.reason})   [{time.perf_counter() - t0:5.1f} s]", flush=True)
+
+        laps, _pilot = learning_session(car, course, args.laps, source, on_lap=on_lap,
+                                        record=False, recorder=rec)
+    best = best_lap(laps)
+    wall = time.perf_counter() - t0
+    if best is None:
+        print(f"no valid lap in {args.laps}; wall {wall:.1f} s")
+        return 1
+    first = laps[0]
+    print(f"best lap {best.total:.3f} s on lap {best.number} (first {first.time:.3f} s); "
+          f"{sum(x.time for x in laps if x.finished):.0f} s driven in {wall:.1f} s wall")
+    if rec is not None:
+        print(f"{len(rec.paths)} laps recorded (MDF4, 1 kHz; `dil compare`, `dil export --csv`) -> {rec.folder}/")
+    return 0

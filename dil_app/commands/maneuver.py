@@ -1,0 +1,88 @@
+"""``dil maneuver``: one scripted maneuver (thesis 4.3), its figures and, if asked, the car's balance."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from dil_app.commands.options import (
+    add_ecu_options,
+    add_record_options,
+    add_vehicle_option,
+    coupling_source,
+    record_folder,
+)
+from dil_app.commands.recorded_run import RecordedRun
+from dil_app.errors import DilError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``dil maneuver``."""
+    parser.add_argument("maneuver", help="maneuver file or shipped name, e.g. corner_exit_left")
+    add_vehicle_option(parser)
+    parser.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] (default 0)")
+    parser.add_argument("--out", default=None,
+                        help="write the run's 100 Hz time series (and ECU signals) to this CSV")
+    parser.add_argument("--balance", nargs="?", const="peak", default=None, metavar="T0:T1",
+                        help="print the car's balance: each wheel's load, forces, grip used and slip, and the yaw "
+                             "moments by source, over T0:T1 [s] (default: where |ay| is within 10 %% of its peak)")
+    add_record_options(parser)
+    add_ecu_options(parser)
+
+
+def _balance_window(text: str | None) -> tuple[float | None, float | None] | None:
+    """``--balance``: None (not asked), (None, None) for the samples near peak |ay|, or (t0, t1)."""
+    if text is None:
+        return None
+    if text == "peak":
+        return None, None
+    try:
+        a, b = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise DilError(f"--balance: expected T0:T1 in seconds, e.g. 2:4, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and 0.0 <= a < b):
+        raise DilError(f"--balance: need 0 <= T0 < T1, got {text!r}")
+    return a, b
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run one scripted maneuver (thesis 4.3) and print its figures."""
+    import numpy as np
+
+    from dil_app.config.vehicle_file import load_vehicle
+    from dil_app.driver.maneuver_driver import format_result, maneuver_metadata, run_maneuver
+    from dil_app.record.csv_writer import CsvWriter
+    from dil_app.track.maneuver import load_maneuver
+    from dil_app.vehicle.pack import Car
+
+    window = _balance_window(args.balance)
+    vehicle = load_vehicle(args.vehicle)
+    maneuver = load_maneuver(args.maneuver)
+    car = Car.from_vehicle(vehicle)
+    folder = record_folder(args, "maneuver", car, name=maneuver.name)
+    source, _what = coupling_source(args, car, folder)
+    with RecordedRun(folder, lambda: maneuver_metadata(car, maneuver, source), source=source) as rec:
+        result = run_maneuver(car, maneuver, source, recorder=rec)
+    print(format_result(result))
+    if window is not None:
+        from dil_app.analysis.balance import balance, format_balance
+        from dil_app.vehicle import layout as L
+
+        P = car.P
+        try:
+            b = balance(result.rows, P[L.P_HPX:L.P_HPX + 4], P[L.P_HPY:L.P_HPY + 4], float(P[L.P_I + 8]), *window)
+        except ValueError as e:
+            raise DilError(f"--balance: {e} (the run is {result.rows[-1, L.O_TIME]:.2f} s long)") from None
+        print(format_balance(b))
+    if rec is not None:
+        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
+    if args.out:
+        extra, data = None, result.rows
+        if result.ecu is not None:
+            from dil_app.ecu.ecu import ecu_columns
+
+            extra, data = ecu_columns(), np.hstack([result.rows, result.ecu])
+        with CsvWriter(args.out, extra) as w:
+            w.write(data)
+        print(f"{len(data)} rows -> {args.out}")
+    return 0

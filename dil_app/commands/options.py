@@ -1,0 +1,111 @@
+"""Options several commands share, and what they build: vehicles, recording, the ECU in the loop.
+
+Each ``add_*`` function adds the options to a command's parser; the function beside it reads
+them back from the parsed arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from dil_app.errors import DilError
+
+if TYPE_CHECKING:
+    from dil_app.runtime.coupling_source import CouplingSource
+    from dil_app.track.course import Course
+    from dil_app.vehicle.pack import Car
+
+SHIPPED_VEHICLES = ("fs_racecar", "fs_racecar_passive", "fs_racecar_rwd")
+
+
+def add_vehicle_option(parser: argparse.ArgumentParser) -> None:
+    """``--vehicle FILE|NAME`` (default: fs_racecar)."""
+    parser.add_argument("--vehicle", default=None,
+                        help="vehicle YAML file or shipped name (default: fs_racecar)")
+
+
+def add_vehicles_argument(parser: argparse.ArgumentParser) -> None:
+    """Positional vehicle files or names; read back with :func:`vehicle_names`."""
+    parser.add_argument("vehicles", nargs="*", help="vehicle files or shipped names (default: the three shipped)")
+
+
+def vehicle_names(args: argparse.Namespace) -> tuple[str, ...]:
+    """The vehicles named on the command line, else the three shipped ones."""
+    return tuple(args.vehicles) or SHIPPED_VEHICLES
+
+
+def add_record_options(parser: argparse.ArgumentParser, default: str = "runs") -> None:
+    """``--record DIR`` (a new run folder under DIR) and ``--no-record``."""
+    parser.add_argument("--record", default=default, metavar="DIR",
+                        help="record the run (MDF4 per lap, session.json) in a new folder under DIR "
+                             f"(default {default}/)")
+    parser.add_argument("--no-record", action="store_true", help="do not record the run")
+
+
+def record_folder(args: argparse.Namespace, kind: str, car: Car, course: Course | None = None,
+                  name: str | None = None) -> Path | None:
+    """The run folder the recording options ask for (not created yet), or None with ``--no-record``.
+
+    Args:
+        args: Parsed arguments with the options of :func:`add_record_options`.
+        kind: The run's kind, the first part of the folder's name (``sim``, ``maneuver``, ...).
+        car: The car, named in the folder's name.
+        course: The course, named in the folder's name, if any.
+        name: What the folder is named after when there is no course (a maneuver, an input file).
+    """
+    if getattr(args, "no_record", False) or not getattr(args, "record", None):
+        return None
+    from dil_app.record.recorder import run_folder
+
+    return run_folder(args.record, kind, car, course, name)
+
+
+def add_ecu_options(parser: argparse.ArgumentParser) -> None:
+    """``--controller``, ``--estimator``, ``--net``, ``--can``, ``--can-log``: the ECU in the loop.
+
+    The command adds its own ``--coupling`` (the fixed command without a controller).
+    """
+    parser.add_argument("--controller", default=None,
+                        help="AWD controller in the loop: ytc, ydc, ytdc, svc, legacy-map, fuzzy, open, locked, "
+                             "or module:Class (default: none, a fixed --coupling command)")
+    parser.add_argument("--estimator", default="oracle", choices=("net", "oracle"),
+                        help="slip-angle-velocity estimator for svc (default oracle)")
+    parser.add_argument("--net", default=None, help="slip-velocity network file for --estimator net "
+                                                    "(default vehicles/<car>_slip_net.npz)")
+    parser.add_argument("--can", default=None, help="CAN configuration YAML (default: in-process link)")
+    parser.add_argument("--can-log", nargs="?", const="beside", default=None, metavar="FILE",
+                        help="log the CAN traffic to this .blf or .asc file; without FILE, as can.blf beside the "
+                             "recorded laps")
+
+
+def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = None) -> tuple[CouplingSource, str]:
+    """A fixed ``--coupling`` command, or the ECU in the loop when ``--controller`` names one.
+
+    ``--can-log`` without a file logs the CAN traffic as ``can.blf`` in the run's recording
+    ``folder`` (beside the laps; created here).
+
+    Args:
+        args: Parsed arguments with ``--coupling`` and the options of :func:`add_ecu_options`.
+        car: The car the ECU is built for.
+        folder: The run's recording folder, None when not recording.
+
+    Returns:
+        The source and a few words saying what it is.
+
+    Raises:
+        DilError: ``--can-log`` without a file and no recording folder, or an unusable ECU option.
+    """
+    from dil_app.runtime.coupling_builder import build_coupling_source
+
+    can_log = args.can_log
+    if args.controller and can_log == "beside":
+        if folder is None:
+            raise DilError("--can-log without a file logs beside the recording: drop --no-record or name a file")
+        from dil_app.record.recorder import can_log_path
+
+        folder.mkdir(parents=True, exist_ok=True)
+        can_log = str(can_log_path(folder))
+    return build_coupling_source(car, coupling=args.coupling, controller=args.controller, estimator=args.estimator,
+                                 net=args.net, can=args.can, can_log=can_log)

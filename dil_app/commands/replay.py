@@ -1,0 +1,143 @@
+"""``dil replay LAP``: a recorded lap's driver inputs replayed, bit for bit or through a change."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+from dil_app.commands.lap_text import fmt_time, lap_line
+from dil_app.errors import DilError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``dil replay``."""
+    parser.add_argument("lap", help="a lap file (lap_NN.mf4) or crash journal (lap_NN.partial)")
+    parser.add_argument("--vehicle", default=None, help="vehicle file or shipped name (default: the recorded one)")
+    parser.add_argument("--controller", default=None,
+                        help="replay through the ECU with this controller (ytc ydc ytdc svc ..., module:Class)")
+    parser.add_argument("--estimator", default=None, choices=("net", "oracle"),
+                        help="slip estimator of the replay's ECU (default: the recorded one)")
+    parser.add_argument("--coupling", type=float, default=None, metavar="MBENGT",
+                        help="replay with this fixed Haldex command instead")
+    parser.add_argument("--closed-loop", action="store_true",
+                        help="rebuild the recorded ECU and run it in the loop (instead of the recorded command)")
+    parser.add_argument("--record", default=None, metavar="DIR", help="record the replayed lap under DIR")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Replay a recorded lap's driver inputs; exact with the same car, or what a change does."""
+    from dil_app.config.vehicle_file import load_vehicle
+    from dil_app.record.recorder import Recorder, file_info, run_folder, run_metadata
+    from dil_app.record.recording import RecordingError, read_lap
+    from dil_app.runtime.coupling_source import FixedCoupling
+    from dil_app.runtime.replay import compare_outputs, recorded_coupling, replay, time_lap
+    from dil_app.vehicle import layout as L
+    from dil_app.vehicle.pack import Car
+
+    lap = read_lap(args.lap)
+    meta = lap.meta
+    rveh = meta.get("vehicle") or {}
+    vname = args.vehicle or rveh.get("path")
+    if not vname:
+        raise RecordingError(lap.path, "no vehicle recorded (metadata field vehicle.path)")
+    vehicle = load_vehicle(vname)
+    car = Car.from_vehicle(vehicle)
+    same_vehicle = vehicle.sha256 == rveh.get("sha256")
+    notes = []
+    if not same_vehicle:
+        notes.append(f"vehicle {vehicle.path} differs from the recorded one "
+                     f"(sha256 {vehicle.sha256[:12]} vs {str(rveh.get('sha256'))[:12]})")
+    rc = meta.get("coupling") or {}
+    if args.controller and args.coupling is not None:
+        raise DilError("--controller and --coupling: give one")
+    if args.coupling is not None:
+        source, closed = FixedCoupling(args.coupling), True
+    elif args.controller or args.estimator or args.closed_loop or not same_vehicle:
+        source = recorded_coupling(lap, car, controller=args.controller, estimator=args.estimator)
+        closed = source is not None
+    else:
+        source, closed = None, False
+    same_source = (args.coupling is None and (args.controller in (None, rc.get("controller")))
+                   and (args.estimator in (None, rc.get("estimator"))))
+    if closed and rc.get("type") == "ecu" and same_source:
+        for name, info in (rc.get("calibration_files") or {}).items():
+            now = file_info((info or {}).get("path"))
+            if info and now and now["sha256"] != info.get("sha256"):
+                notes.append(f"ECU {name} calibration {info.get('path')} changed since the recording")
+                same_source = False
+    course = None
+    rcourse = meta.get("course") or {}
+    if rcourse.get("path"):
+        from dil_app.track.course import load_course
+
+        try:
+            course = load_course(rcourse["path"])
+        except DilError as e:
+            notes.append(f"course not timed: {e}")
+    print(f"replay {lap.path}: {rveh.get('name')} on {rcourse.get('name', meta.get('maneuver', '-'))}, "
+          f"driver {meta.get('driver')}; {lap_line(meta)}")
+    print(f"  vehicle  {vehicle.path}{' (the recorded file)' if same_vehicle else ''}")
+    what = getattr(source, "config", None)
+    if source is None:
+        how = "recorded Haldex command, open loop"
+    elif what is not None:
+        how = f"ECU controller {what.controller} (estimator {what.estimator}, seed {what.seed}), closed loop"
+    else:
+        how = f"fixed {getattr(source, 'value', 0.0):g} MBengt, closed loop"
+    print(f"  coupling {how}")
+    for n in notes:
+        print(f"  note: {n}")
+    recorder = None
+    if args.record:
+        extra = {"replay_of": str(lap.path),
+                 "initial_state_source": "recorded" if same_vehicle else "rebuilt"}
+        if meta.get("maneuver"):
+            extra["maneuver"] = meta["maneuver"]
+        rmeta = run_metadata(car=car, course=course, coupling=source, driver="replay", kind="replay",
+                             seed=meta.get("seed"), extra=extra)
+        folder = run_folder(args.record, "replay", car, course, name=None if course else "lap")
+        recorder = Recorder(folder, rmeta)
+        from dil_app.runtime.replay import initial_state_for
+
+        recorder.begin_lap(int(meta.get("number", 1)), initial_state=initial_state_for(lap, car))
+    t0 = time.perf_counter()
+    try:
+        res = replay(lap, car, source, recorder=recorder)
+    finally:
+        getattr(source, "close", lambda: None)()
+    wall = time.perf_counter() - t0
+    rec_out = lap.outputs()
+    cmp = compare_outputs(rec_out, res.outputs)
+    print(f"  {len(res.outputs)} of {len(rec_out)} steps in {wall:.2f} s wall"
+          + ("" if res.complete else f"; stopped: {res.message}"))
+    tr = time_lap(course, car, rec_out) if course is not None else None
+    tn = time_lap(course, car, res.outputs) if course is not None else None
+    if recorder is not None:
+        s = {"number": int(meta.get("number", 1)), "reason": "replay"}
+        if tn is not None:
+            s.update(time=tn.time, penalty=tn.penalty, valid=tn.valid, finished=tn.finished,
+                     sectors=list(tn.sectors))
+        path = recorder.end_lap(s)
+        recorder.close()
+        print(f"  replayed lap -> {path}")
+    if cmp["identical"]:
+        print(f"  replayed outputs equal the recorded ones bit for bit "
+              f"({L.O_SIZE} outputs x {cmp['rows']} steps)")
+        return 0
+    expect_exact = same_vehicle and same_source and res.complete
+    print(f"  {'':18s} {'recorded':>10s} {'replayed':>10s}")
+    if tr is not None and tn is not None:
+        print(f"  {'lap time [s]':18s} {fmt_time(tr.time):>10s} {fmt_time(tn.time):>10s}"
+              + (f"   ({tn.time - tr.time:+.3f} s)" if tr.finished and tn.finished else ""))
+    pb = cmp.get("peak_beta_deg", (math.nan, math.nan))
+    print(f"  {'peak |beta| [deg]':18s} {pb[0]:10.2f} {pb[1]:10.2f}")
+    if cmp["rows"]:
+        diffs = ", ".join(f"{k} {v:.3g} {u}" for k, (v, u) in cmp["channels"].items())
+        print(f"  max |difference|: {diffs}")
+        print(f"  first difference at t = {cmp['first_difference_s']:.3f} s; "
+              f"final positions {cmp['end_distance_m']:.2f} m apart")
+    if expect_exact:
+        print("  NOT identical although vehicle, inputs and coupling source are the recorded ones")
+        return 1
+    return 0

@@ -1,0 +1,50 @@
+"""``dil sweep FILE``: a parameter sweep's runs, a table, a scatter plot and fitted slopes."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from dil_app.errors import DilError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``dil sweep``."""
+    parser.add_argument("file", help="sweep YAML file or shipped name (tracks/sweeps/), e.g. mass_sensitivity")
+    parser.add_argument("--samples", type=int, default=None, help="run only the first N runs (a sub-study; "
+                        "run i's parameters do not depend on N, so a later full run resumes it)")
+    parser.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
+    parser.add_argument("--cluster", default=None, metavar="tcp://HOST:PORT",
+                        help="send the runs to this Dask distributed scheduler instead of the local pool")
+    parser.add_argument("--out", default=None,
+                        help="results CSV (default: the file's out:, runs/sweeps/<name>.csv)")
+    parser.add_argument("--plot", default=None, help="scatter plot PNG (default: the table's name with .png)")
+    parser.add_argument("--no-plot", action="store_true", help="no plot")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run a parameter sweep file (tracks/sweeps/*.yaml): a table of runs, a scatter plot and slopes."""
+    from dil_app.analysis import sweep as SW
+
+    sweep = SW.load_sweep(args.file)  # format, distributions and parameter paths checked here
+    if args.samples is not None:
+        sweep = sweep.with_samples(args.samples)
+    if args.workers is not None and args.workers < 1:
+        raise DilError(f"--workers: must be at least 1, got {args.workers}")
+    out = Path(args.out or sweep.out)
+    result = SW.run_sweep(sweep, out, workers=args.workers, cluster=args.cluster)
+    print(f"{result.ran} runs in {result.wall:.1f} s wall"
+          + (f" ({60 * result.ran / result.wall:.2f} runs/min)" if result.ran and result.wall > 0 else "")
+          + f", {result.failed} failed, {result.skipped} already done -> {out}")
+    if not result.complete:
+        print("sweep incomplete: run the same command again to resume")
+        return 1
+    for f in SW.fits(sweep, out):
+        print(f"slope of {f.y} against {f.x}: {f.slope:.5g} +- {f.stderr:.2g} {f.unit} "
+              f"(r {f.r:.3f}, {f.n} ok runs; intercept {f.intercept:.4g})")
+    if not args.no_plot:
+        try:
+            print(f"plot -> {SW.plot(sweep, out, args.plot or out.with_suffix('.png'))}")
+        except ImportError:
+            print("plot skipped: it needs matplotlib (pip install 'dil-app[sweep]')")
+    return 0
