@@ -25,14 +25,13 @@ def drive_recorded_lap(car, course, coupling, recorder, number: int, max_s: floa
     x0, y0, h0 = course.start_pose
     S = car.initial_state(gear=1, x=float(x0), y=float(y0), yaw=float(h0))
     pilot.reset()
-    getattr(coupling, "reset", lambda: None)()
+    coupling.reset()
     recorder.begin_lap(number, initial_state=S.copy())
     timer = LapTimer(course)
     U = car.inputs(TICK, mu=course.mu_road)
     block = car.run(S, U[:1], every=1)
     recorder.add(block, U[:1])
     out = block[-1]
-    signal_row = getattr(coupling, "signal_row", None)
     hx = [float(v) for v in car.P[L.P_HPX:L.P_HPX + 4]]
     hy = [float(v) for v in car.P[L.P_HPY:L.P_HPY + 4]]
     steps = (np.arange(TICK) + 1) * car.dt
@@ -54,8 +53,9 @@ def drive_recorded_lap(car, course, coupling, recorder, number: int, max_s: floa
         U[:, L.U_CC_CMD] = coupling_inputs(coupling, float(out[L.O_TIME]), block, out[L.O_TIME] + steps)
         block = car.run(S, U, every=1)
         recorder.add(block, U)
-        if signal_row is not None:
-            recorder.add_ecu(signal_row())
+        row = coupling.signal_row()
+        if row is not None:
+            recorder.add_ecu(row)
         out = block[-1]
         for ev in timer.update(float(out[L.O_TIME]), s, dw, float(out[L.O_X]), float(out[L.O_Y]),
                                float(out[L.O_YAW])):

@@ -10,11 +10,13 @@ import pytest
 
 from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
+from dil_app.driver.live import LiveDriver
 from dil_app.errors import DilError
+from dil_app.runtime.app import LiveApp
 from dil_app.runtime.blind import BlindComparison, parse_rating
 from dil_app.runtime.controllers_menu import ControllerMenu
 from dil_app.runtime.live import Rate, SelectController
-from dil_app.runtime.loop import LiveApp, LiveDriver, Loop
+from dil_app.runtime.loop import Loop
 from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
@@ -154,9 +156,10 @@ def test_a_driver_rates_each_stint_with_the_wheel_s_buttons(tmp_path):
     import os
 
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    from fake_devices import FakeJoystick
+
     from dil_app.adapters import wheel as W
     from dil_app.driver.human import HumanDriver
-    from fake_devices import FakeJoystick
 
     pg = W.init_pygame()
     pg.event.clear()

@@ -19,9 +19,11 @@ import pytest
 from dil_app.adapters.wheel import HumanControls
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.human import HumanDriver
+from dil_app.driver.live import LiveDriver
+from dil_app.runtime.app import LiveApp
 from dil_app.runtime.controllers_menu import ControllerMenu
 from dil_app.runtime.live import KeyDrive, SelectController, SetGain
-from dil_app.runtime.loop import LiveApp, LiveDriver, Loop
+from dil_app.runtime.loop import Loop
 from dil_app.vehicle import layout as L
 
 ROOT = Path(__file__).resolve().parents[1]

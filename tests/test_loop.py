@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
+from dil_app.driver.base import Driver
 from dil_app.ecu.ecu import Ecu, EcuConfig
 from dil_app.errors import SimulationError
 from dil_app.runtime.controllers_menu import ControllerMenu
@@ -27,13 +28,12 @@ def _reference_lap(car, course, pilot, coupling, timeout):
     x0, y0, h0 = course.start_pose
     S = car.initial_state(gear=1, x=float(x0), y=float(y0), yaw=float(h0))
     pilot.reset()
-    getattr(coupling, "reset", lambda: None)()
+    coupling.reset()
     timer = LapTimer(course)
     U = car.inputs(10, mu=course.mu_road)
     block = car.run(S, U[:1], every=1)
     out = block[-1]
     rows, ecu_rows = [], []
-    signal_row = getattr(coupling, "signal_row", None)
     dt = 10 * car.dt
     hx = [float(v) for v in car.P[L.P_HPX:L.P_HPX + 4]]
     hy = [float(v) for v in car.P[L.P_HPY:L.P_HPY + 4]]
@@ -57,8 +57,9 @@ def _reference_lap(car, course, pilot, coupling, timeout):
             break
         out = block[-1]
         rows.append(out.copy())
-        if signal_row is not None:
-            ecu_rows.append(signal_row())
+        row = coupling.signal_row()
+        if row is not None:
+            ecu_rows.append(row)
         if max(abs(v) for v in dw) > course.road_width / 2:
             pilot.note_off_road()
         for ev in timer.update(float(out[L.O_TIME]), s, dw, float(out[L.O_X]), float(out[L.O_Y]),
@@ -95,7 +96,7 @@ def test_session_on_the_loop_is_identical_to_the_reference(car, autocross, sourc
 
 
 # ----------------------------------------------------------------------------- the pacer
-class _Driver:
+class _Driver(Driver):
     """Straight ahead at a little throttle (the car goes nowhere interesting: the clock is the test)."""
 
     name = "test"

@@ -1,13 +1,15 @@
 """Engine sound out of the speakers: :class:`~dil_app.audio.synth.EngineSynth` through pygame's mixer.
 
-The real-time loop calls :meth:`EngineSound.update` every physics block (2 ms) with the
-engine's state. Audio goes out in small blocks (10 ms) on one reserved mixer
-:class:`pygame.mixer.Channel`: one block playing, at most one queued (``Channel.queue``). A
-new block is rendered only when the queue has emptied, i.e. when the queued block has just
-started playing, so each block carries the freshest engine state and the RPM-change-to-sound
-latency stays at about a mixer buffer and two blocks (~30 ms; :attr:`EngineSound.latency_ms`).
-If the channel has gone quiet before the next block was queued (the loop stalled for more
-than a block), that is counted in :attr:`EngineSound.underruns` and playback restarts.
+The real-time loop calls :meth:`EngineSound.update_from` every physics block (2 ms) with the
+model's last output row and state; the adapter makes the engine's cues from them
+(:func:`engine_cues`) and :meth:`EngineSound.update` takes them. Audio goes out in small
+blocks (10 ms) on one reserved mixer :class:`pygame.mixer.Channel`: one block playing, at
+most one queued (``Channel.queue``). A new block is rendered only when the queue has
+emptied, i.e. when the queued block has just started playing, so each block carries the
+freshest engine state and the RPM-change-to-sound latency stays at about a mixer buffer and
+two blocks (~30 ms; :attr:`EngineSound.latency_ms`). If the channel has gone quiet before
+the next block was queued (the loop stalled for more than a block), that is counted in
+:attr:`EngineSound.underruns` and playback restarts.
 
 No audio device (no sound card, a bogus ``SDL_AUDIODRIVER``, pygame missing): ``available``
 is False and ``message`` says why, naming the SDL driver; every call is then a no-op. A
@@ -24,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dil_app.audio.preset import load_sound_preset
-from dil_app.audio.synth import EngineSynth
+from dil_app.audio.preset import Tire, load_sound_preset
+from dil_app.audio.synth import EngineSynth, sound_cues
+from dil_app.vehicle import layout as L
 
 RATE = 44100  # [Hz] requested sample rate (the device may give another; the synth follows it)
 MIXER_BUFFER = 256  # [samples] SDL buffer: 5.8 ms at 44.1 kHz (pygame's default 512 = 11.6 ms)
@@ -33,6 +36,27 @@ CHANNELS = 1  # mono: the engine is one source; a stereo device gets the same si
 FULL_SCALE = 32767.0  # int16
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+
+def engine_cues(out: np.ndarray, state: np.ndarray, rev_limit_rpm: float,
+                tire: Tire) -> tuple[float, float, bool, bool, float]:
+    """``(rpm, load, limiter, shifting, tire_slip)`` for :meth:`EngineSound.update` from the car.
+
+    Args:
+        out: The model's last output row.
+        state: The car's state after it (``S``): a shift is under way while the gearbox has
+            not reached its target gear or its shift timer runs.
+        rev_limit_rpm: [rpm] The engine's rev limit (the limiter sounds within 0.5 % of it,
+            with the throttle open).
+        tire: The preset's tire (the combined slip is normalised by its force peak, the unit of
+            the squeal threshold).
+
+    Returns:
+        Engine speed [rpm], throttle [0..1], limiter on, shifting, combined tire slip [-].
+    """
+    rpm, load, limiter, _gear0, slip = sound_cues(out, rev_limit_rpm, tire)
+    shifting = int(state[L.S_GEAR]) != int(state[L.S_GEAR_TARGET]) or float(state[L.S_SHIFT_T]) > 0.0
+    return rpm, load, limiter, shifting, slip
 
 
 def _driver_name() -> str:
@@ -147,6 +171,10 @@ class EngineSound:
         except self._pg.error as e:  # the device went away mid-session: sound off, session goes on
             self._shutdown()
             self.message = f"sound off: audio device lost (SDL audio driver '{_driver_name()}'): {e}"
+
+    def update_from(self, out: np.ndarray, state: np.ndarray, rev_limit_rpm: float) -> None:
+        """:meth:`update` with the cues of the model's last output row and state (:func:`engine_cues`)."""
+        self.update(*engine_cues(out, state, rev_limit_rpm, self.preset.tire))
 
     def rest(self) -> None:
         """The feeder stops on purpose (paused): the channel runs dry, and the next start is no underrun."""

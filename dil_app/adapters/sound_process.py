@@ -8,15 +8,15 @@ interpreter lock, and SDL's audio thread, which holds that lock while it mixes, 
 thread of normal priority that the pacer cannot see: when the browser's renderer preempts it
 inside the lock, the loop waits for both locks.
 
-:class:`SoundProcess` has the interface the loop calls (``update``, ``underruns``,
-``available``, ``message``, ``preset``, ``latency_ms``, ``close``). The engine's state
-crosses as six numbers in shared memory: ``update`` stores them (about 1 us, no system call,
-no pickling, no thread), the child reads the newest whenever its channel wants a block.
-A torn read (rpm of one block, load of the next) is harmless for a sound. The child
-renders through the unchanged :class:`EngineSound` (same synth, same 10 ms blocks, same
-latency estimate), at real-time priority one level below the loop where the system allows
-it (asked before SDL starts its audio thread, which inherits it), and exits when the parent
-goes away.
+:class:`SoundProcess` has the interface the loop calls (``update_from``, ``update``,
+``underruns``, ``available``, ``message``, ``preset``, ``latency_ms``, ``close``). The
+engine's state crosses as six numbers in shared memory: ``update`` stores them (about 1 us,
+no system call, no pickling, no thread), the child reads the newest whenever its channel
+wants a block. A torn read (rpm of one block, load of the next) is harmless for a sound. The
+child renders through the unchanged :class:`EngineSound` (same synth, same 10 ms blocks,
+same latency estimate), at real-time priority one level below the loop where the system
+allows it (asked before SDL starts its audio thread, which inherits it), and exits when the
+parent goes away.
 
 When the loop stops feeding (paused, or the session is over) the child lets the channel run
 dry after :data:`STALE_S` and does not count the silence as an underrun; an underrun is
@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dil_app.adapters.sound import engine_cues
 from dil_app.audio.preset import load_sound_preset
 
 START_TIMEOUT = 60.0  # [s] a cold child imports numpy, pygame and the synth (estimated, with margin)
@@ -103,6 +104,11 @@ class SoundProcess:
         c[_SLIP] = tire_slip
         self._seq += 1.0
         c[_SEQ] = self._seq  # last: the child sees a new state when this changes
+
+    def update_from(self, out: np.ndarray, state: np.ndarray, rev_limit_rpm: float) -> None:
+        """:meth:`update` with the cues of the model's last output row and state
+        (:func:`~dil_app.adapters.sound.engine_cues`)."""
+        self.update(*engine_cues(out, state, rev_limit_rpm, self.preset.tire))
 
     @property
     def underruns(self) -> int:

@@ -125,9 +125,11 @@ class _TerminalRater:
 def cmd_drive(args: argparse.Namespace) -> int:
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.autopilot import Autopilot, AutopilotParams
+    from dil_app.driver.live import LiveDriver
+    from dil_app.runtime.app import LiveApp
     from dil_app.runtime.blind import BlindComparison
     from dil_app.runtime.controllers_menu import ControllerMenu, resolve
-    from dil_app.runtime.loop import LiveApp, LiveDriver, Loop
+    from dil_app.runtime.loop import Loop
     from dil_app.runtime.pacer import Pacer, Unpaced
     from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car

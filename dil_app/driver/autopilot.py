@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dil_app.driver.base import Driver
 from dil_app.driver.longitudinal import Longitudinal, grip_estimate, longitudinal_for
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
@@ -133,8 +134,10 @@ class LapObservation:
 
 
 @dataclass
-class Autopilot:
+class Autopilot(Driver):
     """Virtual driver for one car on one course; keeps what it learned across laps."""
+
+    name = "autopilot"  # (a class attribute, not a field: who drove a lap)
 
     car: Car
     course: object  # dil_app.track.course.Course
@@ -285,6 +288,10 @@ class Autopilot:
         """Called by the session when a wheel left the road or a cone was hit here."""
         b = min(int(self.s / self.params.bin_length), self.nbins - 1)
         self.obs.off_road[b] = True
+
+    def line_offset(self, s: float) -> float:
+        """[m] The racing line's offset from the centre line at ``s`` [m] (+ left)."""
+        return float(np.interp(s, self.grid, self.offset))
 
     # ------------------------------------------------------------------ learning
     def learn(self, finished: bool = True) -> None:

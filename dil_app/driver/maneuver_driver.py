@@ -78,8 +78,8 @@ class ManeuverResult:
 
 
 def _describe(coupling: CouplingSource) -> str:
-    v = getattr(coupling, "value", None)
-    return f"{type(coupling).__name__}({v:g})" if isinstance(v, (int, float)) else type(coupling).__name__
+    d = coupling.describe()
+    return f"{type(coupling).__name__}({d['command']:g})" if d["type"] == "fixed" else type(coupling).__name__
 
 
 # the maneuver driver's guessed settings, changeable per run (dil validate --set driver.NAME=...)
@@ -230,13 +230,13 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource, recor
             break
         last = block[-1]
         rows.append(last.copy())
-        signal_row = getattr(coupling, "signal_row", None)
         if recorder is not None:
             recorder.add(block, U)
-        if signal_row is not None:
-            ecu_rows.append(signal_row())
+        row = coupling.signal_row()
+        if row is not None:
+            ecu_rows.append(row)
             if recorder is not None:
-                recorder.add_ecu(ecu_rows[-1])
+                recorder.add_ecu(row)
         k += 1
         if abs(last[L.O_X] - origin[0]) > half or abs(last[L.O_Y] - origin[1]) > half:
             status = "lost control"

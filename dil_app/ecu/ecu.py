@@ -22,18 +22,24 @@ The ECU never reads the simulator's state, with one declared exception: the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from dil_app.config.vehicle_file import VEHICLES_DIR
 from dil_app.ecu.can_link import CanConfig, CanLink
 from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
-from dil_app.ecu.controllers import load_controller_calibration, make_controller
+from dil_app.ecu.controllers import DEFAULT_CALIBRATION, load_controller_calibration, make_controller
 from dil_app.ecu.estimators import Estimator
-from dil_app.ecu.faults import FaultMonitor, FaultParams, fault_names
-from dil_app.ecu.sensors import Sensors, load_estimator_calibration, load_sensor_params
+from dil_app.ecu.faults import FAULTS_YAML, FaultMonitor, FaultParams, fault_names
+from dil_app.ecu.sensors import DEFAULT_SENSORS, Sensors, load_estimator_calibration, load_sensor_params
 from dil_app.ecu.shaping import OutputShaping
+from dil_app.record.provenance import file_info
+from dil_app.runtime.coupling_source import CouplingSource
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
@@ -58,8 +64,8 @@ class EcuConfig:
     net_path: str | None = None  # network file for estimator "net" (default vehicles/<car>_slip_net.npz)
 
 
-class Ecu:
-    """The ECU for one car; implements :class:`~dil_app.runtime.coupling_source.CouplingSource`."""
+class Ecu(CouplingSource):
+    """The ECU for one car: a :class:`~dil_app.runtime.coupling_source.CouplingSource`."""
 
     def __init__(self, car: Car, config: EcuConfig | None = None):
         self.config = config or EcuConfig()
@@ -102,6 +108,30 @@ class Ecu:
     def command_profile(self, times: np.ndarray) -> np.ndarray:
         """Command [MBengt] the coupling applies at each model time of ``times`` (25 ms later)."""
         return np.fromiter((self.shaping.command_at(float(x)) for x in times), float, len(times))
+
+    @property
+    def transport_delay(self) -> float:
+        """[s] The output shaping's delay to the coupling (figure C.2: 25 ms)."""
+        return float(self.shaping.cal.delay)
+
+    def describe(self) -> dict[str, Any]:
+        """The recorder's ``coupling`` metadata: controller, estimator, seed, calibration files
+        and their hashes, the controller calibration, the CAN link; and the slip network's
+        file and hash (``estimator_weights``, estimator ``net`` only; None otherwise)."""
+        cfg = self.config
+        vname = Path(self.car.vehicle.path).name.removesuffix(".yaml")
+        net = Path(cfg.net_path) if cfg.net_path else VEHICLES_DIR / f"{vname}_slip_net.npz"
+        can = cfg.can if isinstance(cfg.can, CanConfig) else None
+        return {
+            "type": "ecu", "controller": cfg.controller, "estimator": cfg.estimator, "seed": int(cfg.seed),
+            "net_path": cfg.net_path,
+            "calibration_files": {"controllers": file_info(DEFAULT_CALIBRATION),
+                                  "sensors": file_info(DEFAULT_SENSORS), "faults": file_info(FAULTS_YAML)},
+            "controller_calibration": dataclasses.asdict(self._controller_cal),
+            "can": None if can is None else {"interface": can.interface, "channel": can.channel,
+                                             "bitrate": can.bitrate, "log_file": can.log_file},
+            "estimator_weights": file_info(net) if cfg.estimator == "net" else None,
+        }
 
     # -- one ECU period ----------------------------------------------------------------------
     def tick(self, t: float, block: np.ndarray) -> dict[str, float]:
@@ -150,6 +180,10 @@ class Ecu:
 
     def signal_row(self) -> np.ndarray:
         return np.fromiter((self.last[k] for k in SIGNALS), float, len(SIGNALS))
+
+    def live_signals(self) -> dict[str, float]:
+        """The last tick's :data:`SIGNALS` by name (the dashboard's ECU panel)."""
+        return dict(self.last)
 
     def fault_names(self) -> tuple[str, ...]:
         return fault_names(int(self.last["faults"]))

@@ -42,7 +42,6 @@ session file is still updated by the Recorder's own process, under its lock.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import os
 import socket
@@ -53,12 +52,17 @@ from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
+from dil_app.record.provenance import file_info
 from dil_app.vehicle import layout as L
+
+if TYPE_CHECKING:
+    from dil_app.runtime.coupling_source import CouplingSource
 
 CAN_LOG_NAME = "can.blf"
 FLUSH_SIM_S = 1.0  # [s] simulated time of rows per journal block (the most a crash loses)
@@ -88,55 +92,20 @@ def _jsonable(x: object) -> object:
     return str(x)
 
 
-def file_info(path: str | Path | None) -> dict | None:
-    """{"path", "sha256"} of a file (sha256 None when it cannot be read)."""
-    if path is None:
-        return None
-    p = Path(path)
-    try:
-        digest = hashlib.sha256(p.read_bytes()).hexdigest()
-    except OSError:
-        digest = None
-    return {"path": str(p), "sha256": digest}
+def _coupling_meta(coupling: CouplingSource | None) -> tuple[dict, dict | None, int | None]:
+    """(coupling description, estimator weights file info, source's seed) of a coupling source.
 
-
-def _coupling_meta(coupling: object, car) -> tuple[dict, dict | None, int | None]:
-    """(coupling description, estimator weights file info, ECU seed) of a coupling source."""
+    From the source's own :meth:`~dil_app.runtime.coupling_source.CouplingSource.describe`;
+    its ``estimator_weights`` go to the metadata's top level, its ``seed`` is the run's default.
+    """
     if coupling is None:
         return {"type": "inputs", "note": "the Haldex command column of the driver inputs"}, None, None
-    cfg = getattr(coupling, "config", None)
-    if cfg is not None and hasattr(cfg, "controller") and hasattr(cfg, "estimator"):
-        from dil_app.config.vehicle_file import VEHICLES_DIR
-        from dil_app.ecu.can_link import CanConfig
-        from dil_app.ecu.controllers import DEFAULT_CALIBRATION, load_controller_calibration
-        from dil_app.ecu.faults import FAULTS_YAML
-        from dil_app.ecu.sensors import DEFAULT_SENSORS
-
-        vname = Path(car.vehicle.path).name.removesuffix(".yaml")
-        net = Path(cfg.net_path) if cfg.net_path else VEHICLES_DIR / f"{vname}_slip_net.npz"
-        can = cfg.can if isinstance(cfg.can, CanConfig) else None
-        try:
-            cal = _jsonable(load_controller_calibration())
-        except Exception:  # noqa: BLE001 - the ECU already loaded it; metadata must not fail a run
-            cal = None
-        desc = {
-            "type": "ecu", "controller": cfg.controller, "estimator": cfg.estimator, "seed": int(cfg.seed),
-            "net_path": cfg.net_path,
-            "calibration_files": {"controllers": file_info(DEFAULT_CALIBRATION),
-                                  "sensors": file_info(DEFAULT_SENSORS), "faults": file_info(FAULTS_YAML)},
-            "controller_calibration": cal,
-            "can": None if can is None else {"interface": can.interface, "channel": can.channel,
-                                             "bitrate": can.bitrate, "log_file": can.log_file},
-        }
-        weights = file_info(net) if cfg.estimator == "net" else None
-        return desc, weights, int(cfg.seed)
-    value = getattr(coupling, "value", None)
-    if isinstance(value, (int, float)):
-        return {"type": "fixed", "command": float(value)}, None, None
-    return {"type": f"{type(coupling).__module__}:{type(coupling).__qualname__}"}, None, None
+    desc = dict(coupling.describe())
+    weights = desc.pop("estimator_weights", None)
+    return desc, weights, desc.get("seed")
 
 
-def run_metadata(*, car, course=None, coupling=None, driver: str, seed: int | None = None, kind: str,
+def run_metadata(*, car, course=None, coupling: CouplingSource | None = None, driver: str, seed: int | None = None, kind: str,
                  extra: dict | None = None) -> dict:
     """The run's metadata as plain JSON values (see the module docstring of recorder.py).
 
@@ -147,7 +116,7 @@ def run_metadata(*, car, course=None, coupling=None, driver: str, seed: int | No
     import dil_app
 
     v = car.vehicle
-    cdesc, weights, ecu_seed = _coupling_meta(coupling, car)
+    cdesc, weights, ecu_seed = _coupling_meta(coupling)
     meta: dict[str, object] = {
         "format": R.FORMAT,
         "dil_version": dil_app.__version__,

@@ -40,11 +40,13 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from dil_app.ecu.controllers import ControllerCalibration, load_controller_calibration
 from dil_app.errors import DilError
+from dil_app.runtime.coupling_source import CouplingSource, fixed_description
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
@@ -110,20 +112,22 @@ def resolve(name: str) -> str:
                    f"(or {', '.join(ALIASES)})")
 
 
-class TunableCommand:
+class TunableCommand(CouplingSource):
     """A fixed command [MBengt] the menu can change live (open, locked)."""
 
     def __init__(self, value: float):
         self.value = float(value)
 
     def command(self, t: float, outputs: np.ndarray) -> float:
+        """The value [MBengt] set now."""
         return self.value
 
-    def reset(self) -> None:
-        pass
+    def describe(self) -> dict[str, Any]:
+        """A fixed command: ``{"type": "fixed", "command": value}``."""
+        return fixed_description(self.value)
 
 
-class PassiveLike:
+class PassiveLike(CouplingSource):
     """The viscous coupling's torque-vs-slip curve through the Haldex (see the module doc)."""
 
     def __init__(self, car: Car, curve: tuple[tuple[float, float], ...], drag: float, scale: float = 1.0,
@@ -153,41 +157,70 @@ class PassiveLike:
         return min(max(self.scale * self.torque(a) / (self.k * a ** self.law), 0.0), self.cmax)
 
     def command(self, t: float, outputs: np.ndarray) -> float:
+        """The stiffness [MBengt] that passes the viscous torque at the coupling's speed difference now."""
         row = outputs[-1] if outputs.ndim == 2 else outputs
         self.value = self.stiffness_for(float(row[L.O_CPL_DW]))
         return self.value
 
     def reset(self) -> None:
+        """A new run: the command starts at 0."""
         self.value = 0.0
 
+    def describe(self) -> dict[str, Any]:
+        """Recorded as it always was: a fixed command, at its value now."""
+        return fixed_description(self.value)
 
-class MenuSource:
+
+class MenuSource(CouplingSource):
     """A menu entry's live coupling source: delegates to the fixed command or the ECU.
 
     ``reset`` (a new lap) powers the ECU up and puts the menu's tuned calibration back into
-    its controller (the ECU itself restores the file's, read when it was made).
+    its controller (the ECU itself restores the file's, read when it was made). Everything
+    else is the inner source's: the period's commands, its delay, signals and description.
     """
 
-    def __init__(self, name: str, inner, apply: Callable[[object], None]):
+    def __init__(self, name: str, inner: CouplingSource, apply: Callable[[CouplingSource], None]):
         self.name = name
         self.inner = inner
         self._apply = apply
-        if hasattr(inner, "command_profile"):
-            self.command_profile = inner.command_profile
-        if hasattr(inner, "signal_row"):
-            self.signal_row = inner.signal_row
-        self.shaping = getattr(inner, "shaping", None)
 
     def command(self, t: float, outputs: np.ndarray) -> float:
+        """The inner source's command."""
         return self.inner.command(t, outputs)
 
+    def command_column(self, t: float, block: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """The inner source's period, whole (it keeps its own last command)."""
+        return self.inner.command_column(t, block, times)
+
+    def command_profile(self, times: np.ndarray) -> np.ndarray:
+        """The inner source's commands in flight."""
+        return self.inner.command_profile(times)
+
+    @property
+    def transport_delay(self) -> float:
+        """[s] The inner source's."""
+        return self.inner.transport_delay
+
+    def signal_row(self) -> np.ndarray | None:
+        """The inner source's signals (the ECU's; None for a fixed command)."""
+        return self.inner.signal_row()
+
+    def live_signals(self) -> dict[str, float]:
+        """The inner source's."""
+        return self.inner.live_signals()
+
     def reset(self) -> None:
-        getattr(self.inner, "reset", lambda: None)()
-        self.shaping = getattr(self.inner, "shaping", None)
+        """Power the inner source up and put the menu's calibration into it."""
+        self.inner.reset()
         self._apply(self.inner)
 
     def close(self) -> None:
-        getattr(self.inner, "close", lambda: None)()
+        """Release the inner source."""
+        self.inner.close()
+
+    def describe(self) -> dict[str, Any]:
+        """The inner source's description."""
+        return self.inner.describe()
 
 
 class ControllerMenu:

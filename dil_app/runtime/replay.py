@@ -125,7 +125,6 @@ def replay(lap: RecordedLap, car: Car, coupling: CouplingSource | None = None, r
     out = np.zeros((n, L.O_SIZE))
     ecu_rows: list[np.ndarray] = []
     complete, message = True, ""
-    signal_row = getattr(coupling, "signal_row", None)
 
     done = 0  # rows run so far
 
@@ -151,7 +150,7 @@ def replay(lap: RecordedLap, car: Car, coupling: CouplingSource | None = None, r
                 break
         return ReplayResult(out[:done], U[:done], None, False, "recorded Haldex command", complete, message)
 
-    getattr(coupling, "reset", lambda: None)()  # the ECU powers up with the car at t = 0
+    coupling.reset()  # the ECU powers up with the car at t = 0
     times, idx = tick_schedule(lap, dt)
     pos = int(idx[0]) if len(idx) else n
     ok = run(0, pos)  # the steps before the first tick keep their recorded command
@@ -166,8 +165,8 @@ def replay(lap: RecordedLap, car: Car, coupling: CouplingSource | None = None, r
         steps = (np.arange(end - i) + 1) * dt
         U[i:end, L.U_CC_CMD] = coupling_inputs(coupling, float(times[k]), block, float(times[k]) + steps)
         ok = run(i, end)
-        if signal_row is not None:
-            row = signal_row()
+        row = coupling.signal_row()
+        if row is not None:
             ecu_rows.append(row)
             if recorder is not None:
                 recorder.add_ecu(row)
@@ -177,11 +176,12 @@ def replay(lap: RecordedLap, car: Car, coupling: CouplingSource | None = None, r
 
 
 def _describe(c: CouplingSource) -> str:
-    cfg = getattr(c, "config", None)
-    if cfg is not None and hasattr(cfg, "controller"):
-        return f"ECU controller {cfg.controller} (estimator {cfg.estimator}, seed {cfg.seed})"
-    v = getattr(c, "value", None)
-    return f"fixed Haldex command {v:g} MBengt" if isinstance(v, (int, float)) else type(c).__name__
+    d = c.describe()
+    if d["type"] == "ecu":
+        return f"ECU controller {d['controller']} (estimator {d['estimator']}, seed {d['seed']})"
+    if d["type"] == "fixed":
+        return f"fixed Haldex command {d['command']:g} MBengt"
+    return type(c).__name__
 
 
 # ------------------------------------------------------------------------------ comparison

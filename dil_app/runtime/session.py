@@ -32,7 +32,7 @@ def lap_timeout(course) -> float:
 def drive_lap(car: Car, course, pilot: Autopilot, coupling: CouplingSource, number: int,
               timeout: float, record: bool = True, recorder=None) -> LapResult:
     """One run from standstill at the start of ``course`` until its finish line (or timeout)."""
-    loop = Loop(car, course, _named(pilot), coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
+    loop = Loop(car, course, pilot, coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
                 keep_rows=record)
     return loop.run_lap(timeout, number)
 
@@ -48,7 +48,7 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
     """
     pilot = Autopilot(car, course, params or AutopilotParams())
     coupling = coupling or FixedCoupling(0.0)
-    loop = Loop(car, course, _named(pilot), coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
+    loop = Loop(car, course, pilot, coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
                 keep_rows=record)
     timeout = lap_timeout(course)
     results = []
@@ -59,13 +59,6 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
             on_lap(lap)
         pilot.learn(finished=lap.finished)
     return results, pilot
-
-
-def _named(pilot: Autopilot) -> Autopilot:
-    """The autopilot as a loop :class:`~dil_app.runtime.loop.Driver` (it has s, d, reset already)."""
-    if not hasattr(pilot, "name"):
-        pilot.name = "autopilot"
-    return pilot
 
 
 def best_lap(laps: list[LapResult]) -> LapResult | None:
