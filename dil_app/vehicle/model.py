@@ -43,7 +43,7 @@ from numba import njit
 
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling import HALDEX, NONE, coupling_torque
-from dil_app.config.tir import I_FNOMIN, I_LFZO, I_LMUX, I_LMUY, I_PDX1, I_PDX2, I_PDY1, I_PDY2
+from dil_app.vehicle.indices import I_FNOMIN, I_LFZO, I_LMUX, I_LMUY, I_PDX1, I_PDX2, I_PDY1, I_PDY2
 from dil_app.vehicle.tire import mf_forces, relaxation_lengths, rolling_radius
 
 RPM = 60.0 / (2.0 * math.pi)

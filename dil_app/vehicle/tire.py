@@ -63,8 +63,23 @@ import math
 import numpy as np
 from numba import njit
 
-from dil_app.config.tir import *  # noqa: F401,F403  (I_<NAME> index constants)
 from dil_app.config.tir import TireParams
+
+# isort: off
+# the .tir coefficients' slots in T: one commented line each in indices.py (layout.TIRE)
+from dil_app.vehicle.indices import (
+    I_BREFF, I_DREFF, I_FNOMIN, I_FREFF, I_LCX, I_LCY, I_LEX, I_LEY, I_LFZO, I_LGAX, I_LGAY, I_LGAZ, I_LHX,
+    I_LHY, I_LKX, I_LKY, I_LMUX, I_LMUY, I_LMY, I_LONGVL, I_LRES, I_LS, I_LSGAL, I_LSGKP, I_LTR, I_LVX, I_LVY,
+    I_LVYKA, I_LXAL, I_LYKA, I_PCX1, I_PCY1, I_PDX1, I_PDX2, I_PDX3, I_PDY1, I_PDY2, I_PDY3, I_PEX1, I_PEX2,
+    I_PEX3, I_PEX4, I_PEY1, I_PEY2, I_PEY3, I_PEY4, I_PHX1, I_PHX2, I_PHY1, I_PHY2, I_PHY3, I_PKX1, I_PKX2,
+    I_PKX3, I_PKY1, I_PKY2, I_PKY3, I_PTX1, I_PTX2, I_PTX3, I_PTY1, I_PTY2, I_PVX1, I_PVX2, I_PVY1, I_PVY2,
+    I_PVY3, I_PVY4, I_QBZ1, I_QBZ2, I_QBZ3, I_QBZ4, I_QBZ5, I_QBZ9, I_QBZ10, I_QCZ1, I_QDZ1, I_QDZ2, I_QDZ3,
+    I_QDZ4, I_QDZ6, I_QDZ7, I_QDZ8, I_QDZ9, I_QEZ1, I_QEZ2, I_QEZ3, I_QEZ4, I_QEZ5, I_QHZ1, I_QHZ2, I_QHZ3,
+    I_QHZ4, I_QSY1, I_QSY2, I_QSY3, I_QSY4, I_RBX1, I_RBX2, I_RBY1, I_RBY2, I_RBY3, I_RCX1, I_RCY1, I_REX1,
+    I_REX2, I_REY1, I_REY2, I_RHX1, I_RHY1, I_RHY2, I_RVY1, I_RVY2, I_RVY3, I_RVY4, I_RVY5, I_RVY6, I_SSZ1,
+    I_SSZ2, I_SSZ3, I_SSZ4, I_UNLOADED_RADIUS, I_VERTICAL_STIFFNESS, I_VXLOW,
+)
+# isort: on
 
 __all__ = ["mf_forces", "relaxation_lengths", "rolling_radius", "loaded_radius",
            "peak_friction", "peak_slip", "pure_stiffness",
