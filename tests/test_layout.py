@@ -84,7 +84,7 @@ def test_a_slot_named_twice_is_refused():
         L.Layout("X", "test", [("A", "-", "a"), ("A*4", "-", "a again")])
 
 
-@pytest.mark.parametrize("source", ["tire.py"])
+@pytest.mark.parametrize("source", ["model.py", "tire.py"])
 def test_no_bare_offsets_into_the_scratch_or_star_imports(source):
     text = (VEHICLE / source).read_text()
     assert "import *" not in text

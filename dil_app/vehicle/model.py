@@ -52,9 +52,20 @@ N_PGS_ITER = 8
 # ~0.8 of critical damping of the standstill carcass spring (Kx / sigma ~ 0.5 MN/m) carrying a
 # quarter of the car, so a hard stop or a slide ends without rebound
 LOW_SPEED_DAMPING = 0.02
+NQ = L.Q_SIZE  # drivetrain generalised speeds q = [w_e, w_t, w_c, d_f, d_r] (the Q_ layout)
+NF = L.F_SIZE  # friction constraints: clutch, two LSDs, four brakes (the F_ layout)
+WORK_SIZE = L.W_SIZE  # floats of scratch a step needs (the W_ layout)
+
+_JIT = {"cache": True, "error_model": "numpy"}
+# The parts of a sub-step: numba inlines them into _substep (in its IR, before LLVM), so the split
+# costs no calls and leaves every floating-point operation as it was. _substep itself compiles
+# without numba's runtime (_nrt=False, as numba's own allocation-free helpers do): it allocates
+# nothing, and without it every array a part takes would be reference-counted on each call (atomic
+# increments in the corner loops, ~10 % of a step); a part that allocated would fail to compile.
+_PART = {"inline": "always", **_JIT}
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _interp(P: np.ndarray, x0: int, y0: int, n: int, x: float) -> float:
     """Linear interpolation in a packed table, held constant outside its range."""
     if x <= P[x0]:
@@ -67,7 +78,7 @@ def _interp(P: np.ndarray, x0: int, y0: int, n: int, x: float) -> float:
     return P[y0 + n - 1]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def engine_torque(P: np.ndarray, w_e: float, throttle: float) -> float:
     """Crank torque [N m]: linear interpolation between zero- and full-throttle maps (4.2.1)."""
     n = int(P[L.P_ENG_N])
@@ -77,7 +88,7 @@ def engine_torque(P: np.ndarray, w_e: float, throttle: float) -> float:
     return t0 + throttle * (t1 - t0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def wheel_speeds(S: np.ndarray, P: np.ndarray, out: np.ndarray) -> None:
     """Wheel spin speeds [rad/s] from the drivetrain generalised speeds."""
     mf = S[L.S_WC] / P[L.P_IF]
@@ -88,39 +99,39 @@ def wheel_speeds(S: np.ndarray, P: np.ndarray, out: np.ndarray) -> None:
     out[3] = mr - S[L.S_DR]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def drivetrain_masses(P: np.ndarray, gear: int, M: np.ndarray) -> None:
     """Diagonal mass matrix of q = [w_e, w_t, w_c, d_f, d_r] in the given gear (0 = neutral)."""
     jw_f = P[L.P_JW_F]
     jw_r = P[L.P_JW_R]
     i_f = P[L.P_IF]
     i_r = P[L.P_IR]
-    M[0] = P[L.P_J_E]
-    M[1] = (P[L.P_J_GBOUT] + P[L.P_J_CIN] + P[L.P_J_FDIN_R]
-            + (P[L.P_J_FDOUT_R] + 2.0 * jw_r) / (i_r * i_r))
+    M[L.Q_WE] = P[L.P_J_E]
+    M[L.Q_WT] = (P[L.P_J_GBOUT] + P[L.P_J_CIN] + P[L.P_J_FDIN_R]
+                 + (P[L.P_J_FDOUT_R] + 2.0 * jw_r) / (i_r * i_r))
     if gear > 0:
         g = P[L.P_GEAR_RATIO + gear]
-        M[1] += P[L.P_J_GBIN] * g * g
+        M[L.Q_WT] += P[L.P_J_GBIN] * g * g
     else:  # neutral: the clutch-out and gearbox-in shafts run with the engine
-        M[0] += P[L.P_J_GBIN]
-    M[2] = P[L.P_J_COUT] + P[L.P_J_FDIN_F] + (P[L.P_J_FDOUT_F] + 2.0 * jw_f) / (i_f * i_f)
-    M[3] = 2.0 * jw_f
-    M[4] = 2.0 * jw_r
+        M[L.Q_WE] += P[L.P_J_GBIN]
+    M[L.Q_WC] = P[L.P_J_COUT] + P[L.P_J_FDIN_F] + (P[L.P_J_FDOUT_F] + 2.0 * jw_f) / (i_f * i_f)
+    M[L.Q_DF] = 2.0 * jw_f
+    M[L.Q_DR] = 2.0 * jw_r
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def drivetrain_energy(S: np.ndarray, P: np.ndarray) -> float:
     """Kinetic energy [J] of the rotating drivetrain (engine to wheels)."""
-    M = np.empty(5)
+    M = np.empty(NQ)
     drivetrain_masses(P, int(S[L.S_GEAR]), M)
     q = (S[L.S_WE], S[L.S_WT], S[L.S_WC], S[L.S_DF], S[L.S_DR])
     e = 0.0
-    for k in range(5):
+    for k in range(NQ):
         e += 0.5 * M[k] * q[k] * q[k]
     return e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _inv_spd(A: np.ndarray, Ai: np.ndarray) -> None:
     """Inverse of a small symmetric positive-definite matrix (Gauss-Jordan, no pivoting)."""
     n = A.shape[0]
@@ -141,10 +152,31 @@ def _inv_spd(A: np.ndarray, Ai: np.ndarray) -> None:
                         Ai[r_, j] -= f * Ai[c, j]
 
 
-@njit(cache=True, error_model="numpy")
-def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kept in one piece for speed
-    g = P[L.P_G]
-    # ---------------------------------------------------------------- orientation
+# ================================================================================ scratch views
+
+@njit(**_PART)
+def _vec(Wk, start, n):
+    """The n floats of the scratch block at ``start`` (a W_ offset)."""
+    return Wk[start:start + n]
+
+
+@njit(**_PART)
+def _mat(Wk, start, rows, cols):
+    """The scratch block at ``start`` (a W_ offset) as a rows x cols matrix."""
+    return Wk[start:start + rows * cols].reshape((rows, cols))
+
+
+@njit(**_PART)
+def _wheels(w_t, w_c, d_f, d_r, i_f, i_r):
+    """Wheel spin speeds FL, FR, RL, RR [rad/s] from the drivetrain speeds."""
+    return (w_c / i_f + d_f, w_c / i_f - d_f, w_t / i_r + d_r, w_t / i_r - d_r)
+
+
+# ================================================================================ body pose, steering
+
+@njit(**_PART)
+def _orientation(S):
+    """Body -> world rotation R = Rz(psi) Ry(theta) Rx(phi), row-major, and (cos, sin) of roll and pitch."""
     phi = S[L.S_PHI]
     th = S[L.S_THETA]
     psi = S[L.S_PSI]
@@ -154,7 +186,6 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
     sth = math.sin(th)
     cps = math.cos(psi)
     sps = math.sin(psi)
-    # R = Rz(psi) Ry(theta) Rx(phi): body -> world
     r00 = cps * cth
     r01 = cps * sth * sph - sps * cph
     r02 = cps * sth * cph + sps * sph
@@ -164,16 +195,13 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
     r20 = -sth
     r21 = cth * sph
     r22 = cth * cph
+    return (r00, r01, r02, r10, r11, r12, r20, r21, r22), (cph, sph, cth, sth)
 
-    u = S[L.S_U]
-    v = S[L.S_V]
-    w = S[L.S_W]
-    p = S[L.S_P]
-    q = S[L.S_Q]
-    r = S[L.S_R]
-    Z = S[L.S_Z]
 
-    # ---------------------------------------------------------------- steering (4.2.7)
+@njit(**_PART)
+def _steering(U, P):
+    """Steering-wheel angle held at its stop, and the road-wheel angles FL FR RL RR with
+    Ackermann and toe (4.2.7)."""
     smax = P[L.P_STEER_MAX]
     sw = U[L.U_STEER]
     if sw > smax:
@@ -197,31 +225,140 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         else:
             d_fr = delta + ack * (sg * inner - delta)
             d_fl = delta + ack * (sg * outer - delta)
-    steer = (d_fl + P[L.P_TOE + 0], d_fr + P[L.P_TOE + 1], P[L.P_TOE + 2], P[L.P_TOE + 3])
+    return sw, (d_fl + P[L.P_TOE + 0], d_fr + P[L.P_TOE + 1], P[L.P_TOE + 2], P[L.P_TOE + 3])
 
-    # ---------------------------------------------------------------- drivetrain speeds
-    w_e = S[L.S_WE]
-    w_t = S[L.S_WT]
-    w_c = S[L.S_WC]
-    d_f = S[L.S_DF]
-    d_r = S[L.S_DR]
-    i_f = P[L.P_IF]
-    i_r = P[L.P_IR]
-    om0 = w_c / i_f + d_f
-    om1 = w_c / i_f - d_f
-    om2 = w_t / i_r + d_r
-    om3 = w_t / i_r - d_r
-    omega = (om0, om1, om2, om3)
 
-    # ---------------------------------------------------------------- corners, phase 1
-    # tire and suspension forces from the state; slip states wait for the new wheel speeds
-    R0 = P[L.P_R0]
-    cz = P[L.P_CZ]
-    ct = P[L.P_CT]
+# ================================================================================ corners
+
+@njit(**_PART)
+def _suspension(P, i, Z, R, vel, hx, hy, hw, hwd):
+    """Compression of corner i [m] (positive = bump) and the force of its spring, stops and
+    damper on the body [N] (the spring cannot pull: the wheel lifts)."""
+    _, _, _, _, _, _, r20, r21, r22 = R
+    u, v, w, p, q, r = vel
+    # hardpoint: world height and vertical velocity
+    z_hp = Z + r20 * hx + r21 * hy
+    vhx = u - r * hy
+    vhy = v + r * hx
+    vhz = w + p * hy - q * hx
+    zd_hp = r20 * vhx + r21 * vhy + r22 * vhz
+    comp = (hw - P[L.P_H0 + i]) - (z_hp - P[L.P_Z0])
+    compd = hwd - zd_hp
+    fs = P[L.P_F0 + i] + P[L.P_KS + i] * comp
+    if fs < 0.0:
+        fs = 0.0  # a coil spring does not pull: the wheel lifts
+    if comp > P[L.P_BUMP + i]:
+        fs += P[L.P_KBS + i] * (comp - P[L.P_BUMP + i])
+    elif comp < -P[L.P_REB + i]:
+        fs += P[L.P_KBS + i] * (comp + P[L.P_REB + i])
+    if compd > 0.0:
+        fs += P[L.P_CB + i] * compd
+    else:
+        fs += P[L.P_CR + i] * compd
+    return fs, comp
+
+
+@njit(**_PART)
+def _tire_load(P, hw, hwd):
+    """Tire vertical force [N] on flat ground (z = 0): spring and damper, never pulling."""
+    pen = P[L.P_R0] - hw
+    fz = 0.0
+    if pen > 0.0:
+        fz = P[L.P_CZ] * pen - P[L.P_CT] * hwd
+        if fz < 0.0:
+            fz = 0.0
+    return fz
+
+
+@njit(**_PART)
+def _contact(Z, R, vel, hx, hy, head):
+    """Velocity of the contact point (on the ground below the wheel centre) along and across the
+    wheel heading [m/s], cos and sin of the heading, and the contact point's body z [m]."""
+    r00, r01, r02, r10, r11, r12, _, _, _ = R
+    u, v, w, p, q, r = vel
+    rcz = -Z
+    vcx = u + q * rcz - r * hy
+    vcy = v + r * hx - p * rcz
+    vcz = w + p * hy - q * hx
+    vwx = r00 * vcx + r01 * vcy + r02 * vcz
+    vwy = r10 * vcx + r11 * vcy + r12 * vcz
+    ch = math.cos(head)
+    sh = math.sin(head)
+    vx = ch * vwx + sh * vwy
+    vy = -sh * vwx + ch * vwy
+    return vx, vy, ch, sh, rcz
+
+
+@njit(**_PART)
+def _tire(S, U, P, T, h, i, fz, gam, vx, vy, hw, omega_i, Ttire, Cw, cf):
+    """Tire forces of corner i from its slip states, the lateral slip state stepped, and what the
+    implicit wheel update and phase 2 need: the road torque ``Ttire[i]`` and its slope ``Cw[i]``
+    and the corner's row of ``cf`` (CF_ columns). Returns (fy, mz, kappa, alpha) for the outputs."""
     vlow = P[L.P_VLOW]
-    Ttire = Wk[0:4]  # wheel torque from the road (explicit part) [N m]
-    Cw = Wk[96:100]  # d(road torque)/d(wheel speed), for the implicit wheel update [N m s/rad]
-    cf = Wk[100:164].reshape((4, 16))  # per-corner scratch, columns below
+    mu_road = U[L.U_MU + i]
+    sig_k, sig_a = relaxation_lengths(T, fz, gam)
+    ux = S[L.S_UX + i]
+    uy = S[L.S_UY + i]
+    kap = ux / sig_k
+    if kap > 1.5:
+        kap = 1.5
+    elif kap < -1.5:
+        kap = -1.5
+    sa = uy / sig_a  # steady state: sin of the slip angle (relaxed with the contact speed)
+    alp = math.asin(1.0 if sa > 1.0 else (-1.0 if sa < -1.0 else sa))
+    re = rolling_radius(T, fz)
+    fx, fy, mz, my, kx, ky = mf_forces(T, fz, kap, alp, gam, vx, mu_road)
+    vc = math.sqrt(vx * vx + vy * vy)
+    wl = 0.0
+    # peak forces of the MF at this load (no camber), the most the road can take [N]
+    fz0 = T[I_FNOMIN] * T[I_LFZO]
+    dfz = (fz - fz0) / fz0
+    dx_max = mu_road * T[I_LMUX] * abs(T[I_PDX1] + T[I_PDX2] * dfz) * fz
+    dy_max = mu_road * T[I_LMUY] * abs(T[I_PDY1] + T[I_PDY2] * dfz) * fz
+    if vc < vlow:  # low-speed damping of the carcass spring, fading out at vlow
+        wl = 0.5 * (1.0 + math.cos(math.pi * vc / vlow))
+        fx -= wl * LOW_SPEED_DAMPING * kx / sig_k * (vx - omega_i * re)
+        fy += wl * LOW_SPEED_DAMPING * ky / sig_a * vy  # ky < 0: opposes vy
+        # at rest the tire is a spring that sticks up to the friction force, then slides
+        fx = min(max(fx, -dx_max), dx_max)
+        fy = min(max(fy, -dy_max), dy_max)
+    # lateral slip state: sigma_a dv/dt + |V| v = vy with the contact speed |V| (MF-Tyre's
+    # first-order model uses |vx|; |V| keeps a sideways slide from winding the state up)
+    a = vc * h / sig_a
+    fa = h * (1.0 - 0.5 * a) if a < 1e-4 else -math.expm1(-a) * sig_a / vc
+    uy_n = uy * math.exp(-a) + vy * fa
+    lim = sig_a * (1.0 - wl + wl * min(1.0, dy_max / max(abs(ky), 1.0)))
+    S[L.S_UY + i] = min(max(uy_n, -lim), lim)
+    # longitudinal: relaxed with the faster of road and tread speed, so a spinning or a
+    # locked wheel settles at a slip of +-1; its step factor and slope in wheel speed
+    vr = max(abs(vx), abs(omega_i * re))
+    a = vr * h / sig_k
+    fk = h * (1.0 - 0.5 * a) if a < 1e-4 else -math.expm1(-a) * sig_k / vr
+    rho = 1.0
+    if abs(kap) > 1e-6 and kx > 0.0:
+        rho = min(1.0, abs(fx / (kx * kap)))  # secant >= tangent past the peak: stays stable
+    Ttire[i] = -hw * fx + my
+    # backward-Euler slope: the road torque at the end of the step falls as the wheel
+    # speeds up, through the slip state (fk) and the low-speed damper
+    Cw[i] = hw * re * kx / sig_k * (rho * fk + wl * LOW_SPEED_DAMPING)
+    cf[i, L.CF_FX] = fx
+    cf[i, L.CF_FY] = fy
+    cf[i, L.CF_MZ] = mz
+    cf[i, L.CF_VX] = vx
+    cf[i, L.CF_RE] = re
+    cf[i, L.CF_FK] = fk
+    cf[i, L.CF_A_K] = a
+    cf[i, L.CF_UX_LIM] = sig_k * (2.0 * (1.0 - wl) + wl * min(2.0, dx_max / max(kx, 1.0)))
+    return fy, mz, kap, alp
+
+
+@njit(**_PART)
+def _corners_phase1(S, U, P, T, h, O, write, R, Z, vel, psi, phi, steer, omega, Ttire, Cw, cf):
+    """Suspension and tire forces of the four corners from the state (the slip states wait for the
+    new wheel speeds), the carriers' heave stepped. Returns the suspension's force and moment on
+    the body (Fx, Fy, Fz, Mx, My, Mz), body axes about the CG."""
+    _, _, _, _, _, _, r20, r21, r22 = R
+    g = P[L.P_G]
     Fbx = 0.0
     Fby = 0.0
     Fbz = 0.0
@@ -231,28 +368,9 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
     for i in range(4):
         hx = P[L.P_HPX + i]
         hy = P[L.P_HPY + i]
-        # hardpoint: world height and vertical velocity
-        z_hp = Z + r20 * hx + r21 * hy
-        vhx = u - r * hy
-        vhy = v + r * hx
-        vhz = w + p * hy - q * hx
-        zd_hp = r20 * vhx + r21 * vhy + r22 * vhz
         hw = S[L.S_HW + i]
         hwd = S[L.S_HWD + i]
-        # suspension compression (positive = bump) and its force on the body (+z body)
-        comp = (hw - P[L.P_H0 + i]) - (z_hp - P[L.P_Z0])
-        compd = hwd - zd_hp
-        fs = P[L.P_F0 + i] + P[L.P_KS + i] * comp
-        if fs < 0.0:
-            fs = 0.0  # a coil spring does not pull: the wheel lifts
-        if comp > P[L.P_BUMP + i]:
-            fs += P[L.P_KBS + i] * (comp - P[L.P_BUMP + i])
-        elif comp < -P[L.P_REB + i]:
-            fs += P[L.P_KBS + i] * (comp + P[L.P_REB + i])
-        if compd > 0.0:
-            fs += P[L.P_CB + i] * compd
-        else:
-            fs += P[L.P_CR + i] * compd
+        fs, comp = _suspension(P, i, Z, R, vel, hx, hy, hw, hwd)
         # the carrier slides in the world vertical: the spring and damper push the body up along
         # world z, and the guide carries all horizontal force (no spurious thrust from roll/pitch)
         Fbx += fs * r20
@@ -261,86 +379,16 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         Mbx += hy * fs * r22
         Mby -= hx * fs * r22
         Mbz += fs * (hx * r21 - hy * r20)
-        # tire vertical force on flat ground (z = 0)
-        pen = R0 - hw
-        fz = 0.0
-        if pen > 0.0:
-            fz = cz * pen - ct * hwd
-            if fz < 0.0:
-                fz = 0.0
-        # contact point (on the ground below the wheel centre) velocity, wheel frame
-        rcz = -Z
-        vcx = u + q * rcz - r * hy
-        vcy = v + r * hx - p * rcz
-        vcz = w + p * hy - q * hx
-        vwx = r00 * vcx + r01 * vcy + r02 * vcz
-        vwy = r10 * vcx + r11 * vcy + r12 * vcz
-        head = psi + steer[i]
-        ch = math.cos(head)
-        sh = math.sin(head)
-        vx = ch * vwx + sh * vwy
-        vy = -sh * vwx + ch * vwy
+        fz = _tire_load(P, hw, hwd)
+        vx, vy, ch, sh, rcz = _contact(Z, R, vel, hx, hy, psi + steer[i])
         gam = P[L.P_GAMMA0 + i] + phi  # static camber (mirrored left/right) plus body roll
-        sig_k, sig_a = relaxation_lengths(T, fz, gam)
-        ux = S[L.S_UX + i]
-        uy = S[L.S_UY + i]
-        kap = ux / sig_k
-        if kap > 1.5:
-            kap = 1.5
-        elif kap < -1.5:
-            kap = -1.5
-        sa = uy / sig_a  # steady state: sin of the slip angle (relaxed with the contact speed)
-        alp = math.asin(1.0 if sa > 1.0 else (-1.0 if sa < -1.0 else sa))
-        re = rolling_radius(T, fz)
-        fx, fy, mz, my, kx, ky = mf_forces(T, fz, kap, alp, gam, vx, U[L.U_MU + i])
-        vc = math.sqrt(vx * vx + vy * vy)
-        wl = 0.0
-        # peak forces of the MF at this load (no camber), the most the road can take [N]
-        fz0 = T[I_FNOMIN] * T[I_LFZO]
-        dfz = (fz - fz0) / fz0
-        dx_max = U[L.U_MU + i] * T[I_LMUX] * abs(T[I_PDX1] + T[I_PDX2] * dfz) * fz
-        dy_max = U[L.U_MU + i] * T[I_LMUY] * abs(T[I_PDY1] + T[I_PDY2] * dfz) * fz
-        if vc < vlow:  # low-speed damping of the carcass spring, fading out at vlow
-            wl = 0.5 * (1.0 + math.cos(math.pi * vc / vlow))
-            fx -= wl * LOW_SPEED_DAMPING * kx / sig_k * (vx - omega[i] * re)
-            fy += wl * LOW_SPEED_DAMPING * ky / sig_a * vy  # ky < 0: opposes vy
-            # at rest the tire is a spring that sticks up to the friction force, then slides
-            fx = min(max(fx, -dx_max), dx_max)
-            fy = min(max(fy, -dy_max), dy_max)
-        # lateral slip state: sigma_a dv/dt + |V| v = vy with the contact speed |V| (MF-Tyre's
-        # first-order model uses |vx|; |V| keeps a sideways slide from winding the state up)
-        a = vc * h / sig_a
-        fa = h * (1.0 - 0.5 * a) if a < 1e-4 else -math.expm1(-a) * sig_a / vc
-        uy_n = uy * math.exp(-a) + vy * fa
-        lim = sig_a * (1.0 - wl + wl * min(1.0, dy_max / max(abs(ky), 1.0)))
-        S[L.S_UY + i] = min(max(uy_n, -lim), lim)
-        # longitudinal: relaxed with the faster of road and tread speed, so a spinning or a
-        # locked wheel settles at a slip of +-1; its step factor and slope in wheel speed
-        vr = max(abs(vx), abs(omega[i] * re))
-        a = vr * h / sig_k
-        fk = h * (1.0 - 0.5 * a) if a < 1e-4 else -math.expm1(-a) * sig_k / vr
-        rho = 1.0
-        if abs(kap) > 1e-6 and kx > 0.0:
-            rho = min(1.0, abs(fx / (kx * kap)))  # secant >= tangent past the peak: stays stable
-        Ttire[i] = -hw * fx + my
-        # backward-Euler slope: the road torque at the end of the step falls as the wheel
-        # speeds up, through the slip state (fk) and the low-speed damper
-        Cw[i] = hw * re * kx / sig_k * (rho * fk + wl * LOW_SPEED_DAMPING)
-        cf[i, 0] = fx
-        cf[i, 1] = fy
-        cf[i, 2] = mz
-        cf[i, 3] = ch
-        cf[i, 4] = sh
-        cf[i, 5] = vx
-        cf[i, 6] = re
-        cf[i, 7] = sig_k
-        cf[i, 8] = fk
-        cf[i, 9] = a
-        cf[i, 14] = sig_k * (2.0 * (1.0 - wl) + wl * min(2.0, dx_max / max(kx, 1.0)))
-        cf[i, 10] = hw
-        cf[i, 11] = hx
-        cf[i, 12] = hy
-        cf[i, 13] = rcz
+        fy, mz, kap, alp = _tire(S, U, P, T, h, i, fz, gam, vx, vy, hw, omega[i], Ttire, Cw, cf)
+        cf[i, L.CF_COS_HEAD] = ch
+        cf[i, L.CF_SIN_HEAD] = sh
+        cf[i, L.CF_HW] = hw
+        cf[i, L.CF_HX] = hx
+        cf[i, L.CF_HY] = hy
+        cf[i, L.CF_RCZ] = rcz
         mu_ = P[L.P_MU + i]
         S[L.S_HWD + i] = hwd + h * (fz - fs - mu_ * g) / mu_  # wheel-carrier heave (world z)
         if write:
@@ -353,8 +401,54 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
             O[L.O_GAMMA + i] = gam
             O[L.O_TRAVEL + i] = comp
             O[L.O_MU_ROAD + i] = U[L.U_MU + i]
+    return Fbx, Fby, Fbz, Mbx, Mby, Mbz
 
-    # ---------------------------------------------------------------- gear and shift
+
+@njit(**_PART)
+def _corners_phase2(S, h, O, write, R, wn, omega, F, Ttire, Cw, cf):
+    """Road forces at the new wheel speeds wn, the longitudinal slip states stepped with them, and
+    the tire forces and moments added to the body's ``F`` (returned)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    Fbx, Fby, Fbz, Mbx, Mby, Mbz = F
+    for i in range(4):
+        dwi = wn[i] - omega[i]
+        hw = cf[i, L.CF_HW]
+        fx = cf[i, L.CF_FX] + Cw[i] * dwi / hw
+        fy = cf[i, L.CF_FY]
+        mz = cf[i, L.CF_MZ]
+        ch = cf[i, L.CF_COS_HEAD]
+        sh = cf[i, L.CF_SIN_HEAD]
+        S[L.S_E_TIRE] += h * (Ttire[i] - Cw[i] * dwi) * 0.5 * (wn[i] + omega[i])
+        # longitudinal deflection: sigma_k du/dt + |vx| u = -(vx - w re), exact exponential step
+        ux_n = (S[L.S_UX + i] * math.exp(-cf[i, L.CF_A_K])
+                - (cf[i, L.CF_VX] - wn[i] * cf[i, L.CF_RE]) * cf[i, L.CF_FK])
+        lim = cf[i, L.CF_UX_LIM]
+        S[L.S_UX + i] = min(max(ux_n, -lim), lim)
+        # tire forces into world horizontal, then body axes, applied at the contact point
+        fwx = ch * fx - sh * fy
+        fwy = sh * fx + ch * fy
+        fbx = r00 * fwx + r10 * fwy
+        fby = r01 * fwx + r11 * fwy
+        fbz = r02 * fwx + r12 * fwy
+        hx = cf[i, L.CF_HX]
+        hy = cf[i, L.CF_HY]
+        rcz = cf[i, L.CF_RCZ]
+        Fbx += fbx
+        Fby += fby
+        Fbz += fbz
+        Mbx += hy * fbz - rcz * fby + r20 * mz
+        Mby += rcz * fbx - hx * fbz + r21 * mz
+        Mbz += hx * fby - hy * fbx + r22 * mz
+        if write:
+            O[L.O_FX + i] = fx
+    return Fbx, Fby, Fbz, Mbx, Mby, Mbz
+
+
+# ================================================================================ drivetrain
+
+@njit(**_PART)
+def _gearbox(S, U, P, h):
+    """The gear asked for, the flat shift's neutral time counted down; (engaged gear, its ratio)."""
     req = int(U[L.U_GEAR])
     ng = int(P[L.P_NGEARS])
     if req < 0:
@@ -376,8 +470,12 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
             S[L.S_GEAR] = S[L.S_GEAR_TARGET]
     gear = int(S[L.S_GEAR])
     gr = P[L.P_GEAR_RATIO + gear] if gear > 0 else 0.0
+    return gear, gr
 
-    # ---------------------------------------------------------------- engine (4.2.1)
+
+@njit(**_PART)
+def _engine(S, U, P, w_e):
+    """Crank torque [N m] at the throttle, with the rev limiter's and the shift's fuel cut (4.2.1)."""
     thr = U[L.U_THROTTLE]
     thr = 0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)
     if w_e > P[L.P_REV_LIMIT] or S[L.S_SHIFT_T] > 0.0:
@@ -385,8 +483,13 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
     te = engine_torque(P, w_e, thr)
     if w_e <= 0.0 and te < 0.0:
         te = 0.0
+    return te
 
-    # ---------------------------------------------------------------- coupling (3.4, 3.8)
+
+@njit(**_PART)
+def _coupling(S, U, P, h, w_t, w_c):
+    """Haldex stiffness through its hydraulic lag; (coupling type, speed difference across it,
+    its torque and the torque's slope in the speed difference) (3.4, 3.8)."""
     kind = int(P[L.P_CPL_TYPE])
     if kind == HALDEX:
         cmd = U[L.U_CC_CMD]
@@ -395,107 +498,114 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         S[L.S_CC] += (cmd - S[L.S_CC]) * (1.0 - math.exp(-h / P[L.P_HX_LAG]))
     dw_c = w_t - w_c
     tc, kc = coupling_torque(P, S[L.S_CC], dw_c)
+    return kind, dw_c, tc, kc
 
-    # ---------------------------------------------------------------- brakes (4.2.8)
+
+@njit(**_PART)
+def _brakes(U, P):
+    """Brake pedal 0..1, line pressures front and rear [MPa], brake capacities [N m] (4.2.8)."""
     brk = U[L.U_BRAKE]
     brk = 0.0 if brk < 0.0 else (1.0 if brk > 1.0 else brk)
     pb_f = brk * P[L.P_PB_F]
     pb_r = brk * P[L.P_PB_R]
     tb_f = pb_f * P[L.P_KB_F]
     tb_r = pb_r * P[L.P_KB_R]
+    return brk, pb_f, pb_r, tb_f, tb_r
 
-    # ---------------------------------------------------------------- drivetrain solve
-    # (M + h C) dq = h Q + J^T lambda: M diagonal (table 4.3 inertias), C the backward-Euler
-    # road-torque slopes (couples each axle's mean and difference speeds), lambda the bounded
-    # friction impulses of clutch, LSDs and brakes found by projected Gauss-Seidel.
-    M = Wk[4:9]
+
+@njit(**_PART)
+def _free_speeds(P, h, gear, te, tc, kc, Ttire, Cw, M, qv, Q, A, Ai, vn):
+    """The drivetrain's speeds ``vn`` at the end of the step without friction, from ``qv`` and
+    (M + h C) dq = h Q: M diagonal (table 4.3 inertias), C the backward-Euler road-torque slopes
+    (which couple each axle's mean and difference speeds) and the coupling's; leaves A^-1 in ``Ai``."""
+    i_f = P[L.P_IF]
+    i_r = P[L.P_IR]
     drivetrain_masses(P, gear, M)
-    qv = Wk[9:14]
-    qv[0] = w_e
-    qv[1] = w_t
-    qv[2] = w_c
-    qv[3] = d_f
-    qv[4] = d_r
-    Q = Wk[14:19]
-    Q[0] = te
-    Q[1] = -tc + (Ttire[2] + Ttire[3]) / i_r
-    Q[2] = tc + (Ttire[0] + Ttire[1]) / i_f
-    Q[3] = Ttire[0] - Ttire[1]
-    Q[4] = Ttire[2] - Ttire[3]
-    A = Wk[224:249].reshape((5, 5))
-    Ai = Wk[164:189].reshape((5, 5))
+    Q[L.Q_WE] = te
+    Q[L.Q_WT] = -tc + (Ttire[2] + Ttire[3]) / i_r
+    Q[L.Q_WC] = tc + (Ttire[0] + Ttire[1]) / i_f
+    Q[L.Q_DF] = Ttire[0] - Ttire[1]
+    Q[L.Q_DR] = Ttire[2] - Ttire[3]
     A[:, :] = 0.0
-    for k in range(5):
+    for k in range(NQ):
         A[k, k] = M[k]
-    # wheel slopes: C += Cw_i J_i^T J_i with J_FL,FR = (q2: 1/i_f, q3: +-1), J_RL,RR = (q1: 1/i_r, q4: +-1)
+    # wheel slopes: C += Cw_i J_i^T J_i with J_FL,FR = (WC: 1/i_f, DF: +-1), J_RL,RR = (WT: 1/i_r, DR: +-1)
     for i in range(4):
         if i < 2:
-            ja, jb, ra, sb = 2, 3, 1.0 / i_f, 1.0 if i == 0 else -1.0
+            ja, jb, ra, sb = L.Q_WC, L.Q_DF, 1.0 / i_f, 1.0 if i == 0 else -1.0
         else:
-            ja, jb, ra, sb = 1, 4, 1.0 / i_r, 1.0 if i == 2 else -1.0
+            ja, jb, ra, sb = L.Q_WT, L.Q_DR, 1.0 / i_r, 1.0 if i == 2 else -1.0
         c_ = h * Cw[i]
         A[ja, ja] += c_ * ra * ra
         A[jb, jb] += c_
         A[ja, jb] += c_ * ra * sb
         A[jb, ja] += c_ * ra * sb
-    # coupling slope between q1 (in) and q2 (out)
-    A[1, 1] += h * kc
-    A[2, 2] += h * kc
-    A[1, 2] -= h * kc
-    A[2, 1] -= h * kc
+    # coupling slope between its input (WT) and output (WC)
+    A[L.Q_WT, L.Q_WT] += h * kc
+    A[L.Q_WC, L.Q_WC] += h * kc
+    A[L.Q_WT, L.Q_WC] -= h * kc
+    A[L.Q_WC, L.Q_WT] -= h * kc
     _inv_spd(A, Ai)
-    vn = Wk[19:24]
-    for k in range(5):
+    for k in range(NQ):
         s = 0.0
-        for j in range(5):
+        for j in range(NQ):
             s += Ai[k, j] * Q[j]
         vn[k] = qv[k] + h * s
-    # friction constraints (rows of J): 0 clutch, 1 LSD front, 2 LSD rear, 3-6 brakes
-    J = Wk[24:59].reshape((7, 5))
-    bound = Wk[59:66]
-    lam = Wk[66:73]
-    minv = Wk[73:80]
-    Wc = Wk[189:224].reshape((7, 5))  # A^-1 J^T
+
+
+@njit(**_PART)
+def _friction_rows(U, P, h, gear, gr, tb_f, tb_r, Ai, J, bound, lam, minv, Wc):
+    """The friction constraints ``J`` (clutch, LSDs, brakes: the F_ rows), the clutch's and brakes'
+    impulse bounds, ``Wc`` = A^-1 J^T and each row's inverse effective mass; the impulses zeroed."""
+    i_f = P[L.P_IF]
+    i_r = P[L.P_IR]
     J[:, :] = 0.0
     bound[:] = 0.0
     lam[:] = 0.0
     cl_cap = P[L.P_CL_MAX] * (1.0 - min(max(U[L.U_CLUTCH], 0.0), 1.0))
     if gear > 0:
-        J[0, 0] = 1.0
-        J[0, 1] = -gr
-        bound[0] = h * cl_cap
-    J[1, 3] = 1.0
-    J[2, 4] = 1.0
+        J[L.F_CLUTCH, L.Q_WE] = 1.0
+        J[L.F_CLUTCH, L.Q_WT] = -gr
+        bound[L.F_CLUTCH] = h * cl_cap
+    J[L.F_LSD_F, L.Q_DF] = 1.0
+    J[L.F_LSD_R, L.Q_DR] = 1.0
     for i in range(4):
         if i < 2:
-            J[3 + i, 2] = 1.0 / i_f
-            J[3 + i, 3] = 1.0 if i == 0 else -1.0
-            bound[3 + i] = h * tb_f
+            J[L.F_BRAKE + i, L.Q_WC] = 1.0 / i_f
+            J[L.F_BRAKE + i, L.Q_DF] = 1.0 if i == 0 else -1.0
+            bound[L.F_BRAKE + i] = h * tb_f
         else:
-            J[3 + i, 1] = 1.0 / i_r
-            J[3 + i, 4] = 1.0 if i == 2 else -1.0
-            bound[3 + i] = h * tb_r
-    for c in range(7):
+            J[L.F_BRAKE + i, L.Q_WT] = 1.0 / i_r
+            J[L.F_BRAKE + i, L.Q_DR] = 1.0 if i == 2 else -1.0
+            bound[L.F_BRAKE + i] = h * tb_r
+    for c in range(NF):
         s = 0.0
-        for k in range(5):
+        for k in range(NQ):
             t_ = 0.0
-            for j in range(5):
+            for j in range(NQ):
                 t_ += Ai[k, j] * J[c, j]
             Wc[c, k] = t_
             s += J[c, k] * t_
         minv[c] = 1.0 / s if s > 0.0 else 0.0
+
+
+@njit(**_PART)
+def _friction_impulses(P, h, gr, kind, tc, J, Wc, bound, lam, minv, vn):
+    """Projected Gauss-Seidel on the bounded friction impulses ``lam``, moving the speeds ``vn``;
+    the LSDs' bounds follow the axle input torques (cam-and-pawl bias ratio, 4.2.2)."""
+    i_f = P[L.P_IF]
+    i_r = P[L.P_IR]
     lsd_f = P[L.P_LSD_F]
     lsd_r = P[L.P_LSD_R]
     for _ in range(N_PGS_ITER):
-        # cam-and-pawl LSD capacity follows the axle input torque (bias ratio, 4.2.2)
-        tcl = -lam[0] / h  # clutch torque into the gearbox (positive when driving)
-        bound[1] = h * lsd_f * abs(i_f * tc) if kind != NONE else 0.0
-        bound[2] = h * lsd_r * abs(i_r * (gr * tcl - tc))
-        for c in range(7):
+        tcl = -lam[L.F_CLUTCH] / h  # clutch torque into the gearbox (positive when driving)
+        bound[L.F_LSD_F] = h * lsd_f * abs(i_f * tc) if kind != NONE else 0.0
+        bound[L.F_LSD_R] = h * lsd_r * abs(i_r * (gr * tcl - tc))
+        for c in range(NF):
             if bound[c] <= 0.0 and lam[c] == 0.0:
                 continue
             rel = 0.0
-            for k in range(5):
+            for k in range(NQ):
                 rel += J[c, k] * vn[k]
             old = lam[c]
             new = old - minv[c] * rel
@@ -507,70 +617,77 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
             dl = new - old
             if dl != 0.0:
                 lam[c] = new
-                for k in range(5):
+                for k in range(NQ):
                     vn[k] += Wc[c, k] * dl
-    if vn[0] < 0.0:  # the engine does not run backwards
-        vn[0] = 0.0
-    wn = (vn[2] / i_f + vn[3], vn[2] / i_f - vn[3], vn[1] / i_r + vn[4], vn[1] / i_r - vn[4])
-    # energy bookkeeping at mid-step speeds (exact: M dq = h Q_eff + J^T lambda)
-    qm = Wk[80:85]
-    for k in range(5):
+    if vn[L.Q_WE] < 0.0:  # the engine does not run backwards
+        vn[L.Q_WE] = 0.0
+
+
+@njit(**_PART)
+def _drivetrain_work(S, h, te, tc, kc, dw_c, qv, vn, J, lam, qm):
+    """Energy bookkeeping at mid-step speeds ``qm`` (exact: M dq = h Q_eff + J^T lambda); returns
+    the coupling torque at the end of the step [N m]."""
+    for k in range(NQ):
         qm[k] = 0.5 * (qv[k] + vn[k])
-    S[L.S_E_ENG] += h * te * qm[0]
-    tc_eff = tc + kc * ((vn[1] - vn[2]) - dw_c)  # coupling torque at the end of the step
-    S[L.S_E_CPL] += h * tc_eff * (qm[1] - qm[2])
-    for c in range(7):
+    S[L.S_E_ENG] += h * te * qm[L.Q_WE]
+    tc_eff = tc + kc * ((vn[L.Q_WT] - vn[L.Q_WC]) - dw_c)  # coupling torque at the end of the step
+    S[L.S_E_CPL] += h * tc_eff * (qm[L.Q_WT] - qm[L.Q_WC])
+    for c in range(NF):
         rel = 0.0
-        for k in range(5):
+        for k in range(NQ):
             rel += J[c, k] * qm[k]
         loss = -lam[c] * rel
-        if c == 0:
+        if c == L.F_CLUTCH:
             S[L.S_E_CLUTCH] += loss
-        elif c < 3:
+        elif c < L.F_BRAKE:
             S[L.S_E_LSD] += loss
         else:
             S[L.S_E_BRAKE] += loss
-    S[L.S_T_CL] = -lam[0] / h
-    S[L.S_WE] = vn[0]
-    S[L.S_WT] = vn[1]
-    S[L.S_WC] = vn[2]
-    S[L.S_DF] = vn[3]
-    S[L.S_DR] = vn[4]
+    return tc_eff
 
-    # ---------------------------------------------------------------- corners, phase 2
-    # road forces at the new wheel speeds, slip states stepped with them, forces on the body
-    for i in range(4):
-        dwi = wn[i] - omega[i]
-        hw = cf[i, 10]
-        fx = cf[i, 0] + Cw[i] * dwi / hw
-        fy = cf[i, 1]
-        mz = cf[i, 2]
-        ch = cf[i, 3]
-        sh = cf[i, 4]
-        S[L.S_E_TIRE] += h * (Ttire[i] - Cw[i] * dwi) * 0.5 * (wn[i] + omega[i])
-        # longitudinal deflection: sigma_k du/dt + |vx| u = -(vx - w re), exact exponential step
-        ux_n = S[L.S_UX + i] * math.exp(-cf[i, 9]) - (cf[i, 5] - wn[i] * cf[i, 6]) * cf[i, 8]
-        lim = cf[i, 14]
-        S[L.S_UX + i] = min(max(ux_n, -lim), lim)
-        # tire forces into world horizontal, then body axes, applied at the contact point
-        fwx = ch * fx - sh * fy
-        fwy = sh * fx + ch * fy
-        fbx = r00 * fwx + r10 * fwy
-        fby = r01 * fwx + r11 * fwy
-        fbz = r02 * fwx + r12 * fwy
-        hx = cf[i, 11]
-        hy = cf[i, 12]
-        rcz = cf[i, 13]
-        Fbx += fbx
-        Fby += fby
-        Fbz += fbz
-        Mbx += hy * fbz - rcz * fby + r20 * mz
-        Mby += rcz * fbx - hx * fbz + r21 * mz
-        Mbz += hx * fby - hy * fbx + r22 * mz
-        if write:
-            O[L.O_FX + i] = fx
 
-    # ---------------------------------------------------------------- aero (off in 4.2.9)
+@njit(**_PART)
+def _drivetrain(S, U, P, h, Wk, Ttire, Cw, gear, gr, te, kind, dw_c, tc, kc, tb_f, tb_r):
+    """One implicit step of the drivetrain speeds q with the clutch, LSDs and brakes as bounded
+    friction impulses (their impulses left in W_LAM); S's q updated. Returns the new wheel speeds
+    and the coupling torque at the end of the step."""
+    M = _vec(Wk, L.W_M, NQ)
+    qv = _vec(Wk, L.W_QV, NQ)
+    Q = _vec(Wk, L.W_QF, NQ)
+    vn = _vec(Wk, L.W_VN, NQ)
+    qm = _vec(Wk, L.W_QM, NQ)
+    A = _mat(Wk, L.W_A, NQ, NQ)
+    Ai = _mat(Wk, L.W_AI, NQ, NQ)
+    J = _mat(Wk, L.W_J, NF, NQ)
+    Wc = _mat(Wk, L.W_WC, NF, NQ)  # A^-1 J^T
+    bound = _vec(Wk, L.W_BOUND, NF)
+    lam = _vec(Wk, L.W_LAM, NF)
+    minv = _vec(Wk, L.W_MINV, NF)
+    qv[L.Q_WE] = S[L.S_WE]
+    qv[L.Q_WT] = S[L.S_WT]
+    qv[L.Q_WC] = S[L.S_WC]
+    qv[L.Q_DF] = S[L.S_DF]
+    qv[L.Q_DR] = S[L.S_DR]
+    _free_speeds(P, h, gear, te, tc, kc, Ttire, Cw, M, qv, Q, A, Ai, vn)
+    _friction_rows(U, P, h, gear, gr, tb_f, tb_r, Ai, J, bound, lam, minv, Wc)
+    _friction_impulses(P, h, gr, kind, tc, J, Wc, bound, lam, minv, vn)
+    tc_eff = _drivetrain_work(S, h, te, tc, kc, dw_c, qv, vn, J, lam, qm)
+    S[L.S_T_CL] = -lam[L.F_CLUTCH] / h
+    S[L.S_WE] = vn[L.Q_WE]
+    S[L.S_WT] = vn[L.Q_WT]
+    S[L.S_WC] = vn[L.Q_WC]
+    S[L.S_DF] = vn[L.Q_DF]
+    S[L.S_DR] = vn[L.Q_DR]
+    wn = _wheels(vn[L.Q_WT], vn[L.Q_WC], vn[L.Q_DF], vn[L.Q_DR], P[L.P_IF], P[L.P_IR])
+    return wn, tc_eff
+
+
+# ================================================================================ aero, body
+
+@njit(**_PART)
+def _aero(P, u, F):
+    """Drag and lift at the centre of pressure added to the body's ``F`` (off in 4.2.9)."""
+    Fbx, Fby, Fbz, Mbx, Mby, Mbz = F
     if P[L.P_CDA] != 0.0 or P[L.P_CLA] != 0.0:
         qdyn = 0.5 * P[L.P_RHO] * u * abs(u)
         fd = -P[L.P_CDA] * qdyn
@@ -583,12 +700,23 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         Mbx += cy * fl
         Mby += cz_ * fd - cx * fl
         Mbz += -cy * fd
+    return Fbx, Fby, Fbz, Mbx, Mby, Mbz
 
-    # ---------------------------------------------------------------- body dynamics
-    # Sprung body with the wheel carriers riding along in the ground plane: the carriers'
-    # horizontal inertia acts at the corners, through the constant 6x6 mass matrix M6 (pack.py):
-    #   M6 [v', w'] = [F - ms w x v - sum mu P c_i,  M - w x I w - sum mu r_i x P c_i],
-    #   c_i = w x v + w x (w x r_i), P = drop the vertical (the carriers heave on their own).
+
+@njit(**_PART)
+def _body_accelerations(P, F, R, vel, Wk):
+    """Accelerations [u', v', w', p', q', r'] of the sprung body under the forces ``F``, with the
+    wheel carriers riding along in the ground plane.
+
+    The carriers' horizontal inertia acts at the corners, through the constant 6x6 mass matrix
+    M6 (pack.py):
+      M6 [v', w'] = [F - ms w x v - sum mu P c_i,  M - w x I w - sum mu r_i x P c_i],
+      c_i = w x v + w x (w x r_i), P = drop the vertical (the carriers heave on their own).
+    """
+    _, _, _, _, _, _, r20, r21, r22 = R
+    u, v, w, p, q, r = vel
+    Fbx, Fby, Fbz, Mbx, Mby, Mbz = F
+    g = P[L.P_G]
     ms = P[L.P_MS]
     Fbx += ms * g * (-r20)  # gravity in body frame: R^T (0, 0, -g)
     Fby += ms * g * (-r21)
@@ -624,18 +752,23 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         Mbz -= mu_ * (rx * cy_ - ry * cx_)
     Mi = P[L.P_M6INV:L.P_M6INV + 36]
     rhs = (Fbx, Fby, Fbz, Mbx, Mby, Mbz)
-    acc = Wk[250:256]
+    acc = _vec(Wk, L.W_ACC, 6)
     for k in range(6):
         a_ = 0.0
         for j in range(6):
             a_ += Mi[6 * k + j] * rhs[j]
         acc[k] = a_
-    udot = acc[0]
-    vdot = acc[1]
-    wdot = acc[2]
-    pdot = acc[3]
-    qdot = acc[4]
-    rdot = acc[5]
+    return acc[0], acc[1], acc[2], acc[3], acc[4], acc[5]
+
+
+@njit(**_PART)
+def _integrate_body(S, h, R, trig, vel, acc, wn):
+    """Semi-implicit Euler: velocities with the accelerations, then the pose, the carriers' heights
+    and the wheels' angles with the new velocities."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+    cph, sph, cth, sth = trig
+    u, v, w, p, q, r = vel
+    udot, vdot, wdot, pdot, qdot, rdot = acc
     u += h * udot
     v += h * vdot
     w += h * wdot
@@ -667,31 +800,72 @@ def _substep(S, U, P, T, h, O, write, Wk):  # noqa: C901 - one physics step, kep
         S[L.S_ROT + i] = rot - 2.0 * math.pi * math.floor(rot / (2.0 * math.pi))
     S[L.S_TIME] += h
 
+
+@njit(**_PART)
+def _drivetrain_outputs(S, U, P, h, O, Wk, sw, brk, gear, gr, te, pb_f, pb_r, tc_eff, wn):
+    """The driver's inputs, engine, brakes, coupling, clutch and LSD outputs of the step."""
+    lam = _vec(Wk, L.W_LAM, NF)
+    vn = _vec(Wk, L.W_VN, NQ)
+    i_f = P[L.P_IF]
+    i_r = P[L.P_IR]
+    O[L.O_STEER_WHEEL] = sw
+    O[L.O_THROTTLE] = min(max(U[L.U_THROTTLE], 0.0), 1.0)  # the pedal (the sensor's view)
+    O[L.O_BRAKE] = brk
+    O[L.O_CLUTCH] = U[L.U_CLUTCH]
+    O[L.O_GEAR] = gear
+    O[L.O_ENGINE_RPM] = vn[L.Q_WE] * RPM
+    O[L.O_ENGINE_TORQUE] = te
+    O[L.O_P_BRAKE_F] = pb_f
+    O[L.O_P_BRAKE_R] = pb_r
+    for c in range(4):
+        O[L.O_T_BRAKE + c] = abs(lam[L.F_BRAKE + c]) / h
+        O[L.O_OMEGA + c] = wn[c]
+    O[L.O_CPL_DW] = vn[L.Q_WT] - vn[L.Q_WC]
+    O[L.O_CPL_TORQUE] = tc_eff
+    O[L.O_CPL_STIFFNESS] = S[L.S_CC]
+    O[L.O_CPL_COMMAND] = U[L.U_CC_CMD]
+    O[L.O_CLUTCH_TORQUE] = -lam[L.F_CLUTCH] / h
+    O[L.O_LSD_TORQUE_F] = lam[L.F_LSD_F] / h
+    O[L.O_LSD_TORQUE_R] = lam[L.F_LSD_R] / h
+    O[L.O_AXLE_TORQUE_F] = i_f * tc_eff
+    O[L.O_AXLE_TORQUE_R] = i_r * (-gr * lam[L.F_CLUTCH] / h - tc_eff)
+
+
+# ================================================================================ the sub-step
+
+@njit(_nrt=False, **_JIT)
+def _substep(S, U, P, T, h, O, write, Wk):
+    """One sub-step h of the whole car; the outputs written when ``write`` (the last sub-step).
+
+    Corners first from the state (phase 1), then the drivetrain's implicit step with the road
+    torques' slopes, then the road forces at the new wheel speeds (phase 2), then the body.
+    """
+    R, trig = _orientation(S)
+    Z = S[L.S_Z]
+    vel = (S[L.S_U], S[L.S_V], S[L.S_W], S[L.S_P], S[L.S_Q], S[L.S_R])
+    sw, steer = _steering(U, P)
+    omega = _wheels(S[L.S_WT], S[L.S_WC], S[L.S_DF], S[L.S_DR], P[L.P_IF], P[L.P_IR])
+    Ttire = _vec(Wk, L.W_T_TIRE, 4)
+    Cw = _vec(Wk, L.W_C_W, 4)
+    cf = _mat(Wk, L.W_CF, 4, L.CF_SIZE)
+    F = _corners_phase1(S, U, P, T, h, O, write, R, Z, vel, S[L.S_PSI], S[L.S_PHI], steer, omega,
+                        Ttire, Cw, cf)
+
+    gear, gr = _gearbox(S, U, P, h)
+    te = _engine(S, U, P, S[L.S_WE])
+    kind, dw_c, tc, kc = _coupling(S, U, P, h, S[L.S_WT], S[L.S_WC])
+    brk, pb_f, pb_r, tb_f, tb_r = _brakes(U, P)
+    wn, tc_eff = _drivetrain(S, U, P, h, Wk, Ttire, Cw, gear, gr, te, kind, dw_c, tc, kc, tb_f, tb_r)
+
+    F = _corners_phase2(S, h, O, write, R, wn, omega, F, Ttire, Cw, cf)
+    F = _aero(P, vel[0], F)
+    acc = _body_accelerations(P, F, R, vel, Wk)
+    _integrate_body(S, h, R, trig, vel, acc, wn)
     if write:
-        O[L.O_STEER_WHEEL] = sw
-        O[L.O_THROTTLE] = min(max(U[L.U_THROTTLE], 0.0), 1.0)  # the pedal (the sensor's view)
-        O[L.O_BRAKE] = brk
-        O[L.O_CLUTCH] = U[L.U_CLUTCH]
-        O[L.O_GEAR] = gear
-        O[L.O_ENGINE_RPM] = vn[0] * RPM
-        O[L.O_ENGINE_TORQUE] = te
-        O[L.O_P_BRAKE_F] = pb_f
-        O[L.O_P_BRAKE_R] = pb_r
-        for c in range(4):
-            O[L.O_T_BRAKE + c] = abs(lam[3 + c]) / h
-            O[L.O_OMEGA + c] = wn[c]
-        O[L.O_CPL_DW] = vn[1] - vn[2]
-        O[L.O_CPL_TORQUE] = tc_eff
-        O[L.O_CPL_STIFFNESS] = S[L.S_CC]
-        O[L.O_CPL_COMMAND] = U[L.U_CC_CMD]
-        O[L.O_CLUTCH_TORQUE] = -lam[0] / h
-        O[L.O_LSD_TORQUE_F] = lam[1] / h
-        O[L.O_LSD_TORQUE_R] = lam[2] / h
-        O[L.O_AXLE_TORQUE_F] = i_f * tc_eff
-        O[L.O_AXLE_TORQUE_R] = i_r * (-gr * lam[0] / h - tc_eff)
+        _drivetrain_outputs(S, U, P, h, O, Wk, sw, brk, gear, gr, te, pb_f, pb_r, tc_eff, wn)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _body_outputs(S: np.ndarray, O: np.ndarray) -> None:
     u = S[L.S_U]
     v = S[L.S_V]
@@ -727,10 +901,7 @@ def _body_outputs(S: np.ndarray, O: np.ndarray) -> None:
         O[L.O_BETA_RATE] = 0.0
 
 
-WORK_SIZE = 264
-
-
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def step(S: np.ndarray, U: np.ndarray, P: np.ndarray, T: np.ndarray, O: np.ndarray,
          Wk: np.ndarray) -> None:
     """Advance the state ``S`` by one model step under inputs ``U``; fill outputs ``O``.
@@ -745,7 +916,7 @@ def step(S: np.ndarray, U: np.ndarray, P: np.ndarray, T: np.ndarray, O: np.ndarr
     S[L.S_STEP] += 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def finite(S: np.ndarray) -> bool:
     s = 0.0
     for k in range(S.size):
@@ -753,7 +924,7 @@ def finite(S: np.ndarray) -> bool:
     return math.isfinite(s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def run(S: np.ndarray, Uall: np.ndarray, P: np.ndarray, T: np.ndarray,
         Oall: np.ndarray, every: int) -> int:
     """Run ``len(Uall)`` steps; write every ``every``-th step's outputs to ``Oall``.
