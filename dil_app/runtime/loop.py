@@ -170,6 +170,9 @@ class Loop:
         self._handover: tuple[Any, float] | None = None  # (old source, until t [s]) after a switch
         self._pending: tuple[Any, str] | None = None
         self.in_lap = False
+        # headless blocks may run many at a time in the compiled block loop (runtime/fastloop.py)
+        # when everything in the loop is built in; False keeps every block in tick() (the reference)
+        self.allow_compiled = True
 
     # ------------------------------------------------------------------ laps
     def begin_lap(self, number: int | None = None) -> None:
@@ -462,10 +465,28 @@ class Loop:
     def run_lap(self, timeout: float, number: int | None = None) -> LapResult:
         """Unpaced or paced: one run from the start line until the finish (or timeout, spin)."""
         self.begin_lap(number)
-        for _ in range(int(timeout / self.block_dt)):
-            if not self.tick():
-                break
+        self.run_blocks(int(timeout / self.block_dt))
         return self.end_lap()
+
+    def run_blocks(self, n: int) -> bool:
+        """``n`` blocks as ``n`` calls of :meth:`tick` (fewer when the lap ends: then False), many
+        at a time in the compiled block loop whenever :attr:`path` is "compiled"."""
+        from dil_app.runtime import fastloop
+
+        return fastloop.run_loop_blocks(self, n)
+
+    @property
+    def path(self) -> str:
+        """"compiled" when the next blocks run in the compiled block loop, else "python"
+        (:attr:`path_reason` says why)."""
+        return "python" if self.path_reason else "compiled"
+
+    @property
+    def path_reason(self) -> str:
+        """Why the next blocks tick in Python ("" on the compiled path)."""
+        from dil_app.runtime import fastloop
+
+        return fastloop.why_python(self)
 
     # ------------------------------------------------------------------ snapshot
     def lap_clock(self, best: float = math.nan, delta: float = math.nan) -> LapClock:
