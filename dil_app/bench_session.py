@@ -1,14 +1,17 @@
 """Session benchmark: what a headless learning session costs beside the physics it runs.
 
 ``python -m dil_app.bench --session [--laps N]`` (or ``python -m dil_app.bench_session``)
-drives N autocross learning laps four ways on one core and prints, for each, the
+drives N autocross learning laps five ways on one core and prints, for each, the
 wall time per simulated millisecond, the real-time factor and the ratio to the physics
 alone:
 
 * **physics alone**: the car's compiled step over the inputs the session without the ECU
   recorded, lap by lap from the same initial states, outputs at 100 Hz (what the loop asks);
 * **session, fixed command**: the autopilot, the loop, the lap timer, a fixed Haldex command
-  (its recorder keeps a copy of each block's inputs for the replay, ~1 us a tick);
+  (its recorder keeps a copy of each block's inputs for the replay, ~1 us a tick): the
+  compiled block loop (:mod:`dil_app.runtime.fastloop`), fed to the recorder after each call;
+* **session, fixed command, Python path**: the same ticking in Python (``Loop.tick``, the
+  reference the compiled loop reproduces bit for bit);
 * **session, YTDC** and **session, SVC (network)**: the same with the ECU in the loop.
 
 Then where a 10 ms tick goes in the session with SVC: the physics block, the driver, the
@@ -85,16 +88,22 @@ def _source(car: Car, controller: str | None, estimator: str = "oracle"):
 
 
 def _session(car: Car, course, laps: int, controller: str | None, estimator: str = "oracle",
-             recorder=None) -> tuple[float, float]:
+             recorder=None, compiled: bool = True) -> tuple[float, float]:
     """(simulated s, wall s) of one learning session of ``laps`` laps (the recorder counts the
-    steps: a lap that spins ends early)."""
+    steps: a lap that spins ends early); ``compiled=False``: every block ticks in Python."""
+    from dil_app.runtime import fastloop
     from dil_app.runtime.session import learning_session
 
     rec = recorder if recorder is not None else _Capture()
     src = _source(car, controller, estimator)
+    enabled = fastloop.ENABLED
+    fastloop.ENABLED = enabled and compiled
     t0 = time.perf_counter()
-    learning_session(car, course, laps, src, record=False, recorder=rec)
-    wall = time.perf_counter() - t0
+    try:
+        learning_session(car, course, laps, src, record=False, recorder=rec)
+    finally:
+        wall = time.perf_counter() - t0
+        fastloop.ENABLED = enabled
     getattr(src, "close", lambda: None)()
     return rec.steps * car.dt, wall
 
@@ -198,10 +207,16 @@ def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callabl
         sim_p, wall_p = _physics(car, cap)
         keep("physics alone", sim_p, wall_p)
         keep("session, fixed command", sim, wall)  # the laps the physics replays
+        sim, wall = _session(car, course, laps, None, compiled=False)
+        keep("session, fixed command, Python path", sim, wall)
         for name, ctl, est in (("session, YTDC", "ytdc", "oracle"), ("session, SVC (network)", "svc", "net")):
             sim, wall = _session(car, course, laps, ctl, est)
             keep(name, sim, wall)
     figs = list(best.values())
+    from dil_app.runtime import fastloop
+
+    say(f"blocks run so far: {fastloop.BLOCKS['compiled']} compiled, {fastloop.BLOCKS['python']} in Python "
+        "(the sessions with the ECU tick in Python)")
     phys = best["physics alone"]
     say(f"{laps} learning laps of {course.name} a run, best of {max(1, repeat)}, one core")
     say(f"{'':28s} {'us per sim ms':>14s} {'real-time':>10s} {'x physics':>10s}")

@@ -8,7 +8,9 @@ from dil_app import bench_session as B
 def test_session_bench_replays_the_same_laps_and_names_every_part():
     lines: list[str] = []
     figs = {f.name: f for f in B.run(laps=1, repeat=1, say=lines.append, course="acceleration")}
-    assert set(figs) == {"physics alone", "session, fixed command", "session, YTDC", "session, SVC (network)"}
+    assert set(figs) == {"physics alone", "session, fixed command", "session, fixed command, Python path",
+                         "session, YTDC", "session, SVC (network)"}
+    assert figs["session, fixed command, Python path"].sim_s == figs["session, fixed command"].sim_s
     # the physics replays exactly the steps the fixed-command session ran
     assert figs["physics alone"].sim_s == figs["session, fixed command"].sim_s > 3.0
     assert all(f.wall_s > 0.0 and f.us_per_ms > 0.0 for f in figs.values())

@@ -8,7 +8,7 @@ hands' and feet's state back (the observation arrays are the autopilot's own, ch
 place), so either implementation can drive any block of a lap. The arithmetic is the Python
 code's, operation for operation and in the same order (numba does not reorder float
 operations without ``fastmath``), and ``min``/``max`` keep Python's choice between equal
-operands (:func:`pymin`, :func:`pymax`), so the two agree bit for bit.
+operands (:mod:`dil_app.pyfloat`), so the two agree bit for bit.
 
 Arrays (float64 unless said; indices are the named constants of this module):
 
@@ -29,6 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
+from dil_app.pyfloat import pymax, pymin
 from dil_app.track import kernels as K
 from dil_app.vehicle import layout as L
 from dil_app.vehicle import model
@@ -91,19 +92,6 @@ D_INTEG = 5  # [m] the speed error's integral
 D_SIZE = 6
 
 HYSTERESIS = 1.0  # [m/s] GearTable.gear_for's default (the autopilot calls it with it)
-
-
-@njit(cache=True)
-def pymin(a, b):
-    """Python's ``min(a, b)``: ``a`` unless ``b`` is strictly smaller (equal operands, signed zeros
-    and NaN as CPython chooses)."""
-    return b if b < a else a
-
-
-@njit(cache=True)
-def pymax(a, b):
-    """Python's ``max(a, b)``."""
-    return b if b > a else a
 
 
 @njit(cache=True)
@@ -201,7 +189,7 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     """Autopilot.control(out, dt): (steering-wheel angle [rad], throttle, brake, clutch, gear);
     updates DS and the observation arrays as the Python method updates its attributes."""
     offset, line_heading, kappa, profile = grid
-    max_error, max_beta, off_road, visited = obs
+    max_error, max_beta, _off_road, visited = obs
     ds = AP[A_DS]
     x = out[L.O_X]
     y = out[L.O_Y]
@@ -238,10 +226,9 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     if excess > AP[A_SLIDE_BETA] or abs(err) > AP[A_WIDE_ERROR]:
         v_target = pymin(v_target, v * 0.9)
         a_ff = pymin(a_ff, 0.0)
-    slip = out[L.O_KAPPA]
+    slip = out[L.O_KAPPA]  # the largest longitudinal slip (ndarray.max of the four)
     for c in range(1, 4):
-        if out[L.O_KAPPA + c] > slip:
-            slip = out[L.O_KAPPA + c]
+        slip = pymax(slip, out[L.O_KAPPA + c])
     throttle, brake, clutch, gear = longitudinal(GP, best, upshift, total_ratio, mass_eq, P, DS, dt, v,
                                                  v_target, a_ff, out[L.O_ENGINE_RPM], int(out[L.O_GEAR]), slip)
     nb = int(AP[A_NBINS])

@@ -239,7 +239,7 @@ def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, ro
             LS[LS_OFF_TIME] += block_dt
             AK.note_off_road(AP, DS, obs)
         beta = abs(out[L.O_BETA])
-        if beta > LS[LS_MAX_BETA]:
+        if beta > LS[LS_MAX_BETA]:  # noqa: PLR1730 - as Loop.tick
             LS[LS_MAX_BETA] = beta
         e0 = int(TS[TK.TS_NEV])
         finished = TK.update(TP, sectors, cones, cone_s, cone_order, TS, splits, cones_lap, recs, rec_sectors,
@@ -432,6 +432,10 @@ def _error(loop, LS) -> SimulationError:
     return SimulationError(start + row + 1, (start + row + 1) * dt, what or "state")
 
 
+# blocks run by run_loop_blocks on each path since the process started (benchmarks, `dil autopilot`)
+BLOCKS = {"compiled": 0, "python": 0}
+
+
 def run_loop_blocks(loop, n: int) -> bool:
     """``n`` blocks of ``loop`` (fewer if the lap ends): compiled chunks while :func:`why_python`
     allows, else ``loop.tick()``; False when the lap has ended."""
@@ -439,15 +443,17 @@ def run_loop_blocks(loop, n: int) -> bool:
     while left > 0:
         if why_python(loop):
             left -= 1
+            BLOCKS["python"] += 1
             if not loop.tick():
                 return False
             continue
         chunk = CHUNK_BLOCKS_RECORDING if loop.recorder is not None else CHUNK_BLOCKS
         ran, alive = run(loop, min(left, chunk))
         left -= ran
+        BLOCKS["compiled"] += ran
         if not alive:
             return False
     return True
 
 
-__all__ = ["ENABLED", "coupling_period", "run", "run_blocks", "run_loop_blocks", "why_python"]
+__all__ = ["BLOCKS", "ENABLED", "coupling_period", "run", "run_blocks", "run_loop_blocks", "why_python"]

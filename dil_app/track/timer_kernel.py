@@ -31,6 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
+from dil_app.pyfloat import pymax
 from dil_app.track.timing import LapRecord, LapTimer, TimingEvent
 
 # --- TP: constants
@@ -240,14 +241,8 @@ def _check_cones(TP, TS, cones, cone_s, cone_order, cones_lap, ev, s, x, y, h):
             have_trig = True
         lon = dx * ch + dy * sh
         lat = -dx * sh + dy * ch
-        ex = -rear - lon  # max(-rear - lon, 0.0, lon - front), Python's choice among equals
-        if 0.0 > ex:
-            ex = 0.0
-        if lon - front > ex:
-            ex = lon - front
-        ey = abs(lat) - half
-        if 0.0 > ey:
-            ey = 0.0
+        ex = pymax(pymax(-rear - lon, 0.0), lon - front)  # max(-rear - lon, 0.0, lon - front)
+        ey = pymax(abs(lat) - half, 0.0)
         if ex * ex + ey * ey <= TP[TP_CONE_RADIUS2]:
             cones_lap[i] = 1
             TS[TS_NCONES] += 1.0

@@ -1,0 +1,254 @@
+"""The compiled block loop (runtime/fastloop.py) against the Python loop it compiles (Loop.tick).
+
+The Python objects are the reference: every comparison here is np.array_equal / ==, bit for bit.
+That holds because the kernels do the Python code's float operations in its order (numba does
+not reorder them without fastmath), call the same compiled model and course kernels, and use
+the same libm for sin, cos, atan and pow (numpy's float64 ** 2 is libm's pow, which differs
+from x * x in the last bit for ~0.1 % of values: the autopilot kernel calls pow too).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dil_app.driver.autopilot import Autopilot, AutopilotParams
+from dil_app.ecu.ecu import Ecu, EcuConfig
+from dil_app.runtime import fastloop
+from dil_app.runtime.coupling_source import FixedCoupling
+from dil_app.runtime.loop import Loop, observer
+from dil_app.runtime.pacer import FakeClock, Pacer
+from dil_app.runtime.session import lap_timeout, learning_session
+from dil_app.track import timer_kernel as TK
+from dil_app.track.course import Course, Segment
+from dil_app.track.timing import LapTimer
+
+
+class _Capture:
+    """A recorder: keeps every output and input row it is given."""
+
+    def __init__(self):
+        self.out: list[np.ndarray] = []
+        self.inp: list[np.ndarray] = []
+
+    def begin_lap(self, number, initial_state=None, lap_meta=None):
+        pass
+
+    def add(self, outputs, inputs):
+        self.out.append(np.array(outputs))
+        self.inp.append(np.array(inputs))
+
+    def add_ecu(self, row):
+        pass
+
+    def end_lap(self, summary):
+        pass
+
+    def rows(self):
+        return np.vstack(self.out), np.vstack(self.inp)
+
+
+def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None):
+    """A learning session on one loop; per lap (LapResult, path, grip and ceiling after learning,
+    the lap's observation arrays)."""
+    pilot = Autopilot(car, course, AutopilotParams())
+    pilot.name = "autopilot"
+    if grip is not None:
+        pilot.grip[:] = grip
+        pilot.profile = pilot.speed_profile()
+    loop = Loop(car, course, pilot, FixedCoupling(coupling), block=10, ecu_steps=10, recorder=recorder)
+    loop.allow_compiled = compiled
+    out = []
+    for n in range(1, laps + 1):
+        loop.begin_lap(n)
+        path = loop.path
+        loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
+        lap = loop.end_lap()
+        o = pilot.obs
+        obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+        pilot.learn(finished=lap.finished)
+        out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k))
+    return out
+
+
+def _assert_same(ref, got):
+    assert len(ref) == len(got)
+    for (a, pa, ga, ca, oa, ka), (b, pb, gb, cb, ob, kb) in zip(ref, got):
+        assert (pa, pb) == ("python", "compiled")
+        assert np.array_equal(a.outputs, b.outputs)  # every 10 ms row, bit for bit
+        assert (a.time, a.finished, a.valid, a.sectors, a.cones, a.penalty, a.reason) == \
+               (b.time, b.finished, b.valid, b.sectors, b.cones, b.penalty, b.reason) or math.isnan(a.time)
+        assert (a.off_road_s, a.max_beta, a.driver, ka) == (b.off_road_s, b.max_beta, b.driver, kb)
+        for x, y in zip(oa, ob):
+            assert np.array_equal(x, y)  # what the autopilot observed in each bin
+        assert np.array_equal(ga, gb) and np.array_equal(ca, cb)  # what it learned
+
+
+def test_autocross_learning_session_is_bit_for_bit(car, autocross):
+    ref = _session(car, autocross, 3, compiled=False)
+    got = _session(car, autocross, 3, compiled=True)
+    _assert_same(ref, got)
+    assert [lap.finished for lap, *_ in got] == [True, True, True]
+    assert got[2][0].time < got[0][0].time  # it learned
+
+
+def test_acceleration_course_is_bit_for_bit(car, accel):
+    ref = _session(car, accel, 2, compiled=False, coupling=2500.0)
+    got = _session(car, accel, 2, compiled=True, coupling=2500.0)
+    _assert_same(ref, got)
+    assert got[0][0].finished
+
+
+def _oval() -> Course:
+    """A closed course (none is shipped). Its road is 3 m wide: the car starts on the centre line
+    and, on a closed course, the autopilot's line is not pinned to it at the start; on a wider
+    road the line there lies more than ``wide_error`` (0.7 m) away and the autopilot, "running
+    wide", never launches (on either path)."""
+    return Course([Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0),
+                   Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0)],
+                  name="oval", closed=True, start_s=0.3, sectors=(60.0, 120.0), road_width=3.0)
+
+
+def test_closed_course_is_bit_for_bit(car):
+    oval = _oval()
+    ref = _session(car, oval, 1, compiled=False)
+    got = _session(car, oval, 1, compiled=True)
+    _assert_same(ref, got)
+    assert got[0][0].finished and len(got[0][0].sectors) == 3
+
+
+def test_a_spin_and_cones_end_the_same(car, autocross):
+    """Believing twice the grip it has, the autopilot slides off and spins (or hits cones)."""
+    ref = _session(car, autocross, 1, compiled=False, grip=2.5)
+    got = _session(car, autocross, 1, compiled=True, grip=2.5)
+    _assert_same(ref, got)
+    lap = got[0][0]
+    assert lap.reason == "spun" or lap.cones > 0 or lap.off_road_s > 0
+
+
+def test_the_recorder_gets_the_same_rows(car, accel):
+    ra, rb = _Capture(), _Capture()
+    ref = _session(car, accel, 1, compiled=False, recorder=ra)
+    got = _session(car, accel, 1, compiled=True, recorder=rb)
+    _assert_same(ref, got)
+    (oa, ia), (ob, ib) = ra.rows(), rb.rows()
+    assert np.array_equal(oa, ob) and np.array_equal(ia, ib)  # every 1 ms step's outputs and inputs
+    assert len(rb.out) < len(ra.out) / 50  # fed after each kernel call, not each block
+
+
+def test_python_and_compiled_blocks_alternate_within_a_lap(car, autocross):
+    """Everything the kernel advances is written back: tick() can take over mid-lap and back."""
+    ref = _session(car, autocross, 1, compiled=False)
+    pilot = Autopilot(car, autocross, AutopilotParams())
+    pilot.name = "autopilot"
+    loop = Loop(car, autocross, pilot, FixedCoupling(0.0), block=10, ecu_steps=10)
+    loop.begin_lap(1)
+    alive = True
+    for k in range(200):
+        if k % 2:
+            alive = loop.run_blocks(37)  # compiled
+        else:
+            for _ in range(13):
+                alive = loop.tick()  # the reference
+                if not alive:
+                    break
+        if not alive:
+            break
+    if alive:
+        loop.run_blocks(int(lap_timeout(autocross) / loop.block_dt))
+    lap = loop.end_lap()
+    assert np.array_equal(lap.outputs, ref[0][0].outputs)
+    assert lap.time == ref[0][0].time and lap.sectors == ref[0][0].sectors
+
+
+def test_a_non_finite_command_ends_both_paths_alike(car, accel):
+    ref = _session(car, accel, 1, compiled=False, coupling=math.nan)
+    got = _session(car, accel, 1, compiled=True, coupling=math.nan)
+    _assert_same(ref, got)
+    assert "input cc_cmd is not finite" in got[0][0].reason
+
+
+def test_the_loop_says_which_path(car, autocross):
+    pilot = Autopilot(car, autocross, AutopilotParams())
+    pilot.name = "autopilot"
+
+    def loop_with(**kw):
+        lp = Loop(car, autocross, pilot, kw.pop("coupling", FixedCoupling(0.0)), **kw)
+        lp.begin_lap(1)
+        return lp
+
+    assert loop_with().path == "compiled"
+    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    try:
+        assert "Ecu" in loop_with(coupling=ecu).path_reason
+    finally:
+        ecu.close()
+    assert loop_with(observers=[observer("x", 10, False, lambda lp: None)]).path == "python"
+    assert loop_with(pacer=Pacer(car.dt, clock=FakeClock())).path == "python"
+    assert loop_with(block=2).path == "python"
+    lp = loop_with()
+    lp.allow_compiled = False
+    assert lp.path == "python"
+    lp = loop_with()
+    lp.switch_coupling(FixedCoupling(100.0), "fixed 100")
+    assert lp.path_reason == "a coupling switch in flight"
+    run = car.run
+    car.run = lambda *a, **k: run(*a, **k)  # a wrapped car.run (a benchmark's timer) is honoured
+    try:
+        assert loop_with().path == "python"
+    finally:
+        del car.run
+    assert loop_with().path == "compiled"
+
+
+def test_learning_session_uses_the_compiled_path(car, accel, monkeypatch):
+    paths = []
+    orig = fastloop.run
+
+    def spy(loop, n):
+        paths.append(n)
+        return orig(loop, n)
+
+    monkeypatch.setattr(fastloop, "run", spy)
+    laps, _ = learning_session(car, accel, 1, FixedCoupling(0.0))
+    assert paths and laps[0].finished
+
+
+# ----------------------------------------------------------------------------- the lap timer alone
+def _weave(course, n=4000, amp=3.4, wave=23.0, ds=0.3):
+    """A reference point weaving across the road edges (cones hit, all wheels off and back),
+    10 ms apart: (t, s, dw (n, 4), x, y, yaw)."""
+    s = np.arange(n) * ds - 1.0
+    d = amp * np.sin(s / wave * 2 * math.pi)
+    x, y, h = course.pose(s)
+    x, y = x - d * np.sin(h), y + d * np.cos(h)
+    dw = d[:, None] + np.array([0.6, -0.6, 0.6, -0.6])[None, :]
+    if course.closed:
+        s = s % course.length
+    return np.arange(n) * 0.01, s, np.ascontiguousarray(dw), x, y, h + 0.2 * np.cos(s / wave * 2 * math.pi)
+
+
+@pytest.mark.parametrize("which", ["autocross", "oval"])
+def test_timer_kernel_matches_the_lap_timer(autocross, which):
+    course = autocross if which == "autocross" else _oval()
+    t, s, dw, x, y, h = _weave(course, n=4000 if which == "autocross" else 1800)
+    ref = LapTimer(course)
+    events = []
+    for k in range(len(t)):
+        events += ref.update(float(t[k]), float(s[k]), dw[k], float(x[k]), float(y[k]), float(h[k]))
+    got = LapTimer(course)
+    TP, sectors, cones, cone_s, order = TK.constants(got)
+    a = TK.pack(got, max_recs=8, max_events=4000)
+    TK.update_many(TP, sectors, cones, cone_s, order, a["TS"], a["splits"], a["cones_lap"], a["recs"],
+                   a["rec_sectors"], a["ev"], t, s, dw, x, y, h)
+    ev = TK.unpack(got, a)
+    kinds = {e.kind for e in events}
+    assert {"cone_hit", "off_course", "back_on_course", "lap_started"} <= kinds
+    assert which == "autocross" or "lap_finished" in kinds
+    assert ev == events  # kinds, times, laps, values, indices, messages
+    assert got.laps == ref.laps
+    for f in ("_t_prev", "_s_prev", "_t_now", "_running", "_done", "_t_start", "_lap_no", "_next_sector",
+              "_splits", "_cones_lap", "_valid", "_off"):
+        assert getattr(got, f) == getattr(ref, f), f
