@@ -216,12 +216,12 @@ def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callabl
     from dil_app.runtime import fastloop
 
     say(f"blocks run so far: {fastloop.BLOCKS['compiled']} compiled, {fastloop.BLOCKS['python']} in Python "
-        "(the sessions with the ECU tick in Python)")
+        "(warm-up included; the sessions with the ECU tick in Python)")
     phys = best["physics alone"]
     say(f"{laps} learning laps of {course.name} a run, best of {max(1, repeat)}, one core")
-    say(f"{'':28s} {'us per sim ms':>14s} {'real-time':>10s} {'x physics':>10s}")
+    say(f"{'':36s} {'us per sim ms':>14s} {'real-time':>10s} {'x physics':>10s}")
     for f in figs:
-        say(f"{f.name:28s} {f.us_per_ms:14.2f} {f.factor:9.0f}x {f.us_per_ms / phys.us_per_ms:9.2f}x")
+        say(f"{f.name:36s} {f.us_per_ms:14.2f} {f.factor:9.0f}x {f.us_per_ms / phys.us_per_ms:9.2f}x")
     parts, ticks, wall = _breakdown(car, course, laps, "svc", "net")
     say(f"where a 10 ms tick goes, session with SVC (network), {ticks} ECU ticks, {wall:.2f} s wall "
         f"(parts timed by wrapping)")

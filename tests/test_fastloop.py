@@ -252,3 +252,24 @@ def test_timer_kernel_matches_the_lap_timer(autocross, which):
     for f in ("_t_prev", "_s_prev", "_t_now", "_running", "_done", "_t_start", "_lap_no", "_next_sector",
               "_splits", "_cones_lap", "_valid", "_off"):
         assert getattr(got, f) == getattr(ref, f), f
+
+
+# ----------------------------------------------------------------------------- planning, compiled
+def test_compiled_planning_is_the_python_planning(car, autocross):
+    """The autopilot's racing line and speed profile (compiled passes) against its numpy and
+    Python loops, on the shipped course and a closed one, for the grip it starts with and for a
+    grip learned unevenly."""
+    from dil_app.driver.autopilot import racing_line
+
+    rng = np.random.default_rng(14)
+    for course in (autocross, _oval()):
+        pilot = Autopilot(car, course, AutopilotParams())
+        x, y, hd = (np.asarray(a, float) for a in course.pose(pilot.grid))
+        half = course.road_width / 2 - pilot.params.edge_margin
+        for closed in (course.closed, not course.closed):
+            assert np.array_equal(racing_line(x, y, hd, half, closed),
+                                  racing_line(x, y, hd, half, closed, compiled=False))
+        for grip in (None, rng.uniform(0.3, 1.25, pilot.nbins)):
+            if grip is not None:
+                pilot.grip[:] = grip
+            assert np.array_equal(pilot.speed_profile(), pilot.speed_profile(compiled=False))

@@ -60,7 +60,7 @@ class AutopilotParams:
 
 
 def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: float,
-                closed: bool, iterations: int = 600) -> np.ndarray:
+                closed: bool, iterations: int = 600, compiled: bool = True) -> np.ndarray:
     """Lateral offsets (+ left) of a short, smooth line inside ``+-half_width`` of the centreline.
 
     An elastic band: each point moves along its centreline normal toward the midpoint of
@@ -68,9 +68,18 @@ def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: f
     course, which cuts to the inside at the apexes, the line that suits the tight, slow
     corners of an autocross. (A minimum-curvature line was tried: faster on the first laps,
     but its higher corner speeds ended learning sessions in slides more often.)
+
+    ``compiled``: the band's iterations in :func:`~dil_app.driver.autopilot_kernel.racing_band`
+    (the same arithmetic, bit for bit; False: the numpy loop below, the reference).
     """
     nx = -np.sin(heading)
     ny = np.cos(heading)
+    if compiled:
+        from dil_app.driver.autopilot_kernel import racing_band
+
+        return racing_band(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float),
+                           np.ascontiguousarray(nx), np.ascontiguousarray(ny), float(half_width), bool(closed),
+                           int(iterations))
     n = np.zeros_like(x)
     for _ in range(iterations):
         px = x + n * nx
@@ -179,8 +188,11 @@ class Autopilot:
         self.reset()
 
     # ------------------------------------------------------------------ planning
-    def speed_profile(self) -> np.ndarray:
-        """Speed [m/s] along the grid from the believed grip per bin."""
+    def speed_profile(self, compiled: bool = True) -> np.ndarray:
+        """Speed [m/s] along the grid from the believed grip per bin.
+
+        ``compiled``: the two passes in :func:`~dil_app.driver.autopilot_kernel.profile_passes`
+        (the same arithmetic, bit for bit; False: the Python loops below, the reference)."""
         p = self.params
         bins = np.minimum((self.grid / p.bin_length).astype(int), self.nbins - 1)
         a_lat = self.grip[bins] * self.grip_estimate
@@ -189,6 +201,17 @@ class Autopilot:
         mass = self.long.mass
         ds = self.step_len
         n = len(v)
+        if compiled:
+            from dil_app.driver.autopilot_kernel import profile_passes
+
+            v = np.ascontiguousarray(v, dtype=float)
+            profile_passes(v, np.ascontiguousarray(self.kappa, dtype=float), np.ascontiguousarray(a_lat, dtype=float),
+                           np.ascontiguousarray(ds, dtype=float), np.ascontiguousarray(table.speeds, dtype=float),
+                           np.ascontiguousarray(table.force, dtype=float), float(mass), float(p.brake_fraction),
+                           bool(self.course.closed), 2.0)
+            if not self.course.closed:
+                v[0] = min(v[0], 1.0)  # standing start
+            return v
         order = range(n - 1) if not self.course.closed else range(2 * n)
         for k in order:  # forward: traction and engine
             i, j = k % n, (k + 1) % n

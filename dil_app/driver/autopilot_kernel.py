@@ -336,3 +336,96 @@ def obs_compatible(pilot) -> bool:
 
 def _f64(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=float)
+
+
+# ---------------------------------------------------------------------------- planning, compiled
+# What Autopilot.speed_profile and racing_line loop over in Python (~11 ms and ~19 ms a call on
+# the autocross, measured with time.process_time: a session's fixed cost beside its laps), as
+# kernels doing the same float operations in the same order. The vectorised numpy parts around
+# them stay numpy (numpy's sin, cos and sqrt of arrays are its own SIMD code, not libm's).
+@njit(cache=True)
+def np_interp(x, xp, fp):
+    """numpy.interp(x, xp, fp) of one float (numpy's C algorithm: held ends, the slope of the
+    bracketing interval, a point on a knot returns its value)."""
+    n = xp.shape[0]
+    if math.isnan(x):
+        return x
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n  # largest j with xp[j] <= x
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    j = lo
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    r = slope * (x - xp[j]) + fp[j]
+    if math.isnan(r):
+        r = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(r) and fp[j] == fp[j + 1]:
+            r = fp[j]
+    return r
+
+
+@njit(cache=True)
+def profile_passes(v, kappa, a_lat, ds, speeds, force, mass, brake_fraction, closed, sq):
+    """The forward (traction, engine) and backward (brakes) passes of Autopilot.speed_profile
+    over ``v`` [m/s] in place. ``sq`` is 2.0 (the squares are libm's pow, as numpy's and Python's
+    ``** 2``; see A_SQUARE)."""
+    n = v.shape[0]
+    nf = 2 * n if closed else n - 1
+    for k in range(nf):  # forward: traction and engine
+        i = k % n
+        j = (k + 1) % n
+        lat = math.pow(v[i], sq) * abs(kappa[i]) / a_lat[i]
+        a_x = a_lat[i] * math.sqrt(pymax(0.0, 1.0 - math.pow(pymin(lat, 1.0), sq)))
+        f_eng = np_interp(v[i], speeds, force) / mass
+        v[j] = pymin(v[j], math.sqrt(math.pow(v[i], sq) + 2.0 * pymin(a_x, f_eng) * ds[i]))
+    k = 2 * n if closed else n - 1
+    while k > 0:  # backward: brakes
+        j = k % n
+        i = (k - 1) % n
+        lat = math.pow(v[j], sq) * abs(kappa[j]) / a_lat[j]
+        a_b = brake_fraction * a_lat[j] * math.sqrt(pymax(0.0, 1.0 - math.pow(pymin(lat, 1.0), sq)))
+        v[i] = pymin(v[i], math.sqrt(math.pow(v[j], sq) + 2.0 * a_b * ds[i]))
+        k -= 1
+
+
+@njit(cache=True)
+def racing_band(x, y, nx, ny, half_width, closed, iterations):
+    """The elastic band of :func:`dil_app.driver.autopilot.racing_line`: offsets [m] along the
+    normals (nx, ny), element by element as its numpy expressions (np.clip as numpy clips)."""
+    m = x.shape[0]
+    n = np.zeros(m)
+    px = np.empty(m)
+    py = np.empty(m)
+    for _ in range(iterations):
+        for i in range(m):
+            px[i] = x[i] + n[i] * nx[i]
+            py[i] = y[i] + n[i] * ny[i]
+        for i in range(m):
+            if closed:
+                mx = 0.5 * (px[i - 1 if i > 0 else m - 1] + px[i + 1 if i < m - 1 else 0])
+                my = 0.5 * (py[i - 1 if i > 0 else m - 1] + py[i + 1 if i < m - 1 else 0])
+            elif 0 < i < m - 1:
+                mx = 0.5 * (px[i - 1] + px[i + 1])
+                my = 0.5 * (py[i - 1] + py[i + 1])
+            else:
+                mx = px[i]
+                my = py[i]
+            a = n[i] + 0.5 * ((mx - px[i]) * nx[i] + (my - py[i]) * ny[i])
+            if not (a > -half_width or math.isnan(a)):  # numpy's clip: max(a, lo), then min(., hi)
+                a = -half_width
+            if not (a < half_width or math.isnan(a)):
+                a = half_width
+            n[i] = a
+        if not closed:
+            n[0] = 0.0
+            n[m - 1] = 0.0
+    return n

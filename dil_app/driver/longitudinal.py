@@ -40,7 +40,22 @@ class GearTable:
         return g
 
 
+_TABLES: dict[bytes, GearTable] = {}  # gear tables by the car's packed arrays (one table is ~3 ms)
+
+
 def gear_table(car: Car, dv: float = 0.1) -> GearTable:
+    """The car's :class:`GearTable`; made once per (parameters, tire, ``dv``) and shared (every
+    run's longitudinal controller has one: ~3 ms a lap, measured with time.process_time)."""
+    key = np.asarray(car.P, float).tobytes() + np.asarray(car.T, float).tobytes() + np.float64(dv).tobytes()
+    table = _TABLES.get(key)
+    if table is None:
+        if len(_TABLES) > 64:  # a sweep's many cars: keep the cache small
+            _TABLES.clear()
+        table = _TABLES[key] = _gear_table(car, dv)
+    return table
+
+
+def _gear_table(car: Car, dv: float) -> GearTable:
     P = car.P
     ng = int(P[L.P_NGEARS])
     fz = (P[L.P_R0] - P[L.P_H0]) * P[L.P_CZ]

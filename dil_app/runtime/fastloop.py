@@ -313,7 +313,7 @@ class _Static:
 
     def __init__(self, loop):
         car, course, pilot = loop.car, loop.course, loop.driver
-        self.key = (id(car), id(course), id(pilot), id(pilot.long), id(loop.timer))
+        self.key = _key(loop)
         self.car = (loop.S, car.P, car.T)
         self.pilot_consts = AK.constants(pilot)
         self.timer_consts = TK.constants(loop.timer)
@@ -339,10 +339,14 @@ class _Static:
         self.blk = np.zeros((2, n, L.O_SIZE))
 
 
+def _key(loop) -> tuple:
+    """The objects a _Static was built from (held, so none is freed and its id reused)."""
+    return loop.car, loop.course, loop.driver, loop.driver.long, loop.timer
+
+
 def _static(loop) -> _Static:
     st = getattr(loop, "_fast_static", None)
-    key = (id(loop.car), id(loop.course), id(loop.driver), id(loop.driver.long), id(loop.timer))
-    if st is None or st.key != key:
+    if st is None or any(a is not b for a, b in zip(st.key, _key(loop))):
         st = _Static(loop)
         loop._fast_static = st
     st.car = (loop.S, loop.car.P, loop.car.T)  # a new lap has a new state array
@@ -353,7 +357,8 @@ def run(loop, nmax: int) -> tuple[int, bool]:
     """Run up to ``nmax`` blocks of ``loop`` in the kernel (call only when :func:`why_python` is "").
 
     Returns (blocks run, alive): as ``nmax`` calls of ``loop.tick()`` would, stopping after the
-    one that returned False; the loop, its driver, timer and recorder are left as they would."""
+    one that returned False; the loop, its driver, timer and recorder are left as they would.
+    The timer's events of the call (what its updates returned) are in ``loop.timer_events``."""
     st = _static(loop)
     pilot = loop.driver
     n = loop.block
@@ -371,7 +376,8 @@ def run(loop, nmax: int) -> tuple[int, bool]:
     LS[LS_MAX_BETA] = loop.max_beta
     LS[LS_LAST] = -1
     out = np.array(loop.out, dtype=float)
-    st.blk[0, :len(loop._ecu_rows)] = loop._ecu_rows[-n:]  # what the ECU slot samples first
+    first = loop._ecu_rows[-n:]
+    st.blk[0, :len(first)] = first  # what the ECU slot samples first (a lap's first tick: one row)
     rows = np.empty((nmax if loop.keep_rows else 0, L.O_SIZE))
     rec_out = np.empty((nmax * n if record else 0, L.O_SIZE))
     rec_in = np.empty((nmax * n if record else 0, L.U_SIZE))

@@ -22,6 +22,11 @@ flight to the coupling keep arriving for their transport delay; the Haldex's own
 part of the car state and carries over untouched), gains, reset to the track, pause,
 keyboard driving and shifts.
 
+Headless, when everything in the loop is built in (the autopilot, a fixed coupling command,
+no pacer, no observers; a recorder is fed after each call), :meth:`Loop.run_blocks` runs many
+blocks in one compiled call (:mod:`dil_app.runtime.fastloop`), bit for bit what ``tick`` does;
+``loop.path`` says which path the next blocks take, ``tick`` stays the reference.
+
 ``drive_lap`` and ``learning_session`` (:mod:`dil_app.runtime.session`) are this loop,
 unpaced, with the autopilot; ``dil drive`` is this loop behind a :class:`~dil_app.runtime.pacer.Pacer`
 with the devices, the viewer and the sound as observers.
