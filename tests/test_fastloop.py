@@ -163,6 +163,25 @@ def test_python_and_compiled_blocks_alternate_within_a_lap(car, autocross):
     assert lap.time == ref[0][0].time and lap.sectors == ref[0][0].sectors
 
 
+def test_a_call_whose_event_rows_fill_up_returns_alive_and_the_next_goes_on(car, autocross, monkeypatch):
+    ref = _session(car, autocross, 1, compiled=False)
+    calls = []
+    orig = fastloop.run
+
+    def spy(loop, n):
+        got = orig(loop, n)
+        calls.append((got, [e.kind for e in loop.timer_events]))
+        return got
+
+    monkeypatch.setattr(fastloop, "EVENT_ROOM", 0)  # room for one update's events a call: it returns after them
+    monkeypatch.setattr(fastloop, "run", spy)
+    got = _session(car, autocross, 1, compiled=True)
+    _assert_same(ref, got)
+    with_events = [(ran, alive, ks) for (ran, alive), ks in calls if ks]
+    assert [ks for _, _, ks in with_events] == [["lap_started"], ["sector"], ["sector"], ["lap_finished"]]
+    assert [alive for _, alive, _ in with_events] == [True, True, True, False]
+
+
 def test_a_non_finite_command_ends_both_paths_alike(car, accel):
     ref = _session(car, accel, 1, compiled=False, coupling=math.nan)
     got = _session(car, accel, 1, compiled=True, coupling=math.nan)
