@@ -23,6 +23,7 @@ The ECU never reads the simulator's state, with one declared exception: the
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ from dil_app.ecu.can_link import CanConfig, CanLink
 from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
 from dil_app.ecu.controllers import load_controller_calibration, make_controller
 from dil_app.ecu.estimators import Estimator
+from dil_app.ecu import kernel
 from dil_app.ecu.faults import FaultMonitor, FaultParams, fault_names
 from dil_app.ecu.sensors import Sensors, load_estimator_calibration, load_sensor_params
 from dil_app.ecu.shaping import OutputShaping
@@ -59,10 +61,16 @@ class EcuConfig:
 
 
 class Ecu:
-    """The ECU for one car; implements :class:`~dil_app.runtime.coupling_source.CouplingSource`."""
+    """The ECU for one car; implements :class:`~dil_app.runtime.coupling_source.CouplingSource`.
 
-    def __init__(self, car: Car, config: EcuConfig | None = None):
+    A tick runs compiled (:mod:`dil_app.ecu.kernel`, bit for bit the Python objects) whenever
+    the kernel runs every part, else on the Python objects: :attr:`path` says which, and
+    :meth:`path_reason` why Python. ``compiled=False`` keeps it on the Python objects.
+    """
+
+    def __init__(self, car: Car, config: EcuConfig | None = None, compiled: bool = True):
         self.config = config or EcuConfig()
+        self.compiled = compiled  # use the compiled tick whenever it runs every part
         self.car = car
         self.link: CanLink | None = None
         # the calibration files, read once: a reset (every lap of a session) must not re-read
@@ -90,21 +98,48 @@ class Ecu:
         self.shaping = OutputShaping(self._controller_cal.shaping)
         self.faults = FaultMonitor(self._fault_params)
         self.link = CanLink(cfg.can)
-        self.last: dict[str, float] = dict.fromkeys(SIGNALS, 0.0)
+        self._sig = np.zeros(len(SIGNALS))  # the signals of the last tick, SIGNALS order
+        self.last = SignalView(self._sig)  # the same by name
+        self._kernel = None  # the compiled tick's arrays: packed at the first tick (kernel.select)
+        self._kernel_why: str | None = None
         self.t = 0.0
+
+    @property
+    def path(self) -> str:
+        """``"compiled"`` or ``"python"``: how the next tick runs."""
+        return "python" if kernel.why_python(self) else "compiled"
+
+    def path_reason(self) -> str | None:
+        """Why the next tick runs on the Python path (None when it runs compiled)."""
+        return kernel.why_python(self)
+
+    def sync(self) -> None:
+        """Bring the Python objects (sensors, estimator, faults, ...) up to the compiled path's
+        state, to look at them; a no-op on the Python path."""
+        k = self._kernel
+        if k and k.loaded:
+            k.store(self)
 
     # -- the CouplingSource protocol ---------------------------------------------------------
     def command(self, t: float, outputs: np.ndarray) -> float:
         """Tick at ``t`` with the last output row; returns the command sent this tick."""
         self.tick(t, outputs[None, :] if outputs.ndim == 1 else outputs)
-        return self.last["cmd_shaped"]
+        return float(self._sig[_CMD_SHAPED])
 
     def command_profile(self, times: np.ndarray) -> np.ndarray:
         """Command [MBengt] the coupling applies at each model time of ``times`` (25 ms later)."""
+        k = self._kernel
+        if k and k.loaded:
+            return k.profile(times)
         return np.fromiter((self.shaping.command_at(float(x)) for x in times), float, len(times))
 
     # -- one ECU period ----------------------------------------------------------------------
-    def tick(self, t: float, block: np.ndarray) -> dict[str, float]:
+    def tick(self, t: float, block: np.ndarray) -> SignalView:
+        k = kernel.select(self)
+        if k is not None:  # the whole tick below, compiled
+            k.tick(t, block, self._sig)
+            self.t = t
+            return self.last
         row = block[-1]
         self.t = t
         readings = self.sensors.read(t, block)
@@ -125,37 +160,47 @@ class Ecu:
         shaped = self.shaping.step(cmd, t)
         self.link.send_command(t, shaped)
         self.link.receive_coupling(t)  # the coupling's mailbox (its delay is the shaping's)
-        s = self.last
-        s["ecu_time"] = t
-        s["speed_est"] = est.speed
-        s["yaw_rate_meas"] = readings.yaw_rate
-        s["ax_meas"] = readings.ax
-        s["ay_meas"] = readings.ay
-        s["road_wheel_angle"] = est.road_wheel_angle
-        s["yaw_ref"] = est.yaw_ref
-        s["yaw_error"] = est.yaw_error
-        s["yaw_acc"] = est.yaw_acc
-        s["slip_rate_est"] = est.slip_rate
-        s["engine_torque_est"] = est.engine_torque
-        s["axle_torque_front_est"] = est.axle_torque_front
-        s["axle_torque_rear_est"] = est.axle_torque_rear
-        s["coupling_dw_est"] = est.coupling_dw
-        s["coupling_torque_est"] = est.coupling_torque
-        s["cmd_raw"] = raw
-        s["cmd_shaped"] = shaped
-        s["cmd_delayed"] = self.shaping.command_at(t)
-        s["coupling_feedback"] = readings.coupling_feedback
-        s["faults"] = float(faults)
-        return s
+        # the signals, in SIGNALS order
+        self._sig[:] = (t, est.speed, readings.yaw_rate, readings.ax, readings.ay, est.road_wheel_angle,
+                        est.yaw_ref, est.yaw_error, est.yaw_acc, est.slip_rate, est.engine_torque,
+                        est.axle_torque_front, est.axle_torque_rear, est.coupling_dw, est.coupling_torque,
+                        raw, shaped, self.shaping.command_at(t), readings.coupling_feedback, float(faults))
+        return self.last
 
     def signal_row(self) -> np.ndarray:
-        return np.fromiter((self.last[k] for k in SIGNALS), float, len(SIGNALS))
+        return self._sig.copy()
 
     def fault_names(self) -> tuple[str, ...]:
-        return fault_names(int(self.last["faults"]))
+        return fault_names(int(self._sig[_FAULTS]))
 
     def close(self) -> None:
         self.link.close()
+
+
+_INDEX = {k: i for i, k in enumerate(SIGNALS)}
+_CMD_SHAPED = _INDEX["cmd_shaped"]
+_FAULTS = _INDEX["faults"]
+
+
+class SignalView(Mapping):
+    """The last tick's signals by name (``ecu.last["cmd_raw"]``), over the ECU's signal array."""
+
+    __slots__ = ("_a",)
+
+    def __init__(self, a: np.ndarray):
+        self._a = a
+
+    def __getitem__(self, key: str) -> float:
+        return float(self._a[_INDEX[key]])
+
+    def __iter__(self):
+        return iter(SIGNALS)
+
+    def __len__(self) -> int:
+        return len(SIGNALS)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
 
 
 def ecu_columns() -> list[tuple[str, str]]:
