@@ -9,14 +9,20 @@ alone:
   recorded, lap by lap from the same initial states, outputs at 100 Hz (what the loop asks);
 * **session, fixed command**: the autopilot, the loop, the lap timer, a fixed Haldex command
   (its recorder keeps a copy of each block's inputs for the replay, ~1 us a tick);
-* **session, YTDC** and **session, SVC (network)**: the same with the ECU in the loop.
+* **session, YTDC** and **session, SVC (network)**: the same with the ECU in the loop, its
+  tick compiled (:mod:`dil_app.ecu.kernel`, ``ecu.path == "compiled"``);
+* **... Python ECU**: the same two with the ECU on its Python objects (``compiled=False``),
+  the reference implementation the compiled tick reproduces bit for bit.
 
-Then where a 10 ms tick goes in the session with SVC: the physics block, the driver, the
-ECU (and inside it sensors, CAN link, estimators, fault monitor, controller, output
-shaping, the command profile), the lap timer, and the rest of the loop, timed by wrapping
-each part (the wrapping itself adds ~0.3 us a call, so the parts sum to a little more than
-the untimed session). These are the figures issue 14 (the compiled tick) is measured by.
-Timing only ever slows a run down: each figure is the best of ``--repeat`` runs.
+Then the ECU's own cost per 10 ms tick (``Ecu.tick`` and ``command_profile``, timed by
+wrapping) for YTDC and SVC on both paths, and where a 10 ms tick goes in the sessions with
+SVC: the physics block, the driver, the ECU (compiled: one kernel call for sensors, CAN
+link, estimators, fault monitor, controller and output shaping, the path check around it,
+the command profile; Python: each of those parts), the lap timer, and the rest of the loop,
+timed by wrapping each part (the wrapping itself adds ~0.3 us a call, so the parts sum to a
+little more than the untimed session). These are the figures issue 14 (the compiled tick)
+is measured by. Timing only ever slows a run down: each figure is the best of ``--repeat``
+runs.
 """
 
 from __future__ import annotations
@@ -74,24 +80,24 @@ class Figure:
         return self.sim_s / self.wall_s
 
 
-def _source(car: Car, controller: str | None, estimator: str = "oracle"):
+def _source(car: Car, controller: str | None, estimator: str = "oracle", compiled: bool = True):
     from dil_app.runtime.coupling_source import FixedCoupling
 
     if controller is None:
         return FixedCoupling(0.0)
     from dil_app.ecu.ecu import Ecu, EcuConfig
 
-    return Ecu(car, EcuConfig(controller=controller, estimator=estimator))
+    return Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
 
 
 def _session(car: Car, course, laps: int, controller: str | None, estimator: str = "oracle",
-             recorder=None) -> tuple[float, float]:
+             recorder=None, compiled: bool = True) -> tuple[float, float]:
     """(simulated s, wall s) of one learning session of ``laps`` laps (the recorder counts the
     steps: a lap that spins ends early)."""
     from dil_app.runtime.session import learning_session
 
     rec = recorder if recorder is not None else _Capture()
-    src = _source(car, controller, estimator)
+    src = _source(car, controller, estimator, compiled)
     t0 = time.perf_counter()
     learning_session(car, course, laps, src, record=False, recorder=rec)
     wall = time.perf_counter() - t0
@@ -131,20 +137,32 @@ class _Timers:
         return timed
 
 
-def _breakdown(car: Car, course, laps: int, controller: str, estimator: str) -> tuple[dict[str, float], int, float]:
+KERNEL_PART = "ECU: compiled tick (one kernel call)"
+PROFILE_PART = "ECU: command profile (25 ms delay)"
+
+
+def _breakdown(car: Car, course, laps: int, controller: str, estimator: str,
+               compiled: bool = True) -> tuple[dict[str, float], int, float]:
     """Seconds per part over one session with the ECU; (parts, ECU ticks, session wall)."""
     import dil_app.runtime.loop as LOOP
+    from dil_app.ecu import kernel
     from dil_app.runtime.session import learning_session
     from dil_app.track import timing
 
     tm = _Timers()
-    src = _source(car, controller, estimator)
+    src = _source(car, controller, estimator, compiled)
     orig_run = car.run
     car.run = tm.wrap("physics (car.run)", orig_run)
     orig_reset = src.reset
+    # the compiled path: the kernel call as one part (wrapped on the class: a method replaced on
+    # a part's instance sends the ECU to the Python path)
+    orig_ktick = kernel.EcuKernel.tick
+    kernel.EcuKernel.tick = tm.wrap(KERNEL_PART, orig_ktick)
 
-    def reset():  # the ECU makes its parts afresh each lap: wrap them each time
+    def reset():  # the ECU makes its parts afresh each lap: wrap them each time (Python path)
         orig_reset()
+        if compiled:
+            return
         src.sensors.read = tm.wrap("ECU: sensors", src.sensors.read)
         for m in ("send_imu", "send_feedback", "receive_ecu", "send_command", "receive_coupling"):
             setattr(src.link, m, tm.wrap("ECU: CAN link", getattr(src.link, m)))
@@ -155,7 +173,7 @@ def _breakdown(car: Car, course, laps: int, controller: str, estimator: str) -> 
         src.shaping.step = tm.wrap("ECU: output shaping", src.shaping.step)
     src.reset = reset
     src.tick = tm.wrap("ECU (all)", src.tick)
-    src.command_profile = tm.wrap("ECU: command profile (25 ms delay)", src.command_profile)
+    src.command_profile = tm.wrap(PROFILE_PART, src.command_profile)
     orig_update = timing.LapTimer.update
     timing.LapTimer.update = tm.wrap("lap timer", orig_update)
     orig_loop_tick = LOOP.Loop.tick
@@ -172,6 +190,7 @@ def _breakdown(car: Car, course, laps: int, controller: str, estimator: str) -> 
             Autopilot.control = orig_control
     finally:
         del car.run  # the instance attribute goes; the class's method shows through again
+        kernel.EcuKernel.tick = orig_ktick
         timing.LapTimer.update = orig_update
         LOOP.Loop.tick = orig_loop_tick
         src.close()
@@ -192,30 +211,47 @@ def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callabl
         if name not in best or wall < best[name].wall_s:
             best[name] = Figure(name, sim, wall)
 
+    ecus = (("YTDC", "ytdc", "oracle"), ("SVC (network)", "svc", "net"))
     for _ in range(max(1, repeat)):
         cap = _Capture(keep=True)
         sim, wall = _session(car, course, laps, None, recorder=cap)
         sim_p, wall_p = _physics(car, cap)
         keep("physics alone", sim_p, wall_p)
         keep("session, fixed command", sim, wall)  # the laps the physics replays
-        for name, ctl, est in (("session, YTDC", "ytdc", "oracle"), ("session, SVC (network)", "svc", "net")):
-            sim, wall = _session(car, course, laps, ctl, est)
-            keep(name, sim, wall)
+        for compiled in (True, False):
+            for label, ctl, est in ecus:
+                sim, wall = _session(car, course, laps, ctl, est, compiled=compiled)
+                keep(f"session, {label}" + ("" if compiled else ", Python ECU"), sim, wall)
     figs = list(best.values())
     phys = best["physics alone"]
     say(f"{laps} learning laps of {course.name} a run, best of {max(1, repeat)}, one core")
-    say(f"{'':28s} {'us per sim ms':>14s} {'real-time':>10s} {'x physics':>10s}")
+    say(f"{'':36s} {'us per sim ms':>14s} {'real-time':>10s} {'x physics':>10s}")
     for f in figs:
-        say(f"{f.name:28s} {f.us_per_ms:14.2f} {f.factor:9.0f}x {f.us_per_ms / phys.us_per_ms:9.2f}x")
-    parts, ticks, wall = _breakdown(car, course, laps, "svc", "net")
-    say(f"where a 10 ms tick goes, session with SVC (network), {ticks} ECU ticks, {wall:.2f} s wall "
-        f"(parts timed by wrapping)")
-    for name in sorted(parts, key=lambda k: -parts[k]):
-        say(f"  {name:40s} {1e6 * parts[name] / max(ticks, 1):8.1f} us")
-    rest = parts.get("loop tick (all)", 0.0) - sum(parts.get(k, 0.0) for k in
-                                                 ("physics (car.run)", "driver (autopilot)", "ECU (all)",
-                                                  "lap timer", "ECU: command profile (25 ms delay)"))
-    say(f"  {'rest of the loop tick (surface, bookkeeping)':40s} {1e6 * rest / max(ticks, 1):8.1f} us")
+        say(f"{f.name:36s} {f.us_per_ms:14.2f} {f.factor:9.0f}x {f.us_per_ms / phys.us_per_ms:9.2f}x")
+    say("the ECU's cost per 10 ms tick, Ecu.tick + command_profile (timed by wrapping, one session each)")
+    say(f"  {'':20s} {'compiled':>10s} {'Python':>10s}")
+    details = {}
+    for label, ctl, est in ecus:
+        us = []
+        for compiled in (True, False):
+            parts, ticks, wall = _breakdown(car, course, laps, ctl, est, compiled)
+            us.append(1e6 * (parts.get("ECU (all)", 0.0) + parts.get(PROFILE_PART, 0.0)) / max(ticks, 1))
+            if ctl == "svc":
+                details[compiled] = (parts, ticks, wall)
+        say(f"  {label:20s} {us[0]:8.1f} us {us[1]:8.1f} us")
+    for compiled in (True, False):
+        parts, ticks, wall = details[compiled]
+        say(f"where a 10 ms tick goes, session with SVC (network), {'compiled' if compiled else 'Python'} ECU, "
+            f"{ticks} ECU ticks, {wall:.2f} s wall (parts timed by wrapping)")
+        for name in sorted(parts, key=lambda k: -parts[k]):
+            say(f"  {name:40s} {1e6 * parts[name] / max(ticks, 1):8.1f} us")
+        if KERNEL_PART in parts:
+            around = parts.get("ECU (all)", 0.0) - parts[KERNEL_PART]
+            say(f"  {'ECU: path check, noise refill, call':40s} {1e6 * around / max(ticks, 1):8.1f} us")
+        rest = parts.get("loop tick (all)", 0.0) - sum(parts.get(k, 0.0) for k in
+                                                     ("physics (car.run)", "driver (autopilot)", "ECU (all)",
+                                                      "lap timer", PROFILE_PART))
+        say(f"  {'rest of the loop tick (surface, bookkeeping)':40s} {1e6 * rest / max(ticks, 1):8.1f} us")
     return figs
 
 

@@ -8,12 +8,14 @@ from dil_app import bench_session as B
 def test_session_bench_replays_the_same_laps_and_names_every_part():
     lines: list[str] = []
     figs = {f.name: f for f in B.run(laps=1, repeat=1, say=lines.append, course="acceleration")}
-    assert set(figs) == {"physics alone", "session, fixed command", "session, YTDC", "session, SVC (network)"}
+    assert set(figs) == {"physics alone", "session, fixed command", "session, YTDC", "session, SVC (network)",
+                         "session, YTDC, Python ECU", "session, SVC (network), Python ECU"}
     # the physics replays exactly the steps the fixed-command session ran
     assert figs["physics alone"].sim_s == figs["session, fixed command"].sim_s > 3.0
     assert all(f.wall_s > 0.0 and f.us_per_ms > 0.0 for f in figs.values())
     text = "\n".join(lines)
-    for part in ("physics (car.run)", "driver (autopilot)", "ECU: sensors", "ECU: CAN link", "ECU: controller",
-                 "ECU: estimators", "ECU: output shaping", "lap timer", "rest of the loop tick"):
+    for part in ("physics (car.run)", "driver (autopilot)", "ECU: compiled tick (one kernel call)",
+                 "ECU: path check", "ECU: sensors", "ECU: CAN link", "ECU: controller", "ECU: estimators",
+                 "ECU: output shaping", "lap timer", "rest of the loop tick", "compiled ECU", "Python ECU"):
         assert part in text, part
     assert "x physics" in text and "1.00x" in text

@@ -28,11 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dil_app.ecu import kernel
 from dil_app.ecu.can_link import CanConfig, CanLink
 from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
 from dil_app.ecu.controllers import load_controller_calibration, make_controller
 from dil_app.ecu.estimators import Estimator
-from dil_app.ecu import kernel
 from dil_app.ecu.faults import FaultMonitor, FaultParams, fault_names
 from dil_app.ecu.sensors import Sensors, load_estimator_calibration, load_sensor_params
 from dil_app.ecu.shaping import OutputShaping

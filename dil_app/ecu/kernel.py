@@ -47,8 +47,15 @@ from numba import njit
 
 from dil_app.ecu import kernel_layout as K
 from dil_app.ecu.can_link import DBC_PATH, IMU_AX, IMU_RATE, LSC_FEEDBACK, CanLink, load_codecs
-from dil_app.ecu.controllers import (LegacyMapControl, LockedCoupling, OpenCoupling, SlipVelocityControl,
-                                     YawDampingControl, YawTargetControl, YawTargetDampingControl)
+from dil_app.ecu.controllers import (
+    LegacyMapControl,
+    LockedCoupling,
+    OpenCoupling,
+    SlipVelocityControl,
+    YawDampingControl,
+    YawTargetControl,
+    YawTargetDampingControl,
+)
 from dil_app.ecu.estimators import Estimator, NetSlip, OracleSlip
 from dil_app.ecu.faults import FAULT_NAMES, FaultMonitor
 from dil_app.ecu.sensors import ANALOG_CHANNELS, CHANNELS, PSI_PER_MPA, RPM, Sensors
@@ -75,13 +82,13 @@ _FAULT_BITS = tuple(FAULT_NAMES)  # 1, 2, 4, ... in latch order
 @njit(cache=True, error_model="numpy")
 def _pymax(a, b):
     """Python's ``max(a, b)``: ``b`` only if ``b > a`` (ties and NaN keep ``a``)."""
-    return b if b > a else a
+    return b if b > a else a  # noqa: FURB136 - Python's tie and NaN rule, not numba's
 
 
 @njit(cache=True, error_model="numpy")
 def _pymin(a, b):
     """Python's ``min(a, b)``: ``b`` only if ``b < a``."""
-    return b if b < a else a
+    return b if b < a else a  # noqa: FURB136 - Python's tie and NaN rule, not numba's
 
 
 @njit(cache=True, error_model="numpy")
@@ -314,7 +321,7 @@ def ecu_tick(t, block, P, C, CI, S, sig):
     if math.isnan(S[K.F_GS_FILTERED]):
         S[K.F_GS_FILTERED] = vg
         b = _gear_band(C, vg)
-        S[K.F_GS_GEAR] = b if b >= 0 else 0
+        S[K.F_GS_GEAR] = b if b >= 0 else 0  # noqa: FURB136 - as GearSensor.update
     else:
         dt = t - S[K.F_GS_LAST_T]
         tau = C[K.K_GEAR_TAU]
@@ -371,7 +378,7 @@ def ecu_tick(t, block, P, C, CI, S, sig):
         S[K.F_CAN_STIFF] = stiff_q
         S[K.F_CAN_ST_FB] = 0.0  # the coupling sends status 0
         S[K.F_CAN_T_FB] = t
-    t_imu = S[K.F_CAN_T_RATE] if S[K.F_CAN_T_RATE] < S[K.F_CAN_T_AX] else S[K.F_CAN_T_AX]
+    t_imu = S[K.F_CAN_T_RATE] if S[K.F_CAN_T_RATE] < S[K.F_CAN_T_AX] else S[K.F_CAN_T_AX]  # noqa: FURB136
     ax = S[K.F_CAN_AX]
     ay = S[K.F_CAN_AY]
     yaw_rate = S[K.F_CAN_YAW]
@@ -726,9 +733,12 @@ class EcuKernel:
         _exact(link, CanLink, "CAN link")
         kind = _CONTROLLERS.get(type(ctl))
         if kind is None:
-            name = getattr(ctl, "label", None) or f"{type(ctl).__module__}.{type(ctl).__qualname__}"
+            name = (getattr(ctl, "label", None) or getattr(ctl, "name", None)
+                    or f"{type(ctl).__module__}:{type(ctl).__qualname__}")
+            why = (" (its centroid is a BLAS dot product, whose summation order a kernel cannot reproduce"
+                   " bit for bit)" if name == "fuzzy" else "")
             raise NotCompiled(f"the controller {name} is not one the kernel runs "
-                              f"({', '.join(c.name for c in _CONTROLLERS)})")
+                              f"({', '.join(c.name for c in _CONTROLLERS)}){why}")
         slip = est.slip
         if type(slip) not in (OracleSlip, NetSlip):
             raise NotCompiled(f"the slip estimator {type(slip).__qualname__} is not net or oracle")
@@ -816,7 +826,7 @@ class EcuKernel:
                 raise NotCompiled(f"the slip network is wider than the kernel's scratch ({K.NET_BUF_CAP // 2})")
             C[K.K_NET_BUF_N] = net._buf.size
         # CAN: g and deg/s on the bus (can_link.G, RAD2DEG), the DBC's signals
-        from dil_app.ecu.can_link import G, RAD2DEG
+        from dil_app.ecu.can_link import RAD2DEG, G
 
         C[K.K_CAN_G] = G
         C[K.K_CAN_RAD2DEG] = RAD2DEG
