@@ -145,7 +145,7 @@ def _breakdown(car: Car, course, laps: int, controller: str, estimator: str,
                compiled: bool = True) -> tuple[dict[str, float], int, float]:
     """Seconds per part over one session with the ECU; (parts, ECU ticks, session wall)."""
     import dil_app.runtime.loop as LOOP
-    from dil_app.ecu import kernel
+    from dil_app.ecu import kernel_host as kernel
     from dil_app.runtime.session import learning_session
     from dil_app.track import timing
 

@@ -18,6 +18,7 @@ import pytest
 
 from dil_app.driver.maneuver_driver import run_maneuver
 from dil_app.ecu import kernel as EK
+from dil_app.ecu import kernel_host as EH
 from dil_app.ecu import kernel_layout as KL
 from dil_app.ecu.can_link import DBC_PATH, IMU_AX, IMU_RATE, LSC_FEEDBACK, load_codecs
 from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
@@ -103,7 +104,7 @@ def test_can_signals_round_trip_as_the_codecs():
     """Encode-decode of the kernel equals the DBC codecs' for values in, at and beyond range."""
     codecs = load_codecs(str(DBC_PATH))
     C = np.zeros(KL.K_SIZE)
-    sigs = EK._can_signals(str(DBC_PATH))
+    sigs = EH._can_signals(str(DBC_PATH))
     C[KL.K_CAN_SCALE:KL.K_CAN_SCALE + 4] = sigs[:, 0]
     C[KL.K_CAN_OFFSET:KL.K_CAN_OFFSET + 4] = sigs[:, 1]
     C[KL.K_CAN_LO:KL.K_CAN_LO + 4] = sigs[:, 2]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dil_app.ecu import kernel
+from dil_app.ecu import kernel_host as kernel
 from dil_app.ecu.can_link import CanConfig, CanLink
 from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
 from dil_app.ecu.controllers import load_controller_calibration, make_controller
