@@ -323,6 +323,23 @@ def test_a_line_cut_and_frames_dropped_mid_run_carry_on_in_python(car):
     assert np.array_equal(rs, rr) and np.array_equal(ps, pr)
 
 
+def test_a_gain_changed_mid_run_is_repacked(car):
+    """The live menu's set_gain gives the controller a new calibration object between ticks."""
+    def events(ecu, k):
+        if k == 250:
+            cal = ecu.controller.cal
+            ecu.controller.cal = dataclasses.replace(cal, ytc=dataclasses.replace(cal.ytc, gain=1234.0),
+                                                     ydc=dataclasses.replace(cal.ydc, gain=0.0))
+
+    _, rr, pr, _ = synthetic(car, "ytdc", switch=lambda k: False, events=events)
+    _, rs, ps, paths = synthetic(car, "ytdc", events=events)
+    assert set(paths) == {"compiled"}
+    raw = rr[:, SIGNALS.index("cmd_raw")]
+    err = rr[:, SIGNALS.index("yaw_error")]
+    assert np.array_equal(raw[260:], 1234.0 * err[260:])  # the new gains from the tick they were set
+    assert np.array_equal(rs, rr) and np.array_equal(ps, pr)
+
+
 def test_a_tick_back_in_time_fails_as_in_python(car):
     for compiled in (True, False):
         ecu = Ecu(car, EcuConfig(controller="ytdc"), compiled=compiled)

@@ -125,6 +125,7 @@ class EcuKernel:
         self.terms = _TERMS[kind]
         self.P = est.P
         self.C, self.CI = self._pack(ecu, kind)
+        self.cals = self._cals()
         self.S = np.zeros(K.F_SIZE)
         self.loaded = False
 
@@ -263,6 +264,16 @@ class EcuKernel:
         C[K.K_SH_KEEP] = d._keep
         C[K.K_SH_INITIAL] = d.initial
         return C, CI
+
+    def _cals(self) -> tuple:
+        """The calibration objects packed: one assigned anew (the live menu's gains) is repacked."""
+        s, est, flt, ctl, sh, _, _ = self.parts
+        return (s.p, est.cal, flt.params, ctl.cal, sh.cal)
+
+    def repack(self, ecu) -> None:
+        """Pack the calibration again (a part's ``cal`` was replaced, as ``ControllerMenu.set_gain`` does)."""
+        self.C, self.CI = self._pack(ecu, self.kind)
+        self.cals = self._cals()
 
     # ---- is the compiled path still right for this ECU?
     def fits(self, ecu) -> bool:
@@ -521,6 +532,10 @@ def select(ecu) -> EcuKernel | None:
     if k.fits(ecu):
         if not k.loaded:
             k.load(ecu)
+        s, est, flt, ctl, sh, _, _ = k.parts
+        p, ec, fp, cc, sc = k.cals
+        if s.p is not p or est.cal is not ec or flt.params is not fp or ctl.cal is not cc or sh.cal is not sc:
+            k.repack(ecu)
         return k
     if k.loaded:
         k.store(ecu)
