@@ -515,19 +515,24 @@ class EcuKernel:
         return command_profile(self.S, self.C, times, np.empty(times.shape[0]))
 
 
-def select(ecu) -> EcuKernel | None:
-    """The kernel for this tick of ``ecu``, or None for the Python path; hands the state over
-    (load or store) when the path changes. Builds the kernel at the first call after a reset."""
-    k = ecu._kernel
-    if k is None:
+def _kernel_of(ecu) -> EcuKernel | None:
+    """The kernel ``ecu`` has, built at the first call after a reset (no state moved); None
+    when it cannot have one (the reason in ``ecu._kernel_why``)."""
+    if ecu._kernel is None:
         try:
-            k = EcuKernel(ecu)
+            ecu._kernel = EcuKernel(ecu)
             ecu._kernel_why = None
         except NotCompiled as e:
-            k = False
+            ecu._kernel = False
             ecu._kernel_why = str(e)
-        ecu._kernel = k
-    if k is False:
+    return ecu._kernel or None
+
+
+def select(ecu) -> EcuKernel | None:
+    """The kernel for this tick of ``ecu``, or None for the Python path; hands the state over
+    (load or store) when the path changes, repacks a calibration assigned anew."""
+    k = ecu._kernel or _kernel_of(ecu)
+    if k is None:
         return None
     if k.fits(ecu):
         if not k.loaded:
@@ -545,7 +550,7 @@ def select(ecu) -> EcuKernel | None:
 
 def why_python(ecu) -> str | None:
     """Why ``ecu`` ticks on the Python path now (None: it runs compiled)."""
-    k = select_no_handover(ecu)
+    k = _kernel_of(ecu)
     if k is not None and k.fits(ecu):
         return None
     if not ecu.compiled:
@@ -558,15 +563,3 @@ def why_python(ecu) -> str | None:
     if s.severed:
         return f"a sensor line is severed ({', '.join(sorted(s.severed))})"
     return "a part was replaced or a method patched on an instance after the ECU was built"
-
-
-def select_no_handover(ecu) -> EcuKernel | None:
-    """The kernel ``ecu`` has or would build (no state moved), None if it cannot have one."""
-    if ecu._kernel is None:
-        try:
-            ecu._kernel = EcuKernel(ecu)
-            ecu._kernel_why = None
-        except NotCompiled as e:
-            ecu._kernel = False
-            ecu._kernel_why = str(e)
-    return ecu._kernel or None
