@@ -53,7 +53,12 @@ CTL_YTC, CTL_YDC, CTL_YTDC, CTL_SVC, CTL_LEGACY_MAP, CTL_OPEN, CTL_LOCKED = rang
 # kernel return codes (the Python side raises the Python path's error)
 OK, ERR_NOT_FINITE, ERR_TIME_ORDER = 0, 1, 2
 
-CONST = Layout("K", [
+def _layout_of(prefix: str, title: str, names: list[str]) -> Layout:
+    """A layout of bare slot names (their units and meanings are the Python objects' they mirror)."""
+    return Layout(prefix, title, [(n, "", "") for n in names])
+
+
+CONST = _layout_of("K", "ECU calibration", [
     # sensors (dil_app.ecu.sensors.SensorParams)
     "IMU_PERIOD", "IMU_RES*3", "IMU_RANGE*3", "IMU_NOISE*3", "IMU_BIAS*3",
     f"TW_PITCH*{TW_N}", f"TW_TIMEOUT*{TW_N}", f"TW_RES*{TW_N}", f"TW_DIV*{TW_N}",
@@ -83,7 +88,7 @@ CONST = Layout("K", [
     "SH_RISE", "SH_FALL", "SH_MIN", "SH_MAX", "SH_WEIGHT", "SH_DELAY", "SH_KEEP", "SH_INITIAL",
 ])
 
-STATE = Layout("F", [
+STATE = _layout_of("F", "ECU state", [
     # toothed wheels (ToothedWheel): angle [teeth], last row time [s] (NaN: none yet), speed [rad/s],
     # last and previous edge times [s] (NaN: none)
     f"TW_ANGLE*{TW_N}", f"TW_T*{TW_N}", f"TW_W*{TW_N}", f"TW_LAST*{TW_N}", f"TW_PREV*{TW_N}",
@@ -126,7 +131,7 @@ SIGNAL_NAMES = ("ecu_time", "speed_est", "yaw_rate_meas", "ax_meas", "ay_meas", 
                 "yaw_error", "yaw_acc", "slip_rate_est", "engine_torque_est", "axle_torque_front_est",
                 "axle_torque_rear_est", "coupling_dw_est", "coupling_torque_est", "cmd_raw", "cmd_shaped",
                 "cmd_delayed", "coupling_feedback", "faults")
-SIGNAL = Layout("G", [n.upper() for n in SIGNAL_NAMES])
+SIGNAL = _layout_of("G", "ECU signals", [n.upper() for n in SIGNAL_NAMES])
 
 for _layout in (CONST, STATE, SIGNAL):
-    _layout.export(globals())
+    globals().update(_layout.constants())
