@@ -21,6 +21,7 @@ from dil_app.vehicle.pack import Car
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["fs_racecar", "fs_racecar_passive", "fs_racecar_rwd"])
 def test_autopilot_completes_the_autocross_on_the_road_and_learns(autocross, name):
     car = Car.from_vehicle(load_vehicle(name))
@@ -40,6 +41,7 @@ def test_autopilot_completes_the_autocross_on_the_road_and_learns(autocross, nam
     assert best_lap(laps).number == 4
 
 
+@pytest.mark.slow
 def test_learning_is_deterministic(autocross):
     car = Car.from_vehicle(load_vehicle(None))
     a, _ = learning_session(car, autocross, 2, FixedCoupling(0.0))
@@ -94,6 +96,7 @@ def test_gear_table_shifts_where_the_next_gear_pulls_harder():
         assert force(g + 1, v - 0.3) < force(g, v - 0.3)  # and not before
 
 
+@pytest.mark.slow
 def test_cli_autopilot_prints_laps_and_writes_them(tmp_path):
     r = subprocess.run([sys.executable, "-m", "dil_app.cli", "autopilot", "--laps", "2", "--record", str(tmp_path)],
                        capture_output=True, text=True, cwd=ROOT, timeout=600)

@@ -112,6 +112,7 @@ coupling_command: [[0, 2000]]
 """
 
 
+@pytest.mark.slow
 def test_sim_writes_csv_and_is_deterministic(tmp_path):
     inp = tmp_path / "in.yaml"
     inp.write_text(SCRIPT)

@@ -167,6 +167,7 @@ def _dil(*args, **kw):
                           text=True, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_dil_drive_unpaced_completes_a_lap_and_writes_stats(tmp_path):
     r = _dil("drive", "--unpaced", "--laps", "1", "--no-viewer", "--no-sound", "--no-wheel", "--record", str(tmp_path))
     assert r.returncode == 0, r.stderr
@@ -187,6 +188,7 @@ def test_dil_drive_unpaced_completes_a_lap_and_writes_stats(tmp_path):
     # with the wheel adapter up: SDL would turn SIGTERM into a quit event nobody reads
     (signal.SIGTERM, "SIGTERM", []),
 ])
+@pytest.mark.slow
 def test_ctrl_c_or_sigterm_ends_cleanly_and_keeps_the_completed_laps(tmp_path, sig, name, extra):
     p = subprocess.Popen([sys.executable, "-m", "dil_app.cli", "drive", "--unpaced", "--track", "acceleration",
                           "--no-viewer", "--no-sound", *extra, "--record", str(tmp_path)],

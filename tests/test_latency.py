@@ -51,6 +51,7 @@ def _dil(*args):
                           timeout=120)
 
 
+@pytest.mark.realtime
 def test_dil_latency_measures_this_machine_and_writes_json(tmp_path):
     out = tmp_path / "lat.json"
     r = _dil("latency", "--duration", "1", "--json", str(out))

@@ -73,6 +73,7 @@ def _reference_lap(car, course, pilot, coupling, timeout):
     return finished, np.array(rows), (np.array(ecu_rows) if ecu_rows else None)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("source", ["fixed", "ecu"])
 def test_session_on_the_loop_is_identical_to_the_reference(car, autocross, source):
     laps = 2 if source == "fixed" else 1
@@ -181,6 +182,7 @@ def test_slack_observers_are_deferred_while_behind_not_the_physics(car, autocros
     assert calls[-1] == 400
 
 
+@pytest.mark.realtime
 def test_paced_20_s_runs_in_real_time_and_counts_its_lateness(car, autocross):
     """20 s of the autopilot at 2 ms blocks, paced against the wall clock.
 

@@ -403,6 +403,7 @@ def test_background_writer_finishes_every_lap_on_close(tmp_path, car, course):
     assert [e["number"] for e in read_session(tmp_path)["laps"]] == [1, 2, 3]
 
 
+@pytest.mark.realtime
 def test_background_conversion_runs_in_a_worker_of_ordinary_priority(tmp_path, car, course):
     """The paced loop runs SCHED_FIFO: a recorder made from it must not give its converter that policy,
     and the conversion must happen in another process (it holds the interpreter lock for ~1 s a lap)."""

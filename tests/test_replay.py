@@ -152,6 +152,7 @@ def _dil(*args: str) -> subprocess.CompletedProcess:
                           cwd=str(ROOT), timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_replay_export_info_recover(autocross_lap, tmp_path):
     lap, _ = autocross_lap
     r = _dil("replay", str(lap.path))

@@ -78,6 +78,7 @@ def test_bad_options_are_one_line(capsys):
     assert main(["study", "--workers", "0"]) == 2
 
 
+@pytest.mark.slow
 def test_small_study_report_contains_every_plot_it_lists(tmp_path, capsys):
     out = tmp_path / "study"
     rc = main(["study", "--quick", "--maneuvers", "step_steer", "--configs", "ytdc,svc-net", "--laps", "2",
@@ -140,6 +141,7 @@ def test_repeated_sessions_nudge_the_autopilot_and_table_the_spread(capsys):
     assert "add --sessions" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_repeats_reach_the_study_result():
     plan = S.StudyPlan(maneuvers=(), session_configs=("rwd",), laps=1, repeats=2)
     res = S.run_study(plan, workers=1, say=None)

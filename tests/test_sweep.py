@@ -93,6 +93,7 @@ def test_bad_sweep_files_stop_before_any_run(tmp_path, capsys, edit, field):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_bad_command_line_and_unreachable_cluster(tmp_path, capsys):
     p = write(tmp_path, TINY)
     out = tmp_path / "out.csv"
@@ -104,6 +105,7 @@ def test_bad_command_line_and_unreachable_cluster(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_local_pool_and_dask_cluster_give_identical_tables(tmp_path):
     distributed = pytest.importorskip("distributed")
     sweep = SW.load_sweep(write(tmp_path, TINY))
@@ -126,6 +128,7 @@ def test_local_pool_and_dask_cluster_give_identical_tables(tmp_path):
     assert np.corrcoef(m, lap)[0, 1] > 0.9
 
 
+@pytest.mark.slow
 def test_resume_neither_repeats_nor_loses_runs(tmp_path):
     sweep = SW.load_sweep(write(tmp_path, TINY.replace("samples: 4", "samples: 6")))
     ref = SW.run_sweep(sweep, tmp_path / "ref.csv", workers=1, progress=None)

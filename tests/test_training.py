@@ -139,6 +139,7 @@ def synthetic(n=2000, seed=0):
     return X, np.sin(X[:, 0]) + 0.5 * X[:, 1] * X[:, 2]
 
 
+@pytest.mark.slow
 def test_training_reaches_goal_and_export_matches_torch(tmp_path):
     pytest.importorskip("torch")
     from dil_app.training.train import export_network, train_network
@@ -207,6 +208,7 @@ def dil(*args, **kw):
                           cwd=ROOT, timeout=300, **kw)
 
 
+@pytest.mark.slow
 def test_cli_train_end_to_end(tmp_path):
     pytest.importorskip("torch")
     data = write_data(tmp_path / "data.npz")
@@ -229,6 +231,7 @@ def test_cli_train_end_to_end(tmp_path):
     (["--hidden", "20,x"], "--hidden '20,x'"),
     (["--data", "/nonexistent/d.npz"], "/nonexistent/d.npz"),
 ])
+@pytest.mark.slow
 def test_cli_train_bad_input_is_one_line(args, text, tmp_path):
     pytest.importorskip("torch")
     r = dil("train", "--out", str(tmp_path / "n.npz"), *args)

@@ -16,6 +16,7 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-net
         "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]  # software WebGL, no GPU here
 
 pytestmark = [
+    pytest.mark.browser,
     pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
 ]
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
