@@ -59,6 +59,8 @@ import numpy as np
 from numba import njit
 
 from dil_app.driver import autopilot_kernel as AK
+from dil_app.ecu import kernel as EK
+from dil_app.ecu import kernel_layout as EKL
 from dil_app.errors import SimulationError
 from dil_app.track import kernels as K
 from dil_app.track import timer_kernel as TK
@@ -88,7 +90,8 @@ LP_RECORD = 17  # 0/1: every step's output and input rows for the recorder
 LP_CC = 18  # [MBengt] the fixed coupling command
 LP_SPIN_BETA = 19  # [rad] loop.SPIN_BETA
 LP_SPIN_SPEED = 20  # [m/s] loop.SPIN_SPEED
-LP_SIZE = 21
+LP_ECU = 21  # 0/1: the coupling source is the ECU's compiled tick (else the fixed command LP_CC)
+LP_SIZE = 22
 
 # --- LS: the loop's state
 LS_K = 0  # [steps] loop.k
@@ -105,18 +108,32 @@ LS_ERR_KIND = 13  # 0 none, ERR_INPUT, ERR_STATE
 LS_ERR_START = 14  # [steps] S_STEP before the failing block
 LS_ERR_ROW = 15  # [-] the failing row (input) or the steps done (state)
 LS_ERR_COL = 16  # [-] the input column that was not finite
-LS_SIZE = 17
+LS_FIRST_N = 17  # [rows] rows of ``blk[0]`` the first ECU period of the call samples (a lap's first: 1)
+LS_ECU_ERR = 18  # the ECU tick's error code (kernel.ERR_*), 0 none
+LS_ECU_T = 19  # [s] the time of the ECU tick that failed
+LS_SIZE = 20
 
 ERR_INPUT, ERR_STATE = 1, 2
 
 # kernel results
-RAN, FINISHED, SPUN, DIVERGED, EVENTS_FULL = 0, 1, 2, 3, 4
+RAN, FINISHED, SPUN, DIVERGED, EVENTS_FULL, NOISE_LOW, ECU_ERROR = 0, 1, 2, 3, 4, 5, 6
 
 
 @njit(cache=True)
-def coupling_period(LP, rows, t, cc):
-    """The ECU slot (see the module doc): the next period's per-step commands [MBengt] into ``cc``."""
+def coupling_period(LP, rows, t, cc, ecu, b):
+    """The ECU slot (see the module doc): the next period's per-step commands [MBengt] into ``cc``;
+    with the ECU (``LP_ECU``) its tick into signal row ``b``. Returns the ECU tick's error code (0 ok)."""
+    if LP[LP_ECU] > 0.5:
+        EP, EC, ECI, ES, times, tt, sigs = ecu
+        err = EK.ecu_tick(t, rows, EP, EC, ECI, ES, sigs[b])
+        if err != 0:
+            return err
+        for i in range(times.shape[0]):
+            tt[i] = t + times[i]
+        EK.command_profile(ES, EC, tt, cc)
+        return 0
     cc[:] = LP[LP_CC]
+    return 0
 
 
 @njit(cache=True)
@@ -167,11 +184,14 @@ def _physics(S, U, P, T, blk, LS):
 
 
 @njit(cache=True)
-def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, rows, rec_out, rec_in):
+def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, rows, rec_out, rec_in, ecu):
     """Up to ``nmax`` blocks of Loop.tick (see the module doc); returns RAN, FINISHED, SPUN,
     DIVERGED or EVENTS_FULL (alive, the event rows nearly full). ``out`` (O_SIZE,) is the last
     output row (updated), ``U`` (block, U_SIZE) and ``cc`` (block,) scratch, ``blk`` (2, block,
-    O_SIZE) the ping-pong block buffers."""
+    O_SIZE) the ping-pong block buffers; ``ecu`` the ECU's arrays (P, C, CI, S, the period's step
+    times, their scratch, the (nmax, n_signals) signal rows), placeholders with a fixed command.
+    With the ECU a call stops, alive (NOISE_LOW), before a block whose tick might run out of
+    the pre-drawn noise (the Python side refills it)."""
     S, P, T = car
     AP, GP, best, upshift, total_ratio, mass_eq, grid, DS, obs = pilot
     TP, sectors, cones, cone_s, cone_order, TS, splits, cones_lap, recs, rec_sectors, ev, lines = timer
@@ -181,8 +201,13 @@ def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, ro
     record = LP[LP_RECORD] > 0.5
     dw = np.empty(4)
     last = int(LS[LS_LAST])
+    first_n = int(LS[LS_FIRST_N])
+    with_ecu = LP[LP_ECU] > 0.5
+    ES = ecu[3]
     ev_limit = ev.shape[0] - TK.EV_PER_UPDATE
     for b in range(nmax):
+        if with_ecu and ES[EKL.F_NOISE_POS] > ES[EKL.F_NOISE_N] - EKL.MAX_DRAWS:
+            return NOISE_LOW  # as Ecu.tick would refill first: the Python side does
         LS[LS_BLOCKS] = b + 1
         steer, thr, brk, clu, gear = AK.control(course_arrs, AP, GP, best, upshift, total_ratio, mass_eq, P,
                                                 grid, DS, obs, out, block_dt)
@@ -199,8 +224,14 @@ def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, ro
         mu2 = _mu_at_offset(LP, dw[2])
         mu3 = _mu_at_offset(LP, dw[3])
         # the ECU slot: this block is one ECU period; the rows it samples are the last block's
-        prev = blk[last] if last >= 0 else blk[0]
-        coupling_period(LP, prev, out[L.O_TIME], cc)
+        m = n if last >= 0 else first_n
+        prev = blk[last if last >= 0 else 0, :m]
+        t_ecu = out[L.O_TIME]
+        err = coupling_period(LP, prev, t_ecu, cc, ecu, b)
+        if err != 0:
+            LS[LS_ECU_ERR] = err
+            LS[LS_ECU_T] = t_ecu
+            return ECU_ERROR
         for k in range(n):
             U[k, L.U_STEER] = steer
             U[k, L.U_THROTTLE] = thr
@@ -265,6 +296,7 @@ def why_python(loop) -> str:
     """Why ``loop``'s next blocks tick in Python; "" when the compiled block loop applies."""
     from dil_app.driver.autopilot import Autopilot
     from dil_app.driver.longitudinal import Longitudinal
+    from dil_app.ecu.ecu import Ecu
     from dil_app.runtime.coupling_source import FixedCoupling
     from dil_app.track.course import Course
     from dil_app.vehicle.pack import Car
@@ -283,10 +315,16 @@ def why_python(loop) -> str:
         return "observers run between blocks"
     if loop.block != loop.ecu_steps:
         return "blocks shorter than the ECU period"
-    if type(loop.coupling) is not FixedCoupling:
-        return f"coupling source {type(loop.coupling).__name__} (only a fixed command is compiled)"
     if loop._pending is not None or loop._handover is not None:
         return "a coupling switch in flight"
+    cpl = loop.coupling
+    if type(cpl) is Ecu:
+        why = _ecu_why(cpl)
+        if why:
+            return f"the ECU ticks in Python: {why}"
+    elif type(cpl) is not FixedCoupling:
+        return (f"coupling source {type(cpl).__name__} (only a fixed command or the built-in Ecu "
+                "is compiled)")
     drv = loop.driver
     if type(drv) is not Autopilot or _qualname(Autopilot.control) != "Autopilot.control" or \
             _qualname(Autopilot.note_off_road) != "Autopilot.note_off_road" or "control" in vars(drv):
@@ -305,6 +343,28 @@ def why_python(loop) -> str:
     if type(loop.course) is not Course:
         return "the course is not a Course"
     return ""
+
+
+# the Ecu methods the loop calls in a period (coupling_inputs): the compiled path does what they do
+_ECU_METHODS = ("tick", "command", "command_column", "command_profile", "signal_row")
+
+
+def _ecu_why(ecu) -> str | None:
+    """Why the ECU ``ecu`` cannot tick inside the block loop (None: it can)."""
+    from dil_app.ecu import kernel_host
+    from dil_app.ecu.ecu import Ecu
+
+    for name in _ECU_METHODS:
+        if name in vars(ecu):
+            return f"Ecu.{name} is replaced on the instance"
+        if _qualname(getattr(Ecu, name)) != f"{_base_of(name)}.{name}":
+            return f"Ecu.{name} is wrapped"
+    return kernel_host.why_python(ecu)
+
+
+def _base_of(name: str) -> str:
+    """The class that defines the Ecu method ``name`` (command_column is the base class's)."""
+    return "CouplingSource" if name == "command_column" else "Ecu"
 
 
 class _Static:
@@ -337,6 +397,10 @@ class _Static:
         self.U = np.zeros((n, L.U_SIZE))
         self.cc = np.zeros(n)
         self.blk = np.zeros((2, n, L.O_SIZE))
+        self.ecu_times = np.array(loop._ecu_times, dtype=float)  # [s] the period's steps after a tick
+        self.ecu_tt = np.zeros(n)
+        self.no_ecu = (np.zeros(1), np.zeros(1), np.zeros(1, np.int64), np.zeros(EKL.F_SIZE), self.ecu_times,
+                       self.ecu_tt, np.zeros((0, len(EKL.SIGNAL_NAMES))))
 
 
 def _key(loop) -> tuple:
@@ -369,7 +433,22 @@ def run(loop, nmax: int) -> tuple[int, bool]:
     LP[LP_KEEP_ROWS] = 1.0 if loop.keep_rows else 0.0
     record = loop.recorder is not None
     LP[LP_RECORD] = 1.0 if record else 0.0
-    LP[LP_CC] = float(loop.coupling.value)
+    ecu = loop.coupling if _is_ecu(loop) else None
+    if ecu is not None:
+        from dil_app.ecu import kernel_host
+
+        ek = kernel_host.select(ecu)  # loads the state from the Python objects if they had it
+        ES = ek.S
+        if ES[EKL.F_NOISE_POS] > ES[EKL.F_NOISE_N] - EKL.MAX_DRAWS * nmax:
+            ek.refill()  # as Ecu.tick does, early: the draws are the same
+        sigs = np.empty((nmax, len(EKL.SIGNAL_NAMES)))
+        ecu_arrs = (ek.P, ek.C, ek.CI, ES, st.ecu_times, st.ecu_tt, sigs)
+        LP[LP_ECU] = 1.0
+        LP[LP_CC] = 0.0
+    else:
+        ecu_arrs = st.no_ecu
+        LP[LP_ECU] = 0.0
+        LP[LP_CC] = float(loop.coupling.value)
     LS = np.zeros(LS_SIZE)
     LS[LS_K] = loop.k
     LS[LS_OFF_TIME] = loop.off_time
@@ -378,6 +457,7 @@ def run(loop, nmax: int) -> tuple[int, bool]:
     out = np.array(loop.out, dtype=float)
     first = loop._ecu_rows[-n:]
     st.blk[0, :len(first)] = first  # what the ECU slot samples first (a lap's first tick: one row)
+    LS[LS_FIRST_N] = len(first)
     rows = np.empty((nmax if loop.keep_rows else 0, L.O_SIZE))
     rec_out = np.empty((nmax * n if record else 0, L.O_SIZE))
     rec_in = np.empty((nmax * n if record else 0, L.U_SIZE))
@@ -386,7 +466,7 @@ def run(loop, nmax: int) -> tuple[int, bool]:
     timer_arrs = (TP, sectors, cones, cone_s, cone_order, ta["TS"], ta["splits"], ta["cones_lap"], ta["recs"],
                   ta["rec_sectors"], ta["ev"], st.lines)
     code = run_blocks(int(nmax), st.car, loop.course.arrays, (AP, GP, best, upshift, total_ratio, mass_eq, grid, DS, obs),
-                      timer_arrs, LP, LS, out, st.U, st.cc, st.blk, rows, rec_out, rec_in)
+                      timer_arrs, LP, LS, out, st.U, st.cc, st.blk, rows, rec_out, rec_in, ecu_arrs)
     # ---- back into the Python objects
     ran = int(LS[LS_BLOCKS])
     AK.unpack(pilot, DS)
@@ -403,11 +483,26 @@ def run(loop, nmax: int) -> tuple[int, bool]:
         loop.max_beta = float(LS[LS_MAX_BETA])
         loop.s, loop.d = float(LS[LS_S]), float(LS[LS_D])
         loop.dw = [float(v) for v in LS[LS_DW:LS_DW + 4]]
+    ticked = ran - 1 if code == ECU_ERROR else ran  # ECU periods ticked (the failing one not)
     if ran:
-        loop._cc = float(loop.coupling.value)
         loop._ecu_fill = 0
         loop._ecu_left = loop.ecu_steps if code == DIVERGED else 0
     nrows = int(LS[LS_NROWS])
+    if ecu is None:
+        if ran:
+            loop._cc = float(loop.coupling.value)
+    elif ticked:
+        # the ECU as its last tick left it (its state stays in the kernel's arrays, loaded)
+        row = sigs[ticked - 1]
+        ecu._sig[:] = row
+        ecu.t = float(row[EKL.G_ECU_TIME])
+        ecu._last_command = float(row[EKL.G_CMD_SHAPED])
+        loop._cc = st.cc.copy()
+        if loop.recorder is not None:
+            for i in range(ticked):
+                loop.recorder.add_ecu(sigs[i])
+        if nrows:
+            loop._ecu_list.extend(sigs[:nrows])  # the signal row of every period whose block ran
     if nrows:
         loop._rows.extend(rows[:nrows])
     nrec = int(LS[LS_NREC])
@@ -420,7 +515,20 @@ def run(loop, nmax: int) -> tuple[int, bool]:
         loop.reason = "spun"
     elif code == DIVERGED:
         loop.reason = str(_error(loop, LS))
-    return ran, code in (RAN, EVENTS_FULL)
+    elif code == ECU_ERROR:
+        t = float(LS[LS_ECU_T])
+        if int(LS[LS_ECU_ERR]) == EKL.ERR_NOT_FINITE:  # what EcuKernel.tick raises
+            raise ValueError(f"output shaping: raw command is not finite ({float(ES[EKL.F_ERR_VALUE])}) "
+                             f"at t = {t:.3f} s")
+        raise ValueError(f"transport delay: tick at t = {t} s is earlier than the last one")
+    return ran, code in (RAN, EVENTS_FULL, NOISE_LOW)
+
+
+def _is_ecu(loop) -> bool:
+    """True when the loop's coupling source is an Ecu (ticking compiled: run is called only then)."""
+    from dil_app.ecu.ecu import Ecu
+
+    return type(loop.coupling) is Ecu
 
 
 def _error(loop, LS) -> SimulationError:
