@@ -32,6 +32,7 @@ class _Capture:
     def __init__(self):
         self.out: list[np.ndarray] = []
         self.inp: list[np.ndarray] = []
+        self.ecu: list[np.ndarray] = []
 
     def begin_lap(self, number, initial_state=None, lap_meta=None):
         pass
@@ -41,7 +42,7 @@ class _Capture:
         self.inp.append(np.array(inputs))
 
     def add_ecu(self, row):
-        pass
+        self.ecu.append(np.array(row))
 
     def end_lap(self, summary):
         pass
@@ -201,7 +202,15 @@ def test_the_loop_says_which_path(car, autocross):
     assert loop_with().path == "compiled"
     ecu = Ecu(car, EcuConfig(controller="ytdc"))
     try:
-        assert "Ecu" in loop_with(coupling=ecu).path_reason
+        assert loop_with(coupling=ecu).path == "compiled"  # the ECU ticks inside the block loop
+        ecu.compiled = False
+        assert "compiled=False" in loop_with(coupling=ecu).path_reason
+    finally:
+        ecu.close()
+    ecu = Ecu(car, EcuConfig(controller="fuzzy"))
+    try:
+        assert "the ECU ticks in Python" in loop_with(coupling=ecu).path_reason
+        assert "fuzzy" in loop_with(coupling=ecu).path_reason
     finally:
         ecu.close()
     assert loop_with(observers=[observer("x", 10, False, lambda lp: None)]).path == "python"
@@ -292,3 +301,97 @@ def test_compiled_planning_is_the_python_planning(car, autocross):
             if grip is not None:
                 pilot.grip[:] = grip
             assert np.array_equal(pilot.speed_profile(), pilot.speed_profile(compiled=False))
+
+
+# ----------------------------------------------------------------------------- the ECU in the block loop
+def _ecu_session(car, course, laps, compiled, controller, estimator, recorder=None):
+    """A learning session driven with the ECU: compiled (the block loop with the ECU's tick inside)
+    or the pure Python reference (Loop.tick and Ecu(compiled=False)). Per lap as :func:`_session`,
+    and the ECU's last signal row and command."""
+    pilot = Autopilot(car, course, AutopilotParams())
+    pilot.name = "autopilot"
+    ecu = Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
+    loop = Loop(car, course, pilot, ecu, block=10, ecu_steps=10, recorder=recorder)
+    loop.allow_compiled = compiled
+    out = []
+    try:
+        for n in range(1, laps + 1):
+            loop.begin_lap(n)
+            path = loop.path
+            loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
+            lap = loop.end_lap()
+            o = pilot.obs
+            obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+            pilot.learn(finished=lap.finished)
+            out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k,
+                        ecu.signal_row(), ecu.last_command, dict(ecu.last)))
+    finally:
+        ecu.close()
+    return out
+
+
+def _assert_same_ecu(ref, got):
+    _assert_same([r[:6] for r in ref], [g[:6] for g in got])
+    for a, b in zip(ref, got):
+        assert a[0].ecu is not None and np.array_equal(a[0].ecu, b[0].ecu)  # every ECU period's signals
+        assert len(b[0].ecu) == len(b[0].outputs)
+        assert np.array_equal(a[6], b[6]) and a[7] == b[7] and a[8] == b[8]  # ecu.signal_row(), last
+
+
+@pytest.mark.parametrize("controller,estimator", [("svc", "net"), ("svc", "oracle"), ("ytdc", "oracle")])
+def test_an_ecu_learning_session_is_bit_for_bit(car, autocross, controller, estimator):
+    ref = _ecu_session(car, autocross, 2, False, controller, estimator)
+    got = _ecu_session(car, autocross, 2, True, controller, estimator)
+    _assert_same_ecu(ref, got)
+    assert all(lap.finished for lap, *_ in got)
+
+
+def test_the_recorder_gets_the_same_ecu_rows(car, accel):
+    ra, rb = _Capture(), _Capture()
+    ref = _ecu_session(car, accel, 1, False, "svc", "net", recorder=ra)
+    got = _ecu_session(car, accel, 1, True, "svc", "net", recorder=rb)
+    _assert_same_ecu(ref, got)
+    (oa, ia), (ob, ib) = ra.rows(), rb.rows()
+    assert np.array_equal(oa, ob) and np.array_equal(ia, ib)
+    assert np.array_equal(np.array(ra.ecu), np.array(rb.ecu))  # add_ecu: one row per ECU tick
+    assert len(rb.out) < len(ra.out) / 50
+
+
+def test_ecu_blocks_alternate_with_python_ones_within_a_lap(car, autocross):
+    """The block loop hands the ECU's state back: Loop.tick with the Python ECU objects
+    (``compiled=False``: EcuKernel.store) and with the compiled tick take over mid-lap, and back."""
+    ref = _ecu_session(car, autocross, 1, False, "svc", "net")
+    pilot = Autopilot(car, autocross, AutopilotParams())
+    pilot.name = "autopilot"
+    ecu = Ecu(car, EcuConfig(controller="svc", estimator="net"))
+    loop = Loop(car, autocross, pilot, ecu, block=10, ecu_steps=10)
+    loop.begin_lap(1)
+    alive = True
+    paths = set()
+    try:
+        for k in range(300):
+            if k % 2:
+                ecu.compiled = True
+                paths.add(loop.path)
+                alive = loop.run_blocks(29 + k % 7)  # the block loop, the ECU inside
+                assert np.array_equal(ecu.signal_row(), loop._ecu_list[-1])
+            else:
+                ecu.compiled = k % 4 == 0  # the Python objects every other time
+                paths.add(ecu.path)
+                for _ in range(11):
+                    alive = loop.tick()  # the reference
+                    if not alive:
+                        break
+            if not alive:
+                break
+        ecu.compiled = True
+        if alive:
+            loop.run_blocks(int(lap_timeout(autocross) / loop.block_dt))
+        lap = loop.end_lap()
+    finally:
+        ecu.close()
+    assert paths == {"compiled", "python"}
+    r = ref[0][0]
+    assert np.array_equal(lap.outputs, r.outputs) and np.array_equal(lap.ecu, r.ecu)
+    assert lap.time == r.time and lap.sectors == r.sectors
+    assert np.array_equal(ecu.signal_row(), ref[0][6])
