@@ -13,13 +13,15 @@ alone:
 * **session, fixed command, Python path**: the same ticking in Python (``Loop.tick``, the
   reference the compiled loop reproduces bit for bit);
 * **session, YTDC** and **session, SVC (network)**: the same with the ECU in the loop, its
-  tick compiled (:mod:`dil_app.ecu.kernel`, ``ecu.path == "compiled"``);
+  tick compiled (:mod:`dil_app.ecu.kernel`, ``ecu.path == "compiled"``) and called inside the
+  compiled block loop's ECU slot (one numba call for many 10 ms blocks, ``loop.path == "compiled"``);
 * **..., Python path**: the same two on the reference paths (loop ticking in Python, the ECU on
   its Python objects, ``compiled=False``),
   the reference implementation the compiled tick reproduces bit for bit.
 
 Then the ECU's own cost per 10 ms tick (``Ecu.tick`` and ``command_profile``, timed by
-wrapping) for YTDC and SVC on both paths, and where a 10 ms tick goes in the sessions with
+wrapping: a wrapped method sends the loop to its Python path, ``Loop.tick`` per block, so
+these parts are those of that loop) for YTDC and SVC on both paths, and where a 10 ms tick goes in the sessions with
 SVC: the physics block, the driver, the ECU (compiled: one kernel call for sensors, CAN
 link, estimators, fault monitor, controller and output shaping, the path check around it,
 the command profile; Python: each of those parts), the lap timer, and the rest of the loop,

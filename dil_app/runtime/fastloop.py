@@ -23,28 +23,35 @@ controller and observations, the lap timer and its LapRecords, the loop's counte
 the recorder), so the Python path (``Loop.tick``) stays the reference implementation and the
 two can alternate block by block. :func:`why_python` says when the compiled path does not
 apply (then the loop ticks in Python): anything not built in (a driver other than the
-autopilot, a coupling source other than :class:`~dil_app.runtime.coupling_source.FixedCoupling`,
-observers, a pacer, a switch in flight, a wrapped method). ``DIL_LOOP=python`` in the
-environment turns the compiled path off.
+autopilot, a coupling source other than :class:`~dil_app.runtime.coupling_source.FixedCoupling`
+or an :class:`~dil_app.ecu.ecu.Ecu` on its compiled tick, observers, a pacer, a switch in
+flight, a wrapped method). ``DIL_LOOP=python`` in the environment turns the compiled path off.
 
 The ECU slot
 ------------
 Every ECU period (``ecu_steps`` model steps; the compiled path requires one block per period)
 :func:`coupling_period` fills the command column for the next period's steps, ``cc[0:ecu_steps]``
 [MBengt], from the time ``t`` [s] of the last output row and the output rows of the period just
-run (``rows``, shape (ecu_steps, O_SIZE); at a lap's first tick the single row of the first step).
-Now it writes the fixed command ``LP[LP_CC]``. The ECU's compiled tick (``dil_app/ecu/kernel.py``,
-in progress elsewhere) is expected to plug in here with the interface::
-
-    ecu_tick(ecu_state, ecu_params, rows, t, cc) -> None
-        ecu_state  float64 array, the ECU's whole state (sensors, CAN link, estimators, fault
-                   monitor, controller, output shaping, the commands in flight), updated in place;
-        ecu_params float64 array (and any fixed tables), its calibration;
-        rows       (ecu_steps, O_SIZE) outputs of the period just run, oldest first;
-        t          [s] time of the last row;
-        cc         (ecu_steps,) the commands for the next period's steps, written;
-    and, for the recorder and LapResult.ecu, the signal row of the tick (``ecu.SIGNALS``) into a
-    (blocks, n_signals) array the kernel fills per block (an ``LP_ECU`` flag and one more output).
+run (``rows``, shape (ecu_steps, O_SIZE); at a lap's first tick the single row of the first step,
+``LS[LS_FIRST_N]`` rows).
+With a :class:`~dil_app.runtime.coupling_source.FixedCoupling` it writes the fixed command
+``LP[LP_CC]``. With an :class:`~dil_app.ecu.ecu.Ecu` whose compiled tick applies
+(:func:`dil_app.ecu.kernel_host.why_python` is None; ``LP[LP_ECU]`` set) it does what
+``Ecu.command_column`` does: :func:`dil_app.ecu.kernel.ecu_tick` over ``rows`` at ``t`` (the
+ECU's arrays ``P, C, CI, S`` from its :class:`~dil_app.ecu.kernel_host.EcuKernel`, updated in
+place) with the tick's signals into row ``b`` of a (blocks, n_signals) array, then
+:func:`dil_app.ecu.kernel.command_profile` at ``t + (1 .. ecu_steps) dt`` (the 25 ms transport
+delay) into ``cc``. After the call :func:`run` puts the signal rows where ``Loop.tick`` puts them
+(``loop._ecu_list`` for ``LapResult.ecu``, one per period whose block ran; ``recorder.add_ecu``
+one per tick), the last into ``ecu.last`` / ``signal_row()``, and sets ``ecu.t`` and its last
+command. The ECU's state stays in its kernel's arrays (loaded), as after ``Ecu.tick`` on the
+compiled path: a following ``Loop.tick`` continues from it, and ``kernel_host.select`` hands it
+to the Python objects when the ECU goes to its Python path. The pre-drawn sensor noise is
+refilled before a call; a call stops, alive (``NOISE_LOW``), before a tick that might run out
+of it. An ECU tick's error (a non-finite command, time going back) stops the call and raises
+the ValueError ``Ecu.tick`` raises. Anything else (a plugin or the fuzzy controller, a
+python-can bus, injected faults, an ECU method wrapped, a controller switch in flight) keeps
+the loop ticking in Python, and ``loop.path_reason`` says why.
 
 Arrays (float64; indices are the named constants here): ``LP`` the loop's constants (``LP_*``),
 ``LS`` its state (``LS_*``); the driver's and the timer's arrays are described in their modules.
@@ -225,7 +232,7 @@ def run_blocks(nmax, car, course_arrs, pilot, timer, LP, LS, out, U, cc, blk, ro
         mu3 = _mu_at_offset(LP, dw[3])
         # the ECU slot: this block is one ECU period; the rows it samples are the last block's
         m = n if last >= 0 else first_n
-        prev = blk[last if last >= 0 else 0, :m]
+        prev = blk[max(last, 0), :m]
         t_ecu = out[L.O_TIME]
         err = coupling_period(LP, prev, t_ecu, cc, ecu, b)
         if err != 0:

@@ -26,9 +26,9 @@ The loop calls every method of its driver (:class:`~dil_app.driver.base.Driver`)
 coupling source (:class:`~dil_app.runtime.coupling_source.CouplingSource`) without asking what
 they have: their base classes give the defaults.
 
-Headless, when everything in the loop is built in (the autopilot, a fixed coupling command,
-no pacer, no observers; a recorder is fed after each call), :meth:`Loop.run_blocks` runs many
-blocks in one compiled call (:mod:`dil_app.runtime.fastloop`), bit for bit what ``tick`` does;
+Headless, when everything in the loop is built in (the autopilot, a fixed coupling command or
+the ECU on its compiled tick, no pacer, no observers; a recorder is fed after each call),
+:meth:`Loop.run_blocks` runs many blocks in one compiled call (:mod:`dil_app.runtime.fastloop`), bit for bit what ``tick`` does;
 ``loop.path`` says which path the next blocks take, ``tick`` stays the reference.
 
 ``drive_lap`` and ``learning_session`` (:mod:`dil_app.runtime.session`) are this loop,
