@@ -5,7 +5,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 
-_FOLDED_IN = ("config/tir.py", "ecu/contract.py", "ecu/kernel_layout.py")
+_FOLDED_IN = ("config/tir.py", "ecu/contract.py", "ecu/kernel_layout.py", "ecu/kernel_indices.py")
 
 
 def _numba_cache_dir() -> None:

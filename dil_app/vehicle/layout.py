@@ -62,17 +62,19 @@ GEAR_N = 9  # slot 0 unused (neutral), gears 1..8
 
 class Layout:
     """An ordered set of named slots, each ``(name, unit, meaning)``; ``name*n`` reserves a
-    block of n slots (a block of 4 is one per corner, FL FR RL RR)."""
+    block of n slots. A fourth item names the block's slots (``("AX", "AY", "YAW")``); without
+    it a block of 4 is one per corner, FL FR RL RR (``corner_blocks=False``: no names)."""
 
-    def __init__(self, prefix: str, title: str, spec: list[tuple[str, str, str]]):
+    def __init__(self, prefix: str, title: str, spec: list[tuple], corner_blocks: bool = True):
         self.prefix = prefix
         self.title = title
         self.index: dict[str, int] = {}
         self.blocks: dict[str, tuple[int, int]] = {}
         self.units: dict[str, str] = {}
         self.meanings: dict[str, str] = {}
+        self.parts: dict[str, tuple[str, ...]] = {}
         i = 0
-        for item, unit, meaning in spec:
+        for item, unit, meaning, *parts in spec:
             name, _, n = item.partition("*")
             if name in self.index:
                 raise ValueError(f"layout {prefix}: slot {name} twice")
@@ -81,19 +83,26 @@ class Layout:
             self.meanings[name] = meaning
             if n:
                 self.blocks[name] = (i, int(n))
+                if parts:
+                    if len(parts[0]) != int(n):
+                        raise ValueError(f"layout {prefix}: block {name} has {n} slots, {len(parts[0])} names")
+                    self.parts[name] = tuple(parts[0])
+                elif corner_blocks and int(n) == 4:
+                    self.parts[name] = CORNERS
                 i += int(n)
             else:
                 i += 1
         self.size = i
 
     def names(self) -> list[str]:
-        """One name per slot; a block expands to ``name[k]`` (corner blocks to ``name_FL`` ...)."""
+        """One name per slot; a block expands to ``name[k]`` (named slots to ``name_FL`` ...)."""
         out = [""] * self.size
         for name, i in self.index.items():
             if name in self.blocks:
                 start, n = self.blocks[name]
+                parts = self.parts.get(name)
                 for k in range(n):
-                    out[start + k] = f"{name}_{CORNERS[k]}" if n == 4 else f"{name}[{k}]"
+                    out[start + k] = f"{name}_{parts[k]}" if parts else f"{name}[{k}]"
             else:
                 out[i] = name
         return out
@@ -507,7 +516,121 @@ def output_columns() -> list[tuple[str, str]]:
 
 
 # ----------------------------------------------------------------------------- the generator
+# Generic: dil_app.ecu.kernel_layout writes its kernel_indices.py with the same functions.
+
+def _comment(layout: Layout, name: str) -> str:
+    text = f"[{layout.units[name]}] {layout.meanings[name]}"
+    if name in layout.blocks:
+        start, n = layout.blocks[name]
+        parts = layout.parts.get(name)
+        text += f" ({start}..{start + n - 1}: {' '.join(parts) if parts else f'{n} slots'})"
+    return text
+
+
+def _line(lhs: str, width: int, comment: str) -> str:
+    """``lhs  # comment``, the comment wrapped onto ``#`` lines under it past 110 columns."""
+    indent = " " * width + "  # "
+    span = comment.rfind(" (")  # keep a block's "(start..end: ...)" on one line
+    if comment.endswith(")") and ".." in comment[span:]:
+        comment = comment[:span] + comment[span:].replace(" ", "\0")
+    parts = textwrap.wrap(comment, 110 - len(indent) - 2, break_on_hyphens=False)
+    return (f"{lhs:<{width}}  # " + ("\n" + indent + "  ").join(parts) + "\n").replace("\0", " ")
+
+
+def render_indices(header: str, layouts) -> str:
+    """The text of a generated index module: ``header``, then one commented line per slot or
+    block of each layout and its ``PREFIX_SIZE``."""
+    names = [k for layout in layouts for k in layout.constants()]
+    if len(set(names)) != len(names):
+        raise ValueError(f"two layouts define {sorted({k for k in names if names.count(k) > 1})}")
+    lines = [header]
+    for layout in layouts:
+        lines.append(f"\n# {'-' * 6} {layout.prefix}_: {layout.title}\n")
+        width = max(len(f"{layout.prefix}_{n} = {i}") for n, i in layout.index.items())
+        for name, i in layout.index.items():
+            lines.append(_line(f"{layout.prefix}_{name} = {i}", width, _comment(layout, name)))
+        lines.append(f"{layout.prefix}_SIZE = {layout.size}\n")
+    return "".join(lines)
+
+
+def import_block(module: str, alias: str, layouts) -> str:
+    """The ``from <module> import (...)`` block re-exporting every constant of ``layouts``."""
+    names = sorted(k for layout in layouts for k in layout.constants())
+    rows, row = [], "   "
+    for name in names:
+        if len(row) + len(name) + 2 > 110:
+            rows.append(row.rstrip())
+            row = "   "
+        row += f" {name},"
+    rows.append(row.rstrip())
+    first = f"from {module} import (  # noqa: F401  (re-exported: code reads them as {alias}.<NAME>)"
+    return first + "\n" + "\n".join(rows) + "\n)\n"
+
+
+def _markers(command: str) -> tuple[str, str]:
+    return (f"# isort: off\n# BEGIN generated imports (python -m {command} --write)\n",
+            "# END generated imports\n# isort: on\n")
+
+
+def with_import_block(source: str, command: str, block: str) -> str:
+    """``source`` with the text between its generated-imports markers replaced by ``block``."""
+    begin, end = _markers(command)
+    head, rest = source.split(begin, 1)
+    _old, tail = rest.split(end, 1)
+    return head + begin + block + end + tail
+
+
+def stale_files(indices: Path, text: str, source: Path, command: str, block: str) -> list[str]:
+    """The generated files that differ from what the layouts give: the index module (``text``)
+    and the layout module's import block (``block``); empty: all current."""
+    out = []
+    if not indices.exists() or indices.read_text() != text:
+        out.append(str(indices))
+    if source.read_text() != with_import_block(source.read_text(), command, block):
+        out.append(str(source))
+    return out
+
+
+def check_current(module_name: str, layouts, indices: Path, command: str) -> None:
+    """Every constant the layout module re-exports equals its layout's index (a stale index
+    module would put every quantity in the wrong slot without an error)."""
+    me = sys.modules[module_name]
+    for layout in layouts:
+        for name, i in layout.constants().items():
+            if getattr(me, name, None) != i:
+                raise ImportError(f"{indices} is stale ({name} is {getattr(me, name, None)},"
+                                  f" the layout says {i}): run python -m {command} --write")
+
+
+def generator_main(argv: list[str] | None, command: str, indices: Path, source: Path, render, stale,
+                   block) -> int:
+    """``python -m <command> [--write | --check]``: print, write or check the generated files
+    (``render()`` the index module's text, ``stale()`` the stale files, ``block()`` the import block)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog=f"python -m {command}",
+                                 description=f"Write {indices.name} from the layouts.")
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--write", action="store_true", help=f"write {indices.name} and this module's import block")
+    g.add_argument("--check", action="store_true", help="exit 1 if either is not what the layouts give")
+    args = ap.parse_args(argv)
+    if args.check:
+        bad = stale()
+        for path in bad:
+            print(f"stale: {path} (python -m {command} --write)", file=sys.stderr)
+        return 1 if bad else 0
+    if args.write:
+        indices.write_text(render())
+        source.write_text(with_import_block(source.read_text(), command, block()))
+        print(f"wrote {indices} and the import block of {source}")
+        return 0
+    sys.stdout.write(render())
+    return 0
+
+
+# ----------------------------------------------------------------------------- this module's
 INDICES = Path(__file__).resolve().with_name("indices.py")
+_COMMAND = "dil_app.vehicle.layout"
 _HEADER = '''"""Index constants of the model's flat arrays: GENERATED, do not edit.
 
 Written by ``python -m dil_app.vehicle.layout --write`` from the layouts in
@@ -522,110 +645,26 @@ the compiled model as constants.
 '''
 
 
-def _comment(layout: Layout, name: str) -> str:
-    text = f"[{layout.units[name]}] {layout.meanings[name]}"
-    if name in layout.blocks:
-        start, n = layout.blocks[name]
-        text += f" ({start}..{start + n - 1}: {'FL FR RL RR' if n == 4 else f'{n} slots'})"
-    return text
-
-
-def _line(lhs: str, width: int, comment: str) -> str:
-    """``lhs  # comment``, the comment wrapped onto ``#`` lines under it past 110 columns."""
-    indent = " " * width + "  # "
-    span = comment.rfind(" (")  # keep a block's "(start..end: ...)" on one line
-    if comment.endswith(")") and ".." in comment[span:]:
-        comment = comment[:span] + comment[span:].replace(" ", "\0")
-    parts = textwrap.wrap(comment, 110 - len(indent) - 2, break_on_hyphens=False)
-    return (f"{lhs:<{width}}  # " + ("\n" + indent + "  ").join(parts) + "\n").replace("\0", " ")
-
-
 def render() -> str:
     """The text of indices.py for the layouts as they are."""
-    names = [k for layout in LAYOUTS for k in layout.constants()]
-    if len(set(names)) != len(names):
-        raise ValueError(f"two layouts define {sorted({k for k in names if names.count(k) > 1})}")
-    lines = [_HEADER]
-    for layout in LAYOUTS:
-        lines.append(f"\n# {'-' * 6} {layout.prefix}_: {layout.title}\n")
-        width = max(len(f"{layout.prefix}_{n} = {i}") for n, i in layout.index.items())
-        for name, i in layout.index.items():
-            lines.append(_line(f"{layout.prefix}_{name} = {i}", width, _comment(layout, name)))
-        lines.append(f"{layout.prefix}_SIZE = {layout.size}\n")
-    return "".join(lines)
+    return render_indices(_HEADER, LAYOUTS)
 
 
 def _import_block() -> str:
     """The ``from dil_app.vehicle.indices import (...)`` block of this module."""
-    names = sorted(k for layout in EXPORTED for k in layout.constants())
-    rows, row = [], "   "
-    for name in names:
-        if len(row) + len(name) + 2 > 110:
-            rows.append(row.rstrip())
-            row = "   "
-        row += f" {name},"
-    rows.append(row.rstrip())
-    first = "from dil_app.vehicle.indices import (  # noqa: F401  (re-exported: code reads them as L.<NAME>)"
-    return first + "\n" + "\n".join(rows) + "\n)\n"
-
-
-_BEGIN = "# isort: off\n# BEGIN generated imports (python -m dil_app.vehicle.layout --write)\n"
-_END = "# END generated imports\n# isort: on\n"
-
-
-def _with_import_block(source: str) -> str:
-    head, rest = source.split(_BEGIN, 1)
-    _old, tail = rest.split(_END, 1)
-    return head + _BEGIN + _import_block() + _END + tail
+    return import_block("dil_app.vehicle.indices", "L", EXPORTED)
 
 
 def stale() -> list[str]:
     """The generated files that differ from what the layouts give (empty: all current)."""
-    me = Path(__file__).resolve()
-    out = []
-    if not INDICES.exists() or INDICES.read_text() != render():
-        out.append(str(INDICES))
-    if me.read_text() != _with_import_block(me.read_text()):
-        out.append(str(me))
-    return out
-
-
-def _check_current() -> None:
-    """At import: every exported constant equals its layout's index (a stale indices.py would
-    put every quantity in the wrong slot without an error)."""
-    me = sys.modules[__name__]
-    for layout in EXPORTED:
-        for name, i in layout.constants().items():
-            if getattr(me, name, None) != i:
-                raise ImportError(f"dil_app/vehicle/indices.py is stale ({name} is {getattr(me, name, None)},"
-                                  f" the layout says {i}): run python -m dil_app.vehicle.layout --write")
+    return stale_files(INDICES, render(), Path(__file__).resolve(), _COMMAND, _import_block())
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m dil_app.vehicle.layout",
-                                 description="Write dil_app/vehicle/indices.py from the layouts.")
-    g = ap.add_mutually_exclusive_group()
-    g.add_argument("--write", action="store_true", help="write indices.py and this module's import block")
-    g.add_argument("--check", action="store_true", help="exit 1 if either is not what the layouts give")
-    args = ap.parse_args(argv)
-    if args.check:
-        bad = stale()
-        for path in bad:
-            print(f"stale: {path} (python -m dil_app.vehicle.layout --write)", file=sys.stderr)
-        return 1 if bad else 0
-    if args.write:
-        INDICES.write_text(render())
-        me = Path(__file__).resolve()
-        me.write_text(_with_import_block(me.read_text()))
-        print(f"wrote {INDICES} and the import block of {me}")
-        return 0
-    sys.stdout.write(render())
-    return 0
+    return generator_main(argv, _COMMAND, INDICES, Path(__file__).resolve(), render, stale, _import_block)
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
 else:
-    _check_current()
+    check_current(__name__, EXPORTED, INDICES, _COMMAND)
