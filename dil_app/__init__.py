@@ -5,7 +5,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 
-_FOLDED_IN = ("config/tir.py", "ecu/contract.py", "ecu/kernel_layout.py", "ecu/kernel_indices.py")
+_FOLDED_IN = ("ecu/contract.py", "ecu/kernel_layout.py", "ecu/kernel_indices.py")
 
 
 def _numba_cache_dir() -> None:
@@ -31,7 +31,7 @@ def _numba_cache_dir() -> None:
         text = p.read_bytes()
         rel = p.relative_to(root).as_posix()
         # compiled code and what it folds in: every module that uses numba, and the modules
-        # whose constants they import (the vehicle package, the .tir index, the ECU contract)
+        # whose constants they import (the vehicle package with the tyre index, the ECU contract)
         if b"from numba" in text or b"import numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
             h.update(rel.encode())
             h.update(text)

@@ -9,6 +9,9 @@ ever slows a run down). ``--session [--laps N]``: the session benchmark instead 
 alone against sessions without and with the ECU, and where a tick goes; ``bench_session``).
 ``--recording [--seconds S]``: the recording benchmark instead (a lap file's size, write and
 read CPU time; ``bench_recording``).
+``--can``: the ECU's CAN link instead, microseconds per 10 ms tick of its traffic (2 IMU
+frames, command, feedback) on the in-process fast path, python-can's virtual bus, and the
+virtual bus logging to ``.blf``.
 """
 
 from __future__ import annotations
@@ -27,6 +30,26 @@ from dil_app.vehicle.pack import Car
 BENCH_INPUTS = Path(__file__).resolve().parents[1] / "tracks" / "inputs" / "bench_60s.yaml"
 
 
+def bench_can() -> None:
+    """Print microseconds per ECU tick for the CAN link's fast path and its virtual-bus path."""
+    import tempfile
+
+    from dil_app.config.can_file import load_can_codecs
+    from dil_app.ecu.can_link import CanConfig, CanLink, bench_tick
+
+    codecs = load_can_codecs()
+    rows = [("fast path (in-process mailboxes, compiled codecs)", CanConfig(), 20000)]
+    rows.append(("virtual bus (python-can, 2 bus objects)", CanConfig(fast=False), 5000))
+    tmp = tempfile.TemporaryDirectory()
+    rows.append(("virtual bus + .blf logging", CanConfig(log_file=str(Path(tmp.name) / "bench.blf")), 5000))
+    for label, cfg, n in rows:
+        with CanLink(cfg, codecs) as link:
+            bench_tick(link, 200)  # warm up
+            us = min(bench_tick(link, n) for _ in range(3))
+        print(f"{label:55s} {us:8.2f} us/tick  (2 IMU frames + command + feedback)")
+    tmp.cleanup()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m dil_app.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", default=None, help="vehicle file (default: the shipped AWD car)")
@@ -38,11 +61,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--recording", action="store_true",
                     help="instead: size, write and read time of a lap's MDF4 file (dil_app/bench_recording.py)")
     ap.add_argument("--seconds", type=float, default=10.0, help="with --recording: seconds of 1 kHz rows")
+    ap.add_argument("--can", action="store_true",
+                    help="instead: microseconds per 10 ms tick of the ECU's CAN link (fast path, virtual bus)")
     args = ap.parse_args(argv)
     if args.recording:
         from dil_app.bench_recording import run as run_recording
 
         run_recording(seconds=max(0.1, args.seconds), vehicle=args.vehicle)
+        return 0
+    if args.can:
+        bench_can()
         return 0
     if args.session:
         from dil_app.bench_session import run

@@ -41,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dil_app.config.course_file import load_course
 from dil_app.config.vehicle_file import load_vehicle
-from dil_app.track.course import load_course
 from dil_app.vehicle.pack import Car
 
 
@@ -87,13 +87,14 @@ class Figure:
 
 
 def _source(car: Car, controller: str | None, estimator: str = "oracle", compiled: bool = True):
-    from dil_app.runtime.coupling_source import FixedCoupling
+    from dil_app.vehicle.coupling_source import FixedCoupling
 
     if controller is None:
         return FixedCoupling(0.0)
-    from dil_app.ecu.ecu import Ecu, EcuConfig
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.ecu.ecu import EcuConfig
 
-    return Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
+    return load_ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
 
 
 def _session(car: Car, course, laps: int, controller: str | None, estimator: str = "oracle",

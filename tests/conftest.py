@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
+from dil_app.config.course_file import load_course
 from dil_app.config.vehicle_file import load_vehicle
-from dil_app.track.course import load_course
 from dil_app.vehicle.pack import Car
 
 

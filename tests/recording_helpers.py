@@ -11,9 +11,9 @@ import math
 import numpy as np
 
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
-from dil_app.runtime.coupling_source import coupling_inputs
 from dil_app.track.timing import LapTimer
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import coupling_inputs
 
 TICK = 10
 

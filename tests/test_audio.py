@@ -7,7 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from dil_app.audio import EngineSynth, firing_frequency, load_sound_preset, shipped_presets, sound_cues
+from dil_app.audio import EngineSynth, firing_frequency, sound_cues
+from dil_app.config.sound_file import load_sound_preset, shipped_presets
 from dil_app.errors import ConfigError
 from dil_app.vehicle import layout as L
 
@@ -258,7 +259,7 @@ def test_gsxr600_preset_is_the_thesis_engine(gsxr):
 def _write_preset(tmp_path, edit):
     import yaml
 
-    from dil_app.audio.preset import SOUNDS_DIR
+    from dil_app.config.sound_file import SOUNDS_DIR
     data = yaml.safe_load((SOUNDS_DIR / "gsxr600.yaml").read_text())
     edit(data)
     path = tmp_path / "bad.yaml"

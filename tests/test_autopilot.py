@@ -13,9 +13,9 @@ import pytest
 from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import racing_line
 from dil_app.driver.longitudinal import gear_table
-from dil_app.runtime.coupling_source import FixedCoupling
 from dil_app.runtime.session import best_lap, learning_session
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import FixedCoupling
 from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from dil_app.config.course_file import load_course
 from dil_app.config.vehicle_file import load_vehicle
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.live import LiveDriver
@@ -17,7 +18,6 @@ from dil_app.runtime.blind import BlindComparison, parse_rating
 from dil_app.runtime.controllers_menu import ControllerMenu
 from dil_app.runtime.live import Rate, SelectController
 from dil_app.runtime.loop import Loop
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 

@@ -212,7 +212,7 @@ def test_sensitivity_file_states_the_shipped_values():
         vehicles = g.vehicles or tuple({c.vehicle for c in CONFIGS.values()})
         for name in vehicles:
             if g.path.startswith("ecu.estimators."):
-                from dil_app.ecu.sensors import load_estimator_calibration
+                from dil_app.config.ecu_calibration import load_estimator_calibration
 
                 obj: object = load_estimator_calibration()
                 parts = g.path.split(".")[2:]
@@ -302,11 +302,11 @@ events:
 
 def test_held_speed_from_a_standing_start_does_not_overshoot(tmp_path):
     """Table 4.8's "accelerate to 40 km/h": the PI's integral must not fill during the launch."""
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.runtime.coupling_source import FixedCoupling
-    from dil_app.track.maneuver import load_maneuver
     from dil_app.vehicle import layout as L
+    from dil_app.vehicle.coupling_source import FixedCoupling
     from dil_app.vehicle.pack import Car
 
     p = tmp_path / "hold.yaml"

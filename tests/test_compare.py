@@ -238,9 +238,9 @@ def test_cli_compare_goes_on_with_the_laps_it_can_read(lap_files, tmp_path, caps
 @pytest.fixture(scope="module")
 def real_lap():
     """One autopilot lap of the 2007 autocross (100 Hz rows) and its LapTimer result."""
+    from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.runtime.session import learning_session
-    from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car
 
     course = load_course("autocross_2007")
@@ -261,11 +261,12 @@ def test_trajectory_lap_and_sector_times_match_the_lap_timer(real_lap):
 
 
 def test_mdf4_recordings_are_compared_and_another_course_is_skipped(tmp_path):
-    from dil_app.record import recorder as rec_mod
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.driver.maneuver_driver import maneuver_metadata, run_maneuver
-    from dil_app.runtime.coupling_source import FixedCoupling
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.driver.maneuver_driver import run_maneuver
+    from dil_app.record import recorder as rec_mod
+    from dil_app.runtime.headless import maneuver_metadata
+    from dil_app.vehicle.coupling_source import FixedCoupling
     from dil_app.vehicle.pack import Car
 
     car = Car.from_vehicle(load_vehicle("fs_racecar"))

@@ -13,9 +13,9 @@ import pytest
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.base import Driver
 from dil_app.record.recorder import run_metadata
-from dil_app.runtime.coupling_source import CouplingSource, FixedCoupling, coupling_inputs
 from dil_app.runtime.loop import Loop
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource, FixedCoupling, coupling_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dil_app.adapters.wheel import HumanControls
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
+from dil_app.driver.controls import HumanControls
 from dil_app.driver.human import HumanDriver
 from dil_app.driver.live import LiveDriver
 from dil_app.runtime.app import LiveApp

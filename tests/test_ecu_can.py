@@ -9,18 +9,17 @@ import cantools
 import numpy as np
 import pytest
 
+from dil_app.config.can_file import CAN_YAML, DBC_PATH, load_can_codecs, load_can_config
+from dil_app.config.ecu_calibration import load_fault_params
 from dil_app.ecu.can_link import (
-    CAN_YAML,
-    DBC_PATH,
-    G,
     IMU_AX,
     IMU_RATE,
     LSC_COMMAND,
     LSC_FEEDBACK,
     CanConfig,
     CanLink,
+    G,
     compile_codec,
-    load_codecs,
 )
 from dil_app.ecu.contract import ECU_PERIOD
 from dil_app.ecu.faults import (
@@ -38,6 +37,7 @@ from dil_app.ecu.faults import (
 from dil_app.errors import ConfigError
 
 DB = cantools.database.load_file(str(DBC_PATH))
+CODECS = load_can_codecs()
 NORMAL_CMD = 1000.0  # [MBengt] what the (absent) controller asks for in the fault scenarios
 
 
@@ -72,7 +72,7 @@ def test_dbc_defines_the_four_messages_with_units():
 @pytest.mark.parametrize("name", [IMU_RATE, IMU_AX, LSC_COMMAND, LSC_FEEDBACK])
 def test_dbc_round_trip_and_fast_codec_equals_cantools(name):
     msg = DB.get_message_by_name(name)
-    codec = load_codecs()[name]
+    codec = load_can_codecs()[name]
     assert codec.names == tuple(s.name for s in msg.signals)
     rng = np.random.default_rng(7)
     for _ in range(500):
@@ -112,7 +112,7 @@ BO_ 100 Mixed: 8 A
 
 
 def test_fast_codec_saturates_instead_of_failing():
-    codec = load_codecs()[LSC_COMMAND]
+    codec = load_can_codecs()[LSC_COMMAND]
     assert codec.decode(codec.encode(9999.0, 1, 3))[0] == 5000.0
     assert codec.decode(codec.encode(-5.0, 1, 3))[0] == 0.0
     assert codec.decode(codec.encode(math.nan, 1, 3))[0] == 0.0
@@ -129,7 +129,7 @@ def _one_exchange(link, t):
 
 
 def test_virtual_bus_carries_frames_between_two_bus_objects_with_simulated_time():
-    with CanLink(CanConfig(interface="virtual", channel="test_carry", fast=False)) as link:
+    with CanLink(CanConfig(interface="virtual", channel="test_carry", fast=False), CODECS) as link:
         assert link.uses_bus
         spy = can.Bus(interface="virtual", channel="test_carry", preserve_timestamps=True)
         try:
@@ -148,7 +148,7 @@ def test_virtual_bus_carries_frames_between_two_bus_objects_with_simulated_time(
 
 
 def test_fast_path_and_virtual_bus_give_the_same_mailboxes():
-    fast, bus = CanLink(CanConfig()), CanLink(CanConfig(fast=False))
+    fast, bus = CanLink(CanConfig(), CODECS), CanLink(CanConfig(fast=False), CODECS)
     assert not fast.uses_bus and bus.uses_bus
     rng = np.random.default_rng(1)
     for k in range(200):
@@ -167,7 +167,7 @@ def test_fast_path_and_virtual_bus_give_the_same_mailboxes():
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_log_file_reads_back_with_the_same_frames(tmp_path, suffix):
     path = tmp_path / f"bus{suffix}"
-    link = CanLink(CanConfig(channel="test_log" + suffix, log_file=str(path)))
+    link = CanLink(CanConfig(channel="test_log" + suffix, log_file=str(path)), CODECS)
     assert link.uses_bus
     spy = can.Bus(interface="virtual", channel="test_log" + suffix, preserve_timestamps=True)
     for k in range(50):
@@ -187,25 +187,25 @@ def test_log_file_reads_back_with_the_same_frames(tmp_path, suffix):
 
 def test_bad_interface_and_log_file_give_one_line_config_errors(tmp_path):
     with pytest.raises(ConfigError, match="interface.*'virtul'.*did you mean 'virtual'"):
-        CanLink(CanConfig(interface="virtul"))
+        CanLink(CanConfig(interface="virtul"), CODECS)
     with pytest.raises(ConfigError, match="socketcan") as e:
-        CanLink(CanConfig(interface="socketcan", channel="nosuchcan9"))
+        CanLink(CanConfig(interface="socketcan", channel="nosuchcan9"), CODECS)
     assert "\n" not in str(e.value) and e.value.field == "interface"
     with pytest.raises(ConfigError, match="log_file"):
-        CanLink(CanConfig(log_file=str(tmp_path / "x.mp3")))
+        CanLink(CanConfig(log_file=str(tmp_path / "x.mp3")), CODECS)
     with pytest.raises(ConfigError, match="log_file"):
-        CanLink(CanConfig(log_file=str(tmp_path / "missing_dir" / "x.blf")))
+        CanLink(CanConfig(log_file=str(tmp_path / "missing_dir" / "x.blf")), CODECS)
 
 
 def test_can_yaml_loads_and_code_overrides(tmp_path):
-    cfg = CanConfig.load()
+    cfg = load_can_config()
     assert cfg == CanConfig() and cfg.bitrate == 500_000 and not cfg.uses_bus
-    cfg = CanConfig.load(CAN_YAML, interface="socketcan", channel="vcan0")
+    cfg = load_can_config(CAN_YAML, interface="socketcan", channel="vcan0")
     assert (cfg.interface, cfg.channel, cfg.uses_bus) == ("socketcan", "vcan0", True)
     bad = tmp_path / "can.yaml"
     bad.write_text("interface: virtual\nbitrat: 500000\n")
     with pytest.raises(ConfigError, match="bitrat.*did you mean 'bitrate'"):
-        CanConfig.load(bad)
+        load_can_config(bad)
 
 
 # ------------------------------------------------------------------------------------- faults
@@ -249,8 +249,8 @@ def _check_window(rows, bit, safe, start, end, bound, recovery):
 
 @pytest.mark.parametrize("fast", [False, True], ids=["virtual_bus", "fast_path"])
 def test_imu_frames_dropped_are_detected_safe_command_and_recovery(fast):
-    params = FaultParams.load()
-    link, mon = CanLink(CanConfig(fast=fast)), FaultMonitor(params)
+    params = load_fault_params()
+    link, mon = CanLink(CanConfig(fast=fast), CODECS), FaultMonitor(params)
     link.drop("imu", 1.00, 1.50)
     rows = _run(link, mon, 2.0)
     link.close()
@@ -262,8 +262,8 @@ def test_imu_frames_dropped_are_detected_safe_command_and_recovery(fast):
 
 @pytest.mark.parametrize("fast", [False, True], ids=["virtual_bus", "fast_path"])
 def test_coupling_silent_is_detected_opened_and_recovered(fast):
-    params = FaultParams.load()
-    link, mon = CanLink(CanConfig(fast=fast)), FaultMonitor(params)
+    params = load_fault_params()
+    link, mon = CanLink(CanConfig(fast=fast), CODECS), FaultMonitor(params)
     link.drop("coupling", 1.00, 1.50)
     rows = _run(link, mon, 2.0)
     link.close()
@@ -273,8 +273,8 @@ def test_coupling_silent_is_detected_opened_and_recovered(fast):
 
 
 def test_frozen_imu_repeating_its_frame_counts_as_timeout():
-    params = FaultParams.load()
-    link, mon = CanLink(CanConfig()), FaultMonitor(params)
+    params = load_fault_params()
+    link, mon = CanLink(CanConfig(), CODECS), FaultMonitor(params)
     link.freeze("imu", 1.00, 1.50)
     rows = _run(link, mon, 2.0)
     b = params.detection_bounds()
@@ -282,8 +282,8 @@ def test_frozen_imu_repeating_its_frame_counts_as_timeout():
 
 
 def test_coupling_reporting_a_fault_opens_it():
-    params = FaultParams.load()
-    link, mon = CanLink(CanConfig()), FaultMonitor(params)
+    params = load_fault_params()
+    link, mon = CanLink(CanConfig(), CODECS), FaultMonitor(params)
     rows = _run(link, mon, 0.2, stiffness_status=0b0001)
     assert all(f == COUPLING_FAULT and cmd == 0.0 for _, f, cmd, _ in rows)
     assert fault_names(rows[0][1]) == ("coupling_fault",)
@@ -293,7 +293,7 @@ def test_severed_analog_channel_is_detected_and_recovers():
     import dataclasses
 
     # the synthetic IMU values below are constant: keep the stuck-IMU test out of this one
-    params = dataclasses.replace(FaultParams.load(), stuck_time=0.0)
+    params = dataclasses.replace(load_fault_params(), stuck_time=0.0)
     mon = FaultMonitor(params)
     ok = {"steering": 2.5, "throttle": 1.0, "brake_front": 0.0, "brake_rear": 0.0, "gear": 1.36}
     flags = []
@@ -318,7 +318,7 @@ def test_severed_analog_channel_is_detected_and_recovers():
 
 
 def test_imu_out_of_range_status_and_optional_stuck():
-    params = FaultParams.load()
+    params = load_fault_params()
     mon = FaultMonitor(params)
     assert mon.update(0.0, 0.0, 0.0, None, 0.0, 40.0, 0.0) == IMU_RANGE  # 4 g lateral: saturated
     mon.reset()
@@ -334,7 +334,7 @@ def test_imu_out_of_range_status_and_optional_stuck():
 
 
 def test_safe_command_table():
-    p = FaultParams.load()
+    p = load_fault_params()
     assert safe_command(0, 1234.0, p) == 1234.0
     assert safe_command(IMU_TIMEOUT, 1234.0, p) == p.passive_command
     assert safe_command(ANALOG_RANGE, 1234.0, p) == p.passive_command
@@ -347,7 +347,7 @@ def test_faults_yaml_errors_name_the_field(tmp_path):
     bad = tmp_path / "faults.yaml"
     bad.write_text("imu_timeout: -1\n")
     with pytest.raises(ConfigError, match="imu_timeout: must be > 0"):
-        FaultParams.load(bad)
+        load_fault_params(bad)
     bad.write_text("analog:\n  - name: steer_angle\n    low: 4.0\n    high: 1.0\n")
     with pytest.raises(ConfigError, match=r"analog\[0\]"):
-        FaultParams.load(bad)
+        load_fault_params(bad)

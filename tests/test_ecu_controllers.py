@@ -9,13 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.ecu_calibration import DEFAULT_CALIBRATION, load_controller_calibration
 from dil_app.ecu.contract import ControllerInput, Estimates, Readings
 from dil_app.ecu.controllers import (
     CONTROLLERS,
-    DEFAULT_CALIBRATION,
     ControllerCalibration,
     FuzzyControl,
-    load_controller_calibration,
     make_controller,
 )
 from dil_app.ecu.shaping import OutputShaping, ShapingCalibration, TransportDelay

@@ -16,14 +16,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.can_file import DBC_PATH, load_can_codecs
+from dil_app.config.ecu_calibration import load_ecu, load_ecu_calibration
+from dil_app.config.maneuver_file import load_maneuver
 from dil_app.driver.maneuver_driver import run_maneuver
 from dil_app.ecu import kernel as EK
 from dil_app.ecu import kernel_host as EH
 from dil_app.ecu import kernel_layout as KL
-from dil_app.ecu.can_link import DBC_PATH, IMU_AX, IMU_RATE, LSC_FEEDBACK, load_codecs
+from dil_app.ecu.can_link import IMU_AX, IMU_RATE, LSC_FEEDBACK
 from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
 from dil_app.runtime.session import learning_session
-from dil_app.track.maneuver import load_maneuver
 from dil_app.vehicle import layout as L
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,7 +67,7 @@ def profiles(ecu: Ecu) -> list[np.ndarray]:
 
 
 def drive(car, maneuver: str, controller: str, estimator: str, compiled: bool):
-    ecu = Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
+    ecu = load_ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
     prof = profiles(ecu)
     rec = Capture()
     r = run_maneuver(car, load_maneuver(maneuver), ecu, recorder=rec)
@@ -102,9 +104,9 @@ def test_rounding_and_min_max_are_pythons(x):
 
 def test_can_signals_round_trip_as_the_codecs():
     """Encode-decode of the kernel equals the DBC codecs' for values in, at and beyond range."""
-    codecs = load_codecs(str(DBC_PATH))
+    codecs = load_can_codecs()
     C = np.zeros(KL.K_SIZE)
-    sigs = EH._can_signals(str(DBC_PATH))
+    sigs = EH._can_signals(codecs)
     C[KL.K_CAN_SCALE:KL.K_CAN_SCALE + 4] = sigs[:, 0]
     C[KL.K_CAN_OFFSET:KL.K_CAN_OFFSET + 4] = sigs[:, 1]
     C[KL.K_CAN_LO:KL.K_CAN_LO + 4] = sigs[:, 2]
@@ -148,7 +150,7 @@ def test_the_other_built_in_controllers_run_bit_for_bit(car, controller):
 def test_an_autopilot_lap_runs_bit_for_bit_compiled(car, course):
     out = []
     for compiled in (True, False):
-        ecu = Ecu(car, EcuConfig(controller="svc", estimator="net"), compiled=compiled)
+        ecu = load_ecu(car, EcuConfig(controller="svc", estimator="net"), compiled=compiled)
         prof = profiles(ecu)
         rec = Capture()
         laps, _ = learning_session(car, course, 1, ecu, recorder=rec)
@@ -163,7 +165,7 @@ def test_an_autopilot_lap_runs_bit_for_bit_compiled(car, course):
 
 
 def test_a_plugin_controller_runs_on_the_python_path_and_says_so(car):
-    ecu = Ecu(car, EcuConfig(controller="tests.plugin_controller:Constant"))
+    ecu = load_ecu(car, EcuConfig(controller="tests.plugin_controller:Constant"))
     assert ecu.path == "python"
     assert "tests.plugin_controller:Constant" in ecu.path_reason()
     r = run_maneuver(car, load_maneuver("step_steer_left"), ecu)
@@ -173,14 +175,26 @@ def test_a_plugin_controller_runs_on_the_python_path_and_says_so(car):
 def test_a_bus_or_a_patched_part_runs_on_the_python_path(car):
     from dil_app.ecu.can_link import CanConfig
 
-    ecu = Ecu(car, EcuConfig(controller="ytdc", can=CanConfig(interface="virtual", fast=False)))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", can=CanConfig(interface="virtual", fast=False)))
     assert ecu.path == "python" and "python-can" in ecu.path_reason()
     ecu.close()
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     ecu.sensors.imu = lambda row: (0.0, 0.0, 0.0)  # a test's stub, as test_ecu_loop's stuck IMU
     assert ecu.path == "python" and "Sensors.imu" in ecu.path_reason()
-    ecu = Ecu(car, EcuConfig(controller="fuzzy"))
+    ecu = load_ecu(car, EcuConfig(controller="fuzzy"))
     assert ecu.path == "python" and "fuzzy" in ecu.path_reason()
+
+
+def test_a_dbc_the_kernel_does_not_model_runs_on_the_python_path(car, tmp_path):
+    """The kernel takes the physical signals' scales and ranges from the link's codecs; a
+    counter CanLink writes 0..15 into that the DBC gives only 3 bits is not modelled."""
+    assert load_ecu(car, EcuConfig(controller="ytdc")).path == "compiled"
+    dbc = tmp_path / "narrow.dbc"
+    dbc.write_text(DBC_PATH.read_text().replace("IMU_Counter1 : 32|4@1+ (1,0) [0|15]",
+                                                "IMU_Counter1 : 32|3@1+ (1,0) [0|7]"))
+    cal = load_ecu_calibration(EcuConfig(controller="ytdc"), dbc=dbc)
+    ecu = Ecu(car, EcuConfig(controller="ytdc"), calibration=cal)
+    assert ecu.path == "python" and "IMU_Counter1" in ecu.path_reason()
 
 
 # --------------------------------------------------------------------------- a synthetic drive
@@ -256,11 +270,12 @@ def synthetic(car, controller: str, estimator: str = "oracle", switch=None, quie
               events=None):
     """Tick an ECU over the synthetic blocks; ``switch(k)`` -> compiled or not at tick k,
     ``events(ecu, k)`` pokes the ECU before tick k. Returns (ecu, signal rows, profiles)."""
-    ecu = Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=switch is None or switch(0))
+    ecu = load_ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=switch is None or switch(0))
     if quiet_imu:  # a noiseless IMU (the stuck test can fire on constant rows)
-        p = ecu._sensor_params
-        ecu._sensor_params = dataclasses.replace(p, imu=dataclasses.replace(p.imu, noise_ax=0.0, noise_ay=0.0,
-                                                                            noise_yaw_rate=0.0))
+        cal = ecu.calibration
+        p = cal.sensors
+        quiet = dataclasses.replace(p, imu=dataclasses.replace(p.imu, noise_ax=0.0, noise_ay=0.0, noise_yaw_rate=0.0))
+        ecu.calibration = dataclasses.replace(cal, sensors=quiet)
         ecu.reset()
     rows, profs, paths = [], [], []
     for k, O in enumerate(synthetic_blocks()):
@@ -342,7 +357,7 @@ def test_a_gain_changed_mid_run_is_repacked(car):
 
 def test_a_tick_back_in_time_fails_as_in_python(car):
     for compiled in (True, False):
-        ecu = Ecu(car, EcuConfig(controller="ytdc"), compiled=compiled)
+        ecu = load_ecu(car, EcuConfig(controller="ytdc"), compiled=compiled)
         blocks = synthetic_blocks(ticks=3)
         ecu.command(float(blocks[2][-1, L.O_TIME]), blocks[2])
         with pytest.raises(ValueError, match="transport delay: tick at t = 0.01 s is earlier"):

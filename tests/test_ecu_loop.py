@@ -9,12 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.ecu_calibration import load_ecu
+from dil_app.config.maneuver_file import load_maneuver
 from dil_app.driver.maneuver_driver import run_maneuver
 from dil_app.ecu.can_link import CanConfig
-from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
+from dil_app.ecu.ecu import SIGNALS, EcuConfig
 from dil_app.ecu.faults import IMU_TIMEOUT
 from dil_app.record.csv_writer import read_csv
-from dil_app.track.maneuver import load_maneuver
 from dil_app.vehicle import layout as L
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,7 +23,7 @@ col = SIGNALS.index
 
 
 def test_ecu_signals_are_recorded_and_the_car_sees_the_command_25_ms_later(car):
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     r = run_maneuver(car, load_maneuver("step_steer_left"), ecu)
     e, O = r.ecu, r.rows
     assert e.shape == (len(O), len(SIGNALS)) and np.isfinite(e).all()
@@ -42,7 +43,7 @@ def test_ecu_signals_are_recorded_and_the_car_sees_the_command_25_ms_later(car):
 
 def test_imu_frames_lost_on_the_virtual_bus_fall_back_and_recover(car):
     # "locked" asks for 5000 throughout, so the safe command is plain to see
-    ecu = Ecu(car, EcuConfig(controller="locked", can=CanConfig(interface="virtual", fast=False)))
+    ecu = load_ecu(car, EcuConfig(controller="locked", can=CanConfig(interface="virtual", fast=False)))
     ecu.link.drop("imu", 4.0, 4.5)
     r = run_maneuver(car, load_maneuver("step_steer_left"), ecu)
     ecu.close()
@@ -104,7 +105,7 @@ def test_a_stuck_imu_is_detected_and_recovered(car):
     """The IMU keeps sending frames, but its values freeze from 4.0 to 4.5 s (a stuck unit)."""
     from dil_app.ecu.faults import IMU_STUCK
 
-    ecu = Ecu(car, EcuConfig(controller="locked"))
+    ecu = load_ecu(car, EcuConfig(controller="locked"))
     live = ecu.sensors.imu
     held = {}
 
@@ -127,6 +128,6 @@ def test_a_stuck_imu_is_detected_and_recovered(car):
 
 
 def test_the_ecu_uses_the_fault_calibration_file(car):
-    from dil_app.ecu.faults import FaultParams
+    from dil_app.config.ecu_calibration import load_fault_params
 
-    assert Ecu(car).faults.params == FaultParams.load()
+    assert load_ecu(car).faults.params == load_fault_params()

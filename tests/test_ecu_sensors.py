@@ -13,11 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from dil_app.config.vehicle_file import read_yaml
+from dil_app.config.ecu_calibration import DEFAULT_SENSORS, load_estimator_calibration, load_sensor_params
+from dil_app.config.network_file import default_net_path, load_slip_net
+from dil_app.config.yaml_file import read_yaml
 from dil_app.ecu.contract import ECU_PERIOD, Readings
 from dil_app.ecu.estimators import SLIP_ESTIMATORS, Estimator, NetSlip, make_slip_estimator
-from dil_app.ecu.sensors import (DEFAULT_SENSORS, GearSensor, Sensors, load_estimator_calibration,
-                                 load_sensor_params)
+from dil_app.ecu.sensors import GearSensor, Sensors
 from dil_app.errors import ConfigError
 from dil_app.vehicle import layout as L
 
@@ -451,7 +452,9 @@ def test_slip_estimators(car):
     truth[L.O_BETA_RATE] = 0.123
     assert Estimator(car.P, slip="oracle").update(readings(DT), truth).slip_rate == 0.123
     with pytest.raises(ConfigError, match=r"nope_slip_net\.npz: no trained slip-velocity network; run dil train"):
-        make_slip_estimator("net", car="nope")
+        load_slip_net(default_net_path("nope"))
+    with pytest.raises(ConfigError, match="slip_estimator: the net estimator needs a slip-velocity network"):
+        make_slip_estimator("net")
     with pytest.raises(ConfigError, match="unknown slip estimator"):
         make_slip_estimator("kalman")
 
@@ -461,11 +464,11 @@ def test_net_slip_estimator_loads_weights(tmp_path):
     W1, W2, V = rng.normal(size=(20, 8)), rng.normal(size=(20, 21)), rng.normal(size=21)
     p = tmp_path / "x_slip_net.npz"
     np.savez(p, W1=W1, W2=W2, V=V)
-    net = NetSlip(path=p)
+    net = NetSlip(load_slip_net(p))
     x = rng.normal(size=7)
     h1 = np.tanh(W1 @ np.r_[1.0, x])
     h2 = np.tanh(W2 @ np.r_[1.0, h1])
     assert net.estimate(x, None) == pytest.approx(V @ np.r_[1.0, h2])
     np.savez(p, W1=W1[:, :5], W2=W2, V=V)
     with pytest.raises(ConfigError, match="weight shapes"):
-        NetSlip(path=p)
+        load_slip_net(p)

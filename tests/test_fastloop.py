@@ -14,16 +14,17 @@ import math
 import numpy as np
 import pytest
 
+from dil_app.config.ecu_calibration import load_ecu
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
-from dil_app.ecu.ecu import Ecu, EcuConfig
+from dil_app.ecu.ecu import EcuConfig
 from dil_app.runtime import fastloop
-from dil_app.runtime.coupling_source import FixedCoupling
 from dil_app.runtime.loop import Loop, observer
 from dil_app.runtime.pacer import FakeClock, Pacer
 from dil_app.runtime.session import lap_timeout, learning_session
 from dil_app.track import timer_kernel as TK
 from dil_app.track.course import Course, Segment
 from dil_app.track.timing import LapTimer
+from dil_app.vehicle.coupling_source import FixedCoupling
 
 
 class _Capture:
@@ -200,14 +201,14 @@ def test_the_loop_says_which_path(car, autocross):
         return lp
 
     assert loop_with().path == "compiled"
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     try:
         assert loop_with(coupling=ecu).path == "compiled"  # the ECU ticks inside the block loop
         ecu.compiled = False
         assert "compiled=False" in loop_with(coupling=ecu).path_reason
     finally:
         ecu.close()
-    ecu = Ecu(car, EcuConfig(controller="fuzzy"))
+    ecu = load_ecu(car, EcuConfig(controller="fuzzy"))
     try:
         assert "the ECU ticks in Python" in loop_with(coupling=ecu).path_reason
         assert "fuzzy" in loop_with(coupling=ecu).path_reason
@@ -310,7 +311,7 @@ def _ecu_session(car, course, laps, compiled, controller, estimator, recorder=No
     and the ECU's last signal row and command."""
     pilot = Autopilot(car, course, AutopilotParams())
     pilot.name = "autopilot"
-    ecu = Ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
+    ecu = load_ecu(car, EcuConfig(controller=controller, estimator=estimator), compiled=compiled)
     loop = Loop(car, course, pilot, ecu, block=10, ecu_steps=10, recorder=recorder)
     loop.allow_compiled = compiled
     out = []
@@ -363,7 +364,7 @@ def test_ecu_blocks_alternate_with_python_ones_within_a_lap(car, autocross):
     ref = _ecu_session(car, autocross, 1, False, "svc", "net")
     pilot = Autopilot(car, autocross, AutopilotParams())
     pilot.name = "autopilot"
-    ecu = Ecu(car, EcuConfig(controller="svc", estimator="net"))
+    ecu = load_ecu(car, EcuConfig(controller="svc", estimator="net"))
     loop = Loop(car, autocross, pilot, ecu, block=10, ecu_steps=10)
     loop.begin_lap(1)
     alive = True

@@ -12,11 +12,12 @@ import pytest
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+from fake_devices import FakeJoystick  # noqa: E402
+
 from dil_app.adapters import wheel as W  # noqa: E402
-from dil_app.adapters.wheel import HumanControls  # noqa: E402
+from dil_app.driver.controls import HumanControls  # noqa: E402
 from dil_app.driver.human import HumanDriver  # noqa: E402
 from dil_app.vehicle import layout as L  # noqa: E402
-from fake_devices import FakeJoystick  # noqa: E402
 
 pg = W.init_pygame()
 TICK = 10  # model steps per driver call (10 ms), as the session runs

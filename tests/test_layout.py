@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from dil_app.config import tir
+from dil_app.vehicle import tire_params as tir
 from dil_app.vehicle import indices
 from dil_app.vehicle import layout as L
 
@@ -66,8 +66,9 @@ def test_layout_module_reexports_the_model_constants():
 
 def test_tire_indices_follow_the_tir_field_order():
     for k, name in enumerate(tir.TIR_FIELDS):
-        assert getattr(indices, f"I_{name}") == k == getattr(tir, f"I_{name}")
+        assert getattr(indices, f"I_{name}") == k
     assert indices.I_SIZE == len(tir.TIR_FIELDS)
+    assert not hasattr(tir, "I_PKY1")  # one home for the index constants: indices.py
 
 
 def test_names_and_units_of_the_outputs():

@@ -7,18 +7,19 @@ import math
 import numpy as np
 import pytest
 
+from dil_app.config.course_file import load_course
+from dil_app.config.ecu_calibration import load_ecu
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.base import Driver
 from dil_app.ecu.ecu import Ecu, EcuConfig
 from dil_app.errors import SimulationError
 from dil_app.runtime.controllers_menu import ControllerMenu
-from dil_app.runtime.coupling_source import FixedCoupling, coupling_inputs
 from dil_app.runtime.loop import Loop, observer
 from dil_app.runtime.pacer import FakeClock, Pacer, WallClock
 from dil_app.runtime.session import learning_session
-from dil_app.track.course import load_course
 from dil_app.track.timing import LapTimer
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import FixedCoupling, coupling_inputs
 
 
 # ----------------------------------------------------------------------------- the reference
@@ -79,7 +80,7 @@ def test_session_on_the_loop_is_identical_to_the_reference(car, autocross, sourc
     laps = 2 if source == "fixed" else 1
 
     def make():
-        return FixedCoupling(2500.0) if source == "fixed" else Ecu(car, EcuConfig(controller="ytdc"))
+        return FixedCoupling(2500.0) if source == "fixed" else load_ecu(car, EcuConfig(controller="ytdc"))
 
     got, _ = learning_session(car, autocross, laps, make())
     pilot = Autopilot(car, autocross, AutopilotParams())
@@ -312,7 +313,7 @@ class _FakeRecorder:
 def test_the_loop_feeds_the_recorder_every_step_and_ecu_tick(car):
     course = load_course("acceleration")
     rec = _FakeRecorder()
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     laps, _ = learning_session(car, course, 1, ecu, recorder=rec)
     lap = laps[0]
     assert lap.finished

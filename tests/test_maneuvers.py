@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from dil_app.analysis import maneuver_metrics as MM
+from dil_app.config.maneuver_file import MANEUVERS_DIR, load_maneuver, maneuver_files
 from dil_app.config.vehicle_file import load_vehicle
+from dil_app.driver import maneuver_metrics as MM
 from dil_app.driver.maneuver_driver import format_result, run_maneuver
 from dil_app.errors import ConfigError
-from dil_app.runtime.coupling_source import FixedCoupling
-from dil_app.track.maneuver import MANEUVERS_DIR, SteerRamp, SteerSine, load_maneuver, maneuver_files
+from dil_app.track.maneuver import SteerRamp, SteerSine
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import FixedCoupling
 from dil_app.vehicle.pack import Car
 
 NAMES = [f"{m}_{d}" for m in ("corner_exit", "step_steer", "lane_change") for d in ("left", "right")]

@@ -14,14 +14,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.ecu_calibration import load_ecu
 from dil_app.config.vehicle_file import load_vehicle
-from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig, ecu_columns
+from dil_app.ecu.ecu import SIGNALS, EcuConfig, ecu_columns
 from dil_app.record import channels as CH
 from dil_app.record.recorder import Recorder, can_log_path, run_metadata
-from dil_app.record.recording import (RecordingError, export_csv, read_lap, read_laps, read_session,
-                                      recover_folder)
-from dil_app.runtime.coupling_source import coupling_inputs
+from dil_app.record.recording import (
+    RecordingError,
+    export_csv,
+    read_lap,
+    read_laps,
+    read_session,
+    recover_folder,
+)
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import coupling_inputs
 
 HERE = Path(__file__).resolve().parent
 
@@ -75,7 +82,7 @@ def record(folder, car, course, ecu, laps: int, seconds: float):
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory, car, course):
     folder = tmp_path_factory.mktemp("run")
-    ecu = Ecu(car, EcuConfig(controller="ytdc", seed=7))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", seed=7))
     rec, meta, truth = record(folder, car, course, ecu, laps=2, seconds=3.0)
     return folder, rec, meta, truth
 
@@ -165,13 +172,14 @@ sys.path.insert(0, {tests!r})
 import numpy as np
 from test_recording import drive_rows
 from dil_app.config.vehicle_file import load_vehicle
-from dil_app.ecu.ecu import Ecu, EcuConfig
+from dil_app.config.ecu_calibration import load_ecu
+from dil_app.ecu.ecu import EcuConfig
 from dil_app.record.recorder import Recorder, run_metadata
-from dil_app.track.course import load_course
+from dil_app.config.course_file import load_course
 from dil_app.vehicle.pack import Car
 car = Car.from_vehicle(load_vehicle("fs_racecar"))
 course = load_course("autocross_2007")
-ecu = Ecu(car, EcuConfig(controller="ytdc", seed=7))
+ecu = load_ecu(car, EcuConfig(controller="ytdc", seed=7))
 meta = run_metadata(car=car, course=course, coupling=ecu, driver="autopilot", kind="session")
 rec = Recorder({folder!r}, meta)
 for n in (1, 2, 3):
@@ -202,7 +210,7 @@ def test_killed_writer_keeps_completed_laps_and_recovers_partial(tmp_path, car):
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
-    ecu = Ecu(car, EcuConfig(controller="ytdc", seed=7))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", seed=7))
     expect = {n: drive_rows(car, ecu, 2.5 if n < 3 else 3.5, seed=n) for n in (1, 2, 3)}
     # completed laps: readable and intact
     laps, skipped = read_laps([folder])
@@ -232,7 +240,7 @@ def test_killed_writer_keeps_completed_laps_and_recovers_partial(tmp_path, car):
 
 def test_lap_finished_but_not_converted_is_recovered_whole(tmp_path, car, course):
     """Killed between the journal's END record and the MDF4 rename: the lap comes back complete."""
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     rec = Recorder(tmp_path, run_metadata(car=car, course=course, coupling=ecu, driver="autopilot",
                                           kind="session"))
     blocks, erows, S0 = drive_rows(car, ecu, 1.5)
@@ -349,13 +357,13 @@ def test_export_csv_motec_and_plain(tmp_path, recorded):
 
 
 def test_can_log_path_and_metadata(tmp_path, car, course):
-    from dil_app.ecu.can_link import CanConfig
+    from dil_app.config.can_file import load_can_config
 
     folder = tmp_path / "run"
     folder.mkdir()
     log = can_log_path(folder)
     assert log == folder / "can.blf"
-    ecu = Ecu(car, EcuConfig(controller="ytdc", can=CanConfig.load(log_file=str(log))))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", can=load_can_config(log_file=str(log))))
     meta = run_metadata(car=car, course=course, coupling=ecu, driver="autopilot", kind="session")
     rec = Recorder(folder, meta)
     assert meta["can_log"] == str(log) and read_session(folder)["can_log"] == str(log)
@@ -381,7 +389,7 @@ def test_can_log_path_and_metadata(tmp_path, car, course):
 
 
 def test_background_writer_finishes_every_lap_on_close(tmp_path, car, course):
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     rec = Recorder(tmp_path, run_metadata(car=car, course=course, coupling=ecu, driver="autopilot",
                                           kind="session"), background=True)
     expect = []
@@ -424,7 +432,7 @@ def test_background_conversion_runs_in_a_worker_of_ordinary_priority(tmp_path, c
     assert pid != os.getpid()
     assert os.sched_getscheduler(pid) == os.SCHED_OTHER
     assert os.getpriority(os.PRIO_PROCESS, pid) >= 10  # niced below the interactive work
-    blocks, _erows, S0 = drive_rows(car, Ecu(car, EcuConfig(controller="ytdc")), 0.5, seed=4)
+    blocks, _erows, S0 = drive_rows(car, load_ecu(car, EcuConfig(controller="ytdc")), 0.5, seed=4)
     rec.begin_lap(1, initial_state=S0)
     for o, u in blocks:
         rec.add(o, u)

@@ -11,14 +11,15 @@ import numpy as np
 import pytest
 from recording_helpers import drive_recorded_lap
 
+from dil_app.config.course_file import load_course
+from dil_app.config.ecu_calibration import load_ecu
 from dil_app.config.vehicle_file import load_vehicle
-from dil_app.ecu.ecu import Ecu, EcuConfig
+from dil_app.ecu.ecu import EcuConfig
 from dil_app.record.recorder import Recorder, run_metadata
 from dil_app.record.recording import read_lap
-from dil_app.runtime.coupling_source import FixedCoupling
 from dil_app.runtime.replay import compare_outputs, recorded_coupling, replay, time_lap
-from dil_app.track.course import load_course
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import FixedCoupling
 from dil_app.vehicle.pack import Car
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,7 +30,7 @@ DRIVER_COLS = [L.U_STEER, L.U_THROTTLE, L.U_BRAKE, L.U_CLUTCH, L.U_GEAR] + [L.U_
 def autocross_lap(tmp_path_factory, car):
     """Six seconds of the autocross with the autopilot and the YTDC ECU (sensor-noise seed 5)."""
     course = load_course("autocross_2007")
-    ecu = Ecu(car, EcuConfig(controller="ytdc", seed=5))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", seed=5))
     folder = tmp_path_factory.mktemp("autocross")
     rec = Recorder(folder, run_metadata(car=car, course=course, coupling=ecu, driver="autopilot",
                                         kind="session"))
@@ -82,7 +83,7 @@ def test_other_seed_or_controller_changes_the_lap_not_the_driver(autocross_lap, 
         c = compare_outputs(lap.outputs(), r.outputs)
         assert not c["identical"] and c["channels"]["cpl_command"][0] > 100
     # the ECU's noise seed is part of what makes a replay exact
-    other_seed = Ecu(car, EcuConfig(controller="ytdc", seed=6))
+    other_seed = load_ecu(car, EcuConfig(controller="ytdc", seed=6))
     assert not np.array_equal(replay(lap, car, other_seed).outputs, lap.outputs())
 
 
@@ -108,11 +109,12 @@ def test_replayed_lap_times_like_the_recording(acceleration_lap, car):
 
 
 def test_maneuver_recording_replays_exactly(tmp_path, car):
-    from dil_app.driver.maneuver_driver import maneuver_metadata, run_maneuver
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.config.maneuver_file import load_maneuver
+    from dil_app.driver.maneuver_driver import run_maneuver
+    from dil_app.runtime.headless import maneuver_metadata
 
     m = load_maneuver("step_steer_left")
-    ecu = Ecu(car, EcuConfig(controller="ydc", seed=2))
+    ecu = load_ecu(car, EcuConfig(controller="ydc", seed=2))
     rec = Recorder(tmp_path, maneuver_metadata(car, m, ecu))
     result = run_maneuver(car, m, ecu, recorder=rec)
     rec.close()

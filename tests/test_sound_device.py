@@ -248,7 +248,7 @@ def test_sound_process_plays_the_engine_through_the_disk_driver_and_rests_when_n
     # the pause and the restart add no underrun (counted while fed only); how many the child
     # misses while fed is timing, which a test on a shared 2-core machine cannot bound at 0
     # (one under a full suite beside it): the zero-underrun figure is the audio bench's
-    # (python -m dil_app.audio.bench); here, a rare miss at most
+    # (python -m dil_app.adapters.sound_bench); here, a rare miss at most
     assert info["underruns"] == info["underruns_fed"]
     assert info["underruns_fed"] <= max(2, 0.02 * info["blocks"]), info
     assert info["closed"] == "sound: closed" and info["child_alive"] is False

@@ -11,6 +11,7 @@ import pytest
 
 from dil_app.analysis import sweep as SW
 from dil_app.cli import main
+from dil_app.config.sweep_file import SWEEPS_DIR
 from dil_app.errors import ConfigError, DilError
 
 TINY = """\
@@ -186,7 +187,7 @@ def test_a_failing_run_is_recorded_and_the_sweep_finishes(tmp_path, capsys):
 
 
 def test_ecu_calibration_parameters_reach_the_controller():
-    sweep = SW.load_sweep(SW.SWEEPS_DIR / "mass_sensitivity.yaml")
+    sweep = SW.load_sweep(SWEEPS_DIR / "mass_sensitivity.yaml")
     assert (sweep.samples, sweep.laps, sweep.seed) == (600, 30, 207)
     assert sweep.params[0].path == "body.mass" and sweep.params[0].args == (207.0, 25.0)
     assert sweep.params[0].unit == "kg"

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dil_app.config import tir
-from dil_app.config.tir import (TIR_FIELDS, TireParams, load_tir, params_from_mapping,
-                                with_scaling)
+from dil_app.config.tir import load_tir
 from dil_app.errors import ConfigError
 from dil_app.vehicle import tire as T
+from dil_app.vehicle import indices as tir
+from dil_app.vehicle.tire_params import TIR_FIELDS, TireParams, params_from_mapping, with_scaling
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "vehicles" / "tires" / "fsae_20x7-13.tir"

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.course_file import load_course
 from dil_app.errors import ConfigError
-from dil_app.track import LapTimer, load_course
+from dil_app.track import LapTimer
 from dil_app.track.course import Course, Segment
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.network_file import load_slip_net, save_slip_net
 from dil_app.ecu.estimators import NET_INPUTS, NetSlip
 from dil_app.ecu.slipnet import SlipNet, ranges_to_scaling
 from dil_app.errors import ConfigError
@@ -50,16 +51,16 @@ def test_normalisation_round_trip():
                                               ((6, 20, 20, 1), tuple(n for n in NET_INPUTS if n != "ax"))])
 def test_kernel_matches_eq_3_4_and_round_trips_the_file(tmp_path, topology, inputs):
     net = random_net(topology, inputs)
-    p = net.save(tmp_path / "n.npz")
+    p = save_slip_net(net, tmp_path / "n.npz")
     with np.load(p, allow_pickle=False) as z:  # no pickled objects
         assert list(z["topology"]) == list(topology) and tuple(z["inputs"]) == inputs
-    loaded = SlipNet.load(p)
+    loaded = load_slip_net(p)
     assert loaded.meta == {"seed": 0}
     X = np.random.default_rng(2).normal(size=(50, 7))
     ref = np.array([reference(net, x) for x in X])
     assert np.allclose([loaded(x) for x in X], ref, rtol=0, atol=1e-12)
     assert np.allclose(loaded.batch(X), ref, rtol=0, atol=1e-12)
-    est = NetSlip(path=p)  # the ECU's estimator picks the network's columns of the 7-vector
+    est = NetSlip(load_slip_net(p))  # the ECU's estimator picks the network's columns of the 7-vector
     assert est.estimate(X[0], None) == pytest.approx(ref[0], abs=1e-12)
 
 
@@ -90,9 +91,7 @@ def test_evaluation_is_fast():
 
 def test_bad_network_files_name_the_file_and_problem(tmp_path):
     with pytest.raises(ConfigError, match=r"missing\.npz: no trained slip-velocity network"):
-        SlipNet.load(tmp_path / "missing.npz")
-    with pytest.raises(ConfigError, match=r"missing\.npz: no trained"):
-        NetSlip(path=tmp_path / "missing.npz")
+        load_slip_net(tmp_path / "missing.npz")
     net = random_net()
     good = {f"W{k}": w for k, w in enumerate(net.weights)}
     good.update(x_mean=net.x_mean, x_scale=net.x_scale, y_scale=np.float64(0.3),
@@ -120,15 +119,15 @@ def test_bad_network_files_name_the_file_and_problem(tmp_path):
     ]
     for p, pattern in cases:
         with pytest.raises(ConfigError, match=pattern):
-            SlipNet.load(p)
+            load_slip_net(p)
     junk = tmp_path / "junk.npz"
     junk.write_text("not a zip")
     with pytest.raises(ConfigError, match=r"junk\.npz: not a network \.npz file"):
-        SlipNet.load(junk)
+        load_slip_net(junk)
     pickled = tmp_path / "pickled.npz"
     np.savez(pickled, **{**good, "meta": np.array([{"a": 1}], dtype=object)})
     with pytest.raises(ConfigError, match=r"pickled\.npz: holds pickled objects"):
-        SlipNet.load(pickled)
+        load_slip_net(pickled)
 
 
 # ----------------------------------------------------------------------------- torch training
@@ -153,7 +152,7 @@ def test_training_reaches_goal_and_export_matches_torch(tmp_path):
     r2 = train_network(X, y, goal=1e-3, time_cap=30.0, ranges="data")  # same seed, same network
     assert r2.epochs == r.epochs and np.array_equal(r2.weights[0], r.weights[0])
     p = export_network(r, tmp_path / "net.npz", {"data": "synthetic"})
-    net = SlipNet.load(p)
+    net = load_slip_net(p)
     assert net.meta["data"] == "synthetic" and net.meta["epochs"] == r.epochs
     Xt = np.random.default_rng(5).uniform(-2, 2, (300, 7))
     yt = r.torch_predict(Xt)
@@ -171,7 +170,7 @@ def test_training_without_an_input_and_one_hidden_layer(tmp_path):
     assert r.stop_reason in ("epochs", "stalled") and r.topology == (6, 10, 1)
     lo, hi = C31_RANGES["speed"]  # C.3.1 ranges by default
     assert r.x_mean[-1] == (lo + hi) / 2 and r.x_scale[-1] == (hi - lo) / 2
-    net = SlipNet.load(export_network(r, tmp_path / "n.npz"))
+    net = load_slip_net(export_network(r, tmp_path / "n.npz"))
     Xt = np.random.default_rng(6).uniform(-2, 2, (50, 7))
     cols = [NET_INPUTS.index(n) for n in inputs]
     assert np.allclose(net.batch(Xt), r.torch_predict(Xt[:, cols]), rtol=0, atol=1e-6)
@@ -217,13 +216,13 @@ def test_cli_train_end_to_end(tmp_path):
             "--epochs", "200", "--time-cap", "20", "--plot", str(png), "--show", "50")
     assert r.returncode == 0, r.stderr
     assert "epoch     0" in r.stdout and "stopped:" in r.stdout and png.is_file()
-    net = NetSlip(path=out).net
+    net = NetSlip(load_slip_net(out)).net
     assert net.topology == (7, 8, 8, 1)
     assert net.meta["command"].startswith("dil train") and len(net.meta["data_sha256"]) == 64
     r = dil("train", "--data", str(data), "--out", str(tmp_path / "noax.npz"), "--hidden", "6",
             "--drop-input", "ax", "--epochs", "5")
     assert r.returncode == 0, r.stderr
-    assert SlipNet.load(tmp_path / "noax.npz").inputs == tuple(n for n in NET_INPUTS if n != "ax")
+    assert load_slip_net(tmp_path / "noax.npz").inputs == tuple(n for n in NET_INPUTS if n != "ax")
 
 
 @pytest.mark.parametrize("args, text", [
@@ -255,10 +254,9 @@ def test_shipped_network_tracks_the_held_out_autocross_better_than_zero():
     trained to (1e-5, `dil train --goal 1e-5`).
     """
     from dil_app.config.vehicle_file import VEHICLES_DIR
-    from dil_app.ecu.slipnet import SlipNet
     from dil_app.training.dataset import load_dataset
 
-    net = SlipNet.load(VEHICLES_DIR / "fs_racecar_slip_net.npz")
+    net = load_slip_net(VEHICLES_DIR / "fs_racecar_slip_net.npz")
     held = load_dataset(VEHICLES_DIR / "training" / "fs_racecar_autocross_heldout.npz")
     assert "autocross" in " ".join(held.runs) or len(held.runs) == 1
     mse = float(np.mean((net.batch(held.X) - held.y) ** 2))

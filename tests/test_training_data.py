@@ -10,16 +10,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.ecu_calibration import load_ecu
+from dil_app.config.maneuver_file import load_maneuver
 from dil_app.config.vehicle_file import VEHICLES_DIR, load_vehicle
 from dil_app.driver.maneuver_driver import run_maneuver
-from dil_app.ecu.ecu import SIGNAL_UNITS, SIGNALS, Ecu, EcuConfig
+from dil_app.ecu.ecu import SIGNAL_UNITS, SIGNALS, EcuConfig
 from dil_app.ecu.estimators import NET_INPUTS
 from dil_app.errors import ConfigError
 from dil_app.record.csv_writer import CsvWriter, read_csv
-from dil_app.track.maneuver import load_maneuver
 from dil_app.training.dataset import (
-    ECU_SIGNAL, INPUT_UNITS, STARTUP_DROP, TRAINING_MANEUVERS, DataSet, concat, dataset_from_laps,
-    load_dataset, make_training_data, save_dataset,
+    ECU_SIGNAL,
+    INPUT_UNITS,
+    STARTUP_DROP,
+    TRAINING_MANEUVERS,
+    DataSet,
+    concat,
+    dataset_from_laps,
+    load_dataset,
+    make_training_data,
+    save_dataset,
 )
 from dil_app.vehicle import layout as L
 
@@ -37,11 +46,11 @@ def fresh():
 @pytest.fixture(scope="module")
 def lap_files(car, tmp_path_factory):
     """One autopilot lap of autocross_2007 with the ECU in the loop, written as dil autopilot does."""
+    from dil_app.config.course_file import load_course
     from dil_app.runtime.session import learning_session, write_laps
-    from dil_app.track.course import load_course
 
     folder = tmp_path_factory.mktemp("laps")
-    ecu = Ecu(car, EcuConfig(controller="ytdc"))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc"))
     laps, _ = learning_session(car, load_course("autocross_2007"), 1, ecu)
     ecu.close()
     with_ecu = write_laps(laps, folder / "with_ecu")
@@ -94,7 +103,7 @@ def test_inputs_are_the_ecus_view_and_targets_the_true_slip_velocity(car, fresh)
     assert fresh.runs == ("step_steer_left", "lane_change_right")
     assert fresh.meta["vehicle"]["sha256"] == load_vehicle(None).sha256
     assert fresh.meta["maneuvers"][1]["sensor_seed"] == 1
-    ecu = Ecu(car, EcuConfig(controller="ytdc", estimator="oracle", seed=0))
+    ecu = load_ecu(car, EcuConfig(controller="ytdc", estimator="oracle", seed=0))
     r = run_maneuver(car, load_maneuver("step_steer_left"), ecu)
     ecu.close()
     E, O = r.ecu, r.rows

@@ -9,9 +9,12 @@ while writing them; each reason states the measured numbers.
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import pytest
-from dil_app.config.vehicle_file import VEHICLES_DIR, load_vehicle, read_yaml
+
+from dil_app.config.vehicle_file import VEHICLES_DIR, load_vehicle
+from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError, SimulationError
 from dil_app.vehicle import coupling as C
 from dil_app.vehicle import layout as L

@@ -22,9 +22,9 @@ pytestmark = [
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
 
 from dil_app.adapters.viewer import Viewer  # noqa: E402
+from dil_app.config.course_file import load_course  # noqa: E402
 from dil_app.config.vehicle_file import load_vehicle  # noqa: E402
 from dil_app.runtime.live import KeyDrive, LapClock, LiveFrame, LoopStats  # noqa: E402
-from dil_app.track.course import load_course  # noqa: E402
 from dil_app.vehicle import layout as L  # noqa: E402
 from dil_app.vehicle.pack import Car  # noqa: E402
 

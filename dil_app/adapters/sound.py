@@ -26,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dil_app.audio.preset import Tire, load_sound_preset
+from dil_app.audio.preset import Tire
 from dil_app.audio.synth import EngineSynth, sound_cues
+from dil_app.config.sound_file import load_sound_preset
 from dil_app.vehicle import layout as L
 
 RATE = 44100  # [Hz] requested sample rate (the device may give another; the synth follows it)
@@ -175,6 +176,20 @@ class EngineSound:
     def update_from(self, out: np.ndarray, state: np.ndarray, rev_limit_rpm: float) -> None:
         """:meth:`update` with the cues of the model's last output row and state (:func:`engine_cues`)."""
         self.update(*engine_cues(out, state, rev_limit_rpm, self.preset.tire))
+
+    @property
+    def block_waiting(self) -> bool:
+        """True while a rendered block waits in the mixer queue behind the one playing.
+
+        False without a device. It turns False when the waiting block starts to play, which is
+        when :meth:`update` renders the next one (the audio bench times that wait).
+        """
+        if not self.available:
+            return False
+        try:
+            return self._ch.get_queue() is not None
+        except self._pg.error:
+            return False
 
     def rest(self) -> None:
         """The feeder stops on purpose (paused): the channel runs dry, and the next start is no underrun."""

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from dil_app.adapters.sound import engine_cues
-from dil_app.audio.preset import load_sound_preset
+from dil_app.config.sound_file import load_sound_preset
 
 START_TIMEOUT = 60.0  # [s] a cold child imports numpy, pygame and the synth (estimated, with margin)
 STALE_S = 0.1  # [s] no new engine state for this long: the loop is paused, let the sound stop

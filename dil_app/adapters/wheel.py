@@ -26,8 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dil_app.config.schema import build, quantity
+from dil_app.driver.controls import HumanControls
 from dil_app.errors import ConfigError, DilError
+from dil_app.schema import build, quantity
 
 PRESETS_DIR = Path(__file__).resolve().parent / "presets"
 FALLBACK_PRESET = "gamepad"  # for a joystick no preset's ``match`` names
@@ -143,7 +144,7 @@ def resolve_preset_path(name: str | Path) -> Path:
 
 def load_preset(name: str | Path) -> DevicePreset:
     """Load and validate a device preset (name of a shipped one, or a path)."""
-    from dil_app.config.vehicle_file import read_yaml
+    from dil_app.config.yaml_file import read_yaml
 
     path = resolve_preset_path(name)
     data = read_yaml(path)
@@ -221,20 +222,8 @@ def steer_angle(m: SteeringMap, raw: float, steer_max: float) -> float:
 
 
 # ------------------------------------------------------------------ the live controls
-@dataclass(frozen=True)
-class HumanControls:
-    connected: bool  # a device is plugged in and opened
-    active: bool  # someone is at the controls (moved something in the last active_s, or holds a pedal)
-    steer: float  # [rad] car steering-wheel angle, ISO sign (left +), mapped as the preset says
-    throttle: float  # 0..1
-    brake: float  # 0..1
-    clutch: float  # 0..1 (1 = pedal fully pressed = disengaged)
-    has_clutch: bool
-    actions: tuple[str, ...]  # edge-triggered since the last poll: see ACTIONS
-    device: str  # "Logitech G25 Racing Wheel (preset g25)" or "" when none
-    message: str = ""  # one line for the driver ("wheel unplugged", a preset that does not fit, ...)
-
-
+# HumanControls, the snapshot a poll gives, is defined by the driver that reads it
+# (dil_app.driver.controls, read by dil_app.driver.human); NO_DEVICE is the snapshot without a device.
 NO_DEVICE = HumanControls(False, False, 0.0, 0.0, 0.0, 0.0, False, (), "")
 
 

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from dil_app.analysis import maneuver_metrics as MM
+from dil_app.driver import maneuver_metrics as MM
 from dil_app.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -529,7 +529,7 @@ def _claim(d: Any, file: str, i: int, seen: set[str]) -> Claim:
 
 def read_list(path: str | Path, key: str) -> tuple[str, list]:
     """(file name, the list under ``key``) of a YAML data file; a one-line error otherwise."""
-    from dil_app.config.vehicle_file import read_yaml
+    from dil_app.config.yaml_file import read_yaml
 
     p = Path(path)
     data = read_yaml(p)

@@ -251,7 +251,7 @@ def _window(meta: dict, name: str) -> tuple[float, float] | None:
 
 def maneuver_row(lap: Any) -> ManeuverRow:
     """The chapter-5 figures of a recorded maneuver (windows from the metadata where recorded)."""
-    from dil_app.analysis import maneuver_metrics as MM
+    from dil_app.driver import maneuver_metrics as MM
 
     nan = math.nan
     meta = lap.meta or {}

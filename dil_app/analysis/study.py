@@ -198,27 +198,28 @@ class SessionRun:
 
 
 def coupling_for(cfg: Config, car, overrides: tuple[tuple[str, Any], ...] = ()):
-    from dil_app.runtime.coupling_source import FixedCoupling
+    from dil_app.vehicle.coupling_source import FixedCoupling
 
     if cfg.controller is None:
         return FixedCoupling(0.0)  # RWD has no coupling; the viscous coupling takes no command
-    from dil_app.ecu.ecu import Ecu, EcuConfig
+    from dil_app.config.ecu_calibration import load_ecu, load_estimator_calibration
+    from dil_app.ecu.ecu import EcuConfig
 
-    ecu = Ecu(car, EcuConfig(controller=cfg.controller, estimator=cfg.estimator))
     est = {p[len("ecu.estimators."):]: v for p, v in overrides if p.startswith("ecu.estimators.")}
     ctl = {p: v for p, v in overrides if p.startswith("ecu.") and not p.startswith("ecu.estimators.")}
+    estimators = controllers = None
     if est:  # the estimators: section of vehicles/ecu/sensors.yaml
-        from dil_app.config.schema import build
+        from dil_app.schema import build
 
-        fields = {f: getattr(ecu._estimator_cal, f) for f in ecu._estimator_cal.__dataclass_fields__}
-        ecu._estimator_cal = build(type(ecu._estimator_cal), {**fields, **est}, "--set", "ecu.estimators")
+        base = load_estimator_calibration()
+        fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+        estimators = build(type(base), {**fields, **est}, "--set", "ecu.estimators")
     if ctl:  # vehicles/ecu/controllers.yaml
         from dil_app.analysis.sweep import calibration
 
-        ecu._controller_cal = calibration(ctl)
-    if est or ctl:
-        ecu.reset()
-    return ecu
+        controllers = calibration(ctl)
+    return load_ecu(car, EcuConfig(controller=cfg.controller, estimator=cfg.estimator),
+                    controllers=controllers, estimators=estimators)
 
 
 def car_for(cfg: Config, overrides: tuple[tuple[str, Any], ...] = ()):
@@ -251,8 +252,8 @@ def autopilot_params(overrides: tuple[tuple[str, Any], ...] = ()):
 
 
 def _run_maneuver(job: Job) -> ManeuverRun:
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.track.maneuver import load_maneuver
 
     cfg = CONFIGS[job.config]
     t0 = time.perf_counter()
@@ -269,9 +270,9 @@ def _run_maneuver(job: Job) -> ManeuverRun:
 def _run_session(job: Job, report: Callable[[tuple], None]) -> SessionRun:
     from dil_app.analysis.compare import distance_along
     from dil_app.analysis.estimator_eval import HELDOUT_CORNER
+    from dil_app.config.course_file import load_course
     from dil_app.ecu.ecu import SIGNALS
     from dil_app.runtime.session import learning_session
-    from dil_app.track.course import load_course
     from dil_app.vehicle import layout as L
 
     cfg = CONFIGS[job.config]
@@ -854,7 +855,7 @@ def _best_laps_figure(res: StudyResult):
     """Delta time of each configuration's best lap against the fastest, aligned by distance."""
     from dil_app.analysis.compare import LapTrace, align
     from dil_app.analysis.report import figure
-    from dil_app.track.course import load_course
+    from dil_app.config.course_file import load_course
 
     course = load_course(res.plan.course)
     cfgs = [c for c in res.plan.session_configs if res.sessions.get(c) and res.sessions[c].best]

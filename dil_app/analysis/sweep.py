@@ -74,9 +74,6 @@ import numpy as np
 
 from dil_app.errors import ConfigError, DilError
 
-ROOT = Path(__file__).resolve().parents[2]
-SWEEPS_DIR = ROOT / "tracks" / "sweeps"
-DISTRIBUTIONS = ("normal", "uniform", "list", "grid")
 SESSION_COLUMNS = ("best_lap", "laps_to_best", "first_lap", "valid_laps", "learned_ay", "peak_ay")
 MANEUVER_COLUMNS = ("outcome", "peak_beta", "peak_beta_rate", "yaw_rate_rise_time", "yaw_rate_overshoot",
                     "peak_ay", "settled_ay", "lateral_deviation", "lost_control")
@@ -153,156 +150,41 @@ class Sweep:
         return dataclasses.replace(self, samples=int(n))
 
 
-def _num(v: Any, file: str, field: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ConfigError(file, field, f"must be a finite number, got {v!r}")
-    return float(v)
-
-
-def _mapping(v: Any, keys: tuple[str, ...], file: str, field: str) -> dict[str, Any]:
-    if not isinstance(v, dict):
-        raise ConfigError(file, field, f"must be a mapping with {', '.join(keys)}, got {v!r}")
-    for k in v:
-        if k not in keys:
-            raise ConfigError(file, f"{field}.{k}", f"unknown key; known: {', '.join(keys)}")
-    for k in keys:
-        if k not in v:
-            raise ConfigError(file, f"{field}.{k}", "missing")
-    return v
-
-
-def _values(v: Any, file: str, field: str) -> tuple[float, ...]:
-    if isinstance(v, dict):  # {start, stop, num}
-        m = _mapping(v, ("start", "stop", "num"), file, field)
-        num = m["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise ConfigError(file, f"{field}.num", f"must be a whole number >= 1, got {num!r}")
-        return tuple(float(x) for x in np.linspace(_num(m["start"], file, f"{field}.start"),
-                                                   _num(m["stop"], file, f"{field}.stop"), num))
-    if not isinstance(v, list) or not v:
-        raise ConfigError(file, field, f"must be a non-empty list of numbers, got {v!r}")
-    return tuple(_num(x, file, f"{field}[{i}]") for i, x in enumerate(v))
-
-
-def _param(path: str, spec: Any, file: str) -> Param:
-    field = f"parameters.{path}"
-    if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
-        raise ConfigError(file, field, f"must be one distribution: {{normal: {{mean, sd}}}}, "
-                                       f"{{uniform: {{low, high}}}}, {{list: [...]}} or {{grid: [...]}}; got {spec!r}")
-    dist, a = next(iter(spec.items()))
-    field = f"{field}.{dist}"
-    if dist == "normal":
-        m = _mapping(a, ("mean", "sd"), file, field)
-        mean, sd = _num(m["mean"], file, f"{field}.mean"), _num(m["sd"], file, f"{field}.sd")
-        if sd < 0:
-            raise ConfigError(file, f"{field}.sd", f"a spread must not be negative, got {sd:g}")
-        return Param(path, dist, (mean, sd))
-    if dist == "uniform":
-        m = _mapping(a, ("low", "high"), file, field)
-        lo, hi = _num(m["low"], file, f"{field}.low"), _num(m["high"], file, f"{field}.high")
-        if hi < lo:
-            raise ConfigError(file, f"{field}.high", f"a spread must not be negative: high {hi:g} < low {lo:g}")
-        return Param(path, dist, (lo, hi))
-    return Param(path, dist, _values(a, file, field))
-
-
-def _resolve(value: str, base: Path, resolver: Callable[[str], Path]) -> str:
-    """A path relative to the sweep file if it exists there, else the usual name lookup."""
-    p = base / value
-    if Path(value).suffix and p.exists():
-        return str(p.resolve())
-    return str(resolver(value).resolve())
-
-
-SWEEP_KEYS = ("name", "description", "vehicle", "controller", "estimator", "coupling", "run", "parameters",
-              "grid", "samples", "seed", "out", "report")
-
-
 def load_sweep(path: str | Path) -> Sweep:
-    """Read and check a sweep file: format, distributions and every parameter path (nothing runs)."""
-    from dil_app.config.vehicle_file import read_yaml, resolve_vehicle_path
-    from dil_app.track.course import resolve_course_path
+    """Read and check a sweep file: format, distributions and every parameter path (nothing runs).
 
-    p = Path(path)
-    if not p.suffix and not p.exists():
-        p = SWEEPS_DIR / f"{p.name}.yaml"
-    file = str(p)
-    data = read_yaml(p)
-    if not isinstance(data, dict):
-        raise ConfigError(file, None, "must be a mapping (vehicle, run, parameters, samples, seed, ...)")
-    for k in data:
-        if k not in SWEEP_KEYS:
-            raise ConfigError(file, str(k), f"unknown key; known: {', '.join(SWEEP_KEYS)}")
-    base = p.parent
-    vehicle = _resolve(str(data.get("vehicle", "fs_racecar")), base, resolve_vehicle_path)
-    controller = data.get("controller")
-    if controller is not None and not isinstance(controller, str):
-        raise ConfigError(file, "controller", f"must be a controller name or null, got {controller!r}")
-    estimator = data.get("estimator", "oracle")
-    if estimator not in ("net", "oracle"):
-        raise ConfigError(file, "estimator", f"must be net or oracle, got {estimator!r}")
-    coupling = _num(data.get("coupling", 0.0), file, "coupling")
-    run = data.get("run")
-    if not isinstance(run, dict) or len(run) != 1 or next(iter(run)) not in ("session", "maneuver"):
-        raise ConfigError(file, "run", "must be {session: {course, laps}} or {maneuver: NAME_OR_FILE}")
-    kind, r = next(iter(run.items()))
-    course = maneuver = None
-    laps = 0
-    if kind == "session":
-        m = _mapping(r, ("course", "laps"), file, "run.session")
-        laps = m["laps"]
-        if isinstance(laps, bool) or not isinstance(laps, int) or laps < 1:
-            raise ConfigError(file, "run.session.laps", f"must be a whole number >= 1, got {laps!r}")
-        course = _resolve(str(m["course"]), base, resolve_course_path)
-    else:
-        if not isinstance(r, str):
-            raise ConfigError(file, "run.maneuver", f"must be a maneuver name or file, got {r!r}")
-        from dil_app.track.maneuver import MANEUVERS_DIR
+    Args:
+        path: A sweep file, or the name of a shipped one (``tracks/sweeps/<name>.yaml``).
 
-        maneuver = _resolve(r, base, lambda v: Path(v) if Path(v).suffix else MANEUVERS_DIR / f"{v}.yaml")
-    params: list[Param] = []
-    raw = data.get("parameters") or {}
-    if not isinstance(raw, dict):
-        raise ConfigError(file, "parameters", "must be a mapping of parameter path -> distribution")
-    for k, v in raw.items():
-        params.append(_param(str(k), v, file))
-    grid = data.get("grid") or {}
-    if not isinstance(grid, dict):
-        raise ConfigError(file, "grid", "must be a mapping of parameter path -> list of values")
-    for k, v in grid.items():
-        params.append(Param(str(k), "grid", _values(v, file, f"grid.{k}")))
+    Returns:
+        The sweep, every parameter path checked against the vehicle or calibration schema.
+
+    Raises:
+        ConfigError: A bad file or field (read by :func:`dil_app.config.sweep_file.load_sweep_file`),
+            a parameter that is no vehicle or calibration number, or a metric that is not reported.
+    """
+    from dil_app.config.sweep_file import load_sweep_file
+
+    sf = load_sweep_file(path)
+    file, stem = sf.path, Path(sf.path).stem
+    run = sf.run
+    kind = run.kind
+    params = [Param(k, d.dist, d.args) for k, d in (sf.parameters or {}).items()]
+    params += [Param(k, "grid", v.values) for k, v in (sf.grid or {}).items()]
     names = [q.path for q in params]
-    dup = next((n for n in names if names.count(n) > 1), None)
-    if dup:
-        raise ConfigError(file, dup, "given twice (parameters and grid)")
-    if not params:
-        raise ConfigError(file, "parameters", "no parameter to vary")
-    g = grid_size(params)
-    samples = data.get("samples", g if any(q.dist == "grid" for q in params) else None)
-    if samples is None:
-        raise ConfigError(file, "samples", "missing (the number of runs)")
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise ConfigError(file, "samples", f"must be a whole number >= 1, got {samples!r}")
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(file, "seed", f"must be a whole number >= 0, got {seed!r}")
-    out = data.get("out") or f"runs/sweeps/{p.stem}.csv"
-    rep = data.get("report") or {}
-    if not isinstance(rep, dict) or any(k not in ("x", "y") for k in rep):
-        raise ConfigError(file, "report", "must be {x: PARAMETER, y: [METRIC, ...]}")
     metrics = SESSION_COLUMNS if kind == "session" else MANEUVER_COLUMNS
-    rx = rep.get("x", names[0])
-    if rx not in names:
-        raise ConfigError(file, "report.x", f"{rx!r} is not a swept parameter ({', '.join(names)})")
-    ry = rep.get("y", ["best_lap", "learned_ay"] if kind == "session" else ["peak_beta", "peak_ay"])
-    ry = [ry] if isinstance(ry, str) else list(ry)
+    rx = sf.report.x if sf.report.x is not None else names[0]
+    ry = (sf.report.y.names if sf.report.y is not None
+          else ("best_lap", "learned_ay") if kind == "session" else ("peak_beta", "peak_ay"))
     for y in ry:
         if y not in metrics or y in ("outcome", "lost_control"):
             raise ConfigError(file, "report.y", f"{y!r} is not a reported number; known: {', '.join(metrics)}")
-    sweep = Sweep(file=file, name=str(data.get("name", p.stem)), vehicle=vehicle, controller=controller,
-                  estimator=estimator, coupling=coupling, kind=kind, course=course, laps=int(laps),
-                  maneuver=maneuver, params=tuple(params), samples=int(samples), seed=int(seed), out=str(out),
-                  report_x=rx, report_y=tuple(ry))
+    samples = sf.samples if sf.samples is not None else grid_size(params)
+    sweep = Sweep(file=file, name=str(sf.name if sf.name is not None else stem), vehicle=sf.vehicle,
+                  controller=sf.controller, estimator=sf.estimator, coupling=sf.coupling, kind=kind,
+                  course=run.session.course if run.session else None, laps=run.session.laps if run.session else 0,
+                  maneuver=run.maneuver, params=tuple(params), samples=int(samples), seed=int(sf.seed),
+                  out=str(sf.out or f"runs/sweeps/{stem}.csv"), report_x=rx, report_y=tuple(ry))
     return validate(sweep)
 
 
@@ -363,11 +245,11 @@ def validate(sweep: Sweep) -> Sweep:
         raise ConfigError(sweep.file, f"parameters ({e.file}: {e.field})" if e.field else "vehicle",
                           e.message) from None
     if sweep.kind == "session":
-        from dil_app.track.course import load_course
+        from dil_app.config.course_file import load_course
 
         load_course(sweep.course)
     else:
-        from dil_app.track.maneuver import load_maneuver
+        from dil_app.config.maneuver_file import load_maneuver
 
         load_maneuver(sweep.maneuver)
     return sweep
@@ -381,7 +263,7 @@ def _nest(path: str, value: float) -> dict[str, Any]:
 
 
 def vehicle_overrides(values: dict[str, float]) -> dict[str, Any]:
-    from dil_app.config.schema import deep_merge
+    from dil_app.schema import deep_merge
 
     over: dict[str, Any] = {}
     for k, v in values.items():
@@ -390,26 +272,16 @@ def vehicle_overrides(values: dict[str, float]) -> dict[str, Any]:
     return over
 
 
-@functools.lru_cache(maxsize=4)
-def _calibration_data() -> tuple[str, Any]:
-    from dil_app.config.vehicle_file import read_yaml
-    from dil_app.ecu.controllers import DEFAULT_CALIBRATION
-
-    return str(DEFAULT_CALIBRATION), read_yaml(Path(DEFAULT_CALIBRATION))
-
-
 def calibration(values: dict[str, float]):
     """The controller calibration of ``vehicles/ecu/controllers.yaml`` with the ``ecu.*`` values merged in."""
-    from dil_app.config.schema import build, deep_merge
-    from dil_app.ecu.controllers import ControllerCalibration
+    from dil_app.config.ecu_calibration import load_controller_calibration
+    from dil_app.schema import deep_merge
 
-    path, data = _calibration_data()
+    over: dict[str, Any] = {}
     for k, v in values.items():
         if k.startswith("ecu."):
-            data = deep_merge(data, _nest(k[4:], v))
-    cal = build(ControllerCalibration, data, path)
-    object.__setattr__(cal, "path", path)
-    return cal
+            over = deep_merge(over, _nest(k[4:], v))
+    return load_controller_calibration(overrides=over)
 
 
 # ----------------------------------------------------------------------------- sampling
@@ -449,14 +321,14 @@ def sample(sweep: Sweep, index: int) -> dict[str, float]:
 
 @functools.lru_cache(maxsize=8)
 def _course(path: str):
-    from dil_app.track.course import load_course
+    from dil_app.config.course_file import load_course
 
     return load_course(path)
 
 
 @functools.lru_cache(maxsize=8)
 def _maneuver(path: str):
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.config.maneuver_file import load_maneuver
 
     return load_maneuver(path)
 
@@ -471,23 +343,16 @@ def _worker_name() -> str:
 
 
 def _coupling(sweep: Sweep, car, values: dict[str, float], seed: int):
-    from dil_app.runtime.coupling_source import FixedCoupling
+    from dil_app.vehicle.coupling_source import FixedCoupling
 
     if sweep.controller is None:
         return FixedCoupling(sweep.coupling)
-    from dil_app.ecu.controllers import make_controller
-    from dil_app.ecu.ecu import Ecu, EcuConfig
-    from dil_app.ecu.shaping import OutputShaping
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.ecu.ecu import EcuConfig
 
-    cal = calibration(values)
-
-    class SweepEcu(Ecu):  # the ECU with this run's calibration (Ecu.reset reads the shipped file)
-        def reset(self) -> None:
-            super().reset()
-            self.controller = make_controller(self.config.controller, cal)
-            self.shaping = OutputShaping(cal.shaping)
-
-    return SweepEcu(car, EcuConfig(controller=sweep.controller, estimator=sweep.estimator, seed=seed))
+    # the ECU with this run's controller calibration (the ecu.* parameters)
+    return load_ecu(car, EcuConfig(controller=sweep.controller, estimator=sweep.estimator, seed=seed),
+                    controllers=calibration(values))
 
 
 def learned_ay(pilot) -> float:

@@ -207,10 +207,10 @@ def authority(maneuvers: Sequence[str] = ("corner_exit_left", "lane_change_left"
     which a controller can change the handling at all (the rest is open or locked alike)."""
     import numpy as np
 
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.runtime.coupling_source import FixedCoupling
-    from dil_app.track.maneuver import load_maneuver
     from dil_app.vehicle import layout as L
+    from dil_app.vehicle.coupling_source import FixedCoupling
 
     cfg = next(c for c in S.CONFIGS.values() if c.vehicle == vehicle and c.controller)
     plan = S.StudyPlan(overrides=overrides)

@@ -1,4 +1,5 @@
-"""Engine-sound presets: typed, frozen parameters loaded from ``sounds/<name>.yaml``.
+"""Engine-sound presets: typed, frozen parameters (``sounds/<name>.yaml``, read by
+:func:`dil_app.config.sound_file.load_sound_preset`).
 
 A preset describes how an engine sounds, not how it runs: which engine orders (multiples of
 the crankshaft rotation frequency) it radiates and how loud each is with the throttle closed
@@ -7,21 +8,15 @@ its ignition cut on a gear change and the squeal of the tires. The running state
 load, limiter, shift, slip) comes from the vehicle model each block; see
 :mod:`dil_app.audio.synth`. Every field is declared with its unit; the YAML files give the
 source of each number. Errors are one line naming the file and the field
-(:func:`dil_app.config.schema.build`).
+(:func:`dil_app.schema.build`).
 """
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass
-from pathlib import Path
 
-from dil_app.config.schema import build, quantity
-from dil_app.config.vehicle_file import read_yaml
 from dil_app.errors import ConfigError
-
-SOUNDS_DIR = Path(__file__).resolve().parents[2] / "sounds"
-DEFAULT_PRESET = "gsxr600"
+from dil_app.schema import quantity
 
 
 @dataclass(frozen=True)
@@ -145,29 +140,3 @@ class SoundPreset:
                     file, f"orders[{i}].order",
                     f"must be a multiple of 1/{n} for a {self.engine.strokes}-stroke engine, got {o.order}",
                 )
-
-
-def shipped_presets() -> list[str]:
-    """Names of the presets in ``sounds/``."""
-    return sorted(p.stem for p in SOUNDS_DIR.glob("*.yaml"))
-
-
-def resolve_preset_path(name_or_path: str | Path) -> Path:
-    """A preset by path, or by name in the shipped ``sounds/`` folder (``gsxr600``)."""
-    p = Path(name_or_path)
-    if p.exists() or p.suffix:
-        return p
-    shipped = SOUNDS_DIR / f"{name_or_path}.yaml"
-    if shipped.exists():
-        return shipped
-    names = shipped_presets()
-    close = difflib.get_close_matches(str(name_or_path), names, n=1)
-    hint = f" (did you mean '{close[0]}'?)" if close else ""
-    raise ConfigError(str(name_or_path), None, f"no such sound preset{hint}; shipped: {', '.join(names)}")
-
-
-def load_sound_preset(name_or_path: str | Path = DEFAULT_PRESET) -> SoundPreset:
-    """Load and validate ``sounds/<name>.yaml`` (or a path); errors are one line naming file and field."""
-    path = resolve_preset_path(name_or_path)
-    data = read_yaml(path)
-    return build(SoundPreset, data, str(path))

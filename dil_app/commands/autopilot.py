@@ -31,10 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Headless learning session: the autopilot drives laps of a course and gets faster."""
+    from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.record.recorder import run_metadata
     from dil_app.runtime.session import best_lap, learning_session
-    from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car
 
     vehicle = load_vehicle(args.vehicle)

@@ -13,7 +13,7 @@ def run(args: argparse.Namespace) -> int:
     """Align laps by distance along the course; HTML report with overlaid plots, delta time, lap/sector times."""
     from dil_app.analysis import compare as C
     from dil_app.analysis.report import text_table
-    from dil_app.track.course import load_course
+    from dil_app.config.course_file import load_course
 
     paths = list(args.laps)
     ref_path = Path(args.ref) if args.ref else None

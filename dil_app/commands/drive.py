@@ -122,6 +122,7 @@ class _TerminalRater:
 
 def run(args: argparse.Namespace) -> int:
     """The real-time session: checks, adapters, the paced loop, and the clean-up that keeps every lap."""
+    from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.autopilot import Autopilot, AutopilotParams
     from dil_app.driver.live import LiveDriver
@@ -130,7 +131,6 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.runtime.controllers_menu import ControllerMenu, resolve
     from dil_app.runtime.loop import Loop
     from dil_app.runtime.pacer import Pacer, Unpaced
-    from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car
 
     # ---- everything the user gave, checked before anything runs

@@ -24,12 +24,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Evaluate the slip-velocity network in the ECU (thesis 5.2) and compare SVC net vs oracle."""
     from dil_app.analysis import estimator_eval as EV
+    from dil_app.config.course_file import load_course
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.maneuver_driver import run_maneuver
     from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
     from dil_app.runtime.session import best_lap, learning_session
-    from dil_app.track.course import load_course
-    from dil_app.track.maneuver import load_maneuver
     from dil_app.training.dataset import TRAINING_MANEUVERS
     from dil_app.vehicle import layout as L
     from dil_app.vehicle.pack import Car
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     net = args.net
 
     def ecu(controller: str, estimator: str = "net") -> Ecu:
-        return Ecu(car, EcuConfig(controller=controller, estimator=estimator, net_path=net))
+        return load_ecu(car, EcuConfig(controller=controller, estimator=estimator, net_path=net))
 
     ecu(args.controller)  # a missing or broken network file stops here, before any run
     rows = []

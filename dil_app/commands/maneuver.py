@@ -49,10 +49,11 @@ def run(args: argparse.Namespace) -> int:
     """Run one scripted maneuver (thesis 4.3) and print its figures."""
     import numpy as np
 
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.driver.maneuver_driver import format_result, maneuver_metadata, run_maneuver
+    from dil_app.driver.maneuver_driver import format_result, run_maneuver
     from dil_app.record.csv_writer import CsvWriter
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.runtime.headless import maneuver_metadata
     from dil_app.vehicle.pack import Car
 
     window = _balance_window(args.balance)

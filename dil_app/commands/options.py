@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 from dil_app.errors import DilError
 
 if TYPE_CHECKING:
-    from dil_app.runtime.coupling_source import CouplingSource
     from dil_app.track.course import Course
+    from dil_app.vehicle.coupling_source import CouplingSource
     from dil_app.vehicle.pack import Car
 
 SHIPPED_VEHICLES = ("fs_racecar", "fs_racecar_passive", "fs_racecar_rwd")

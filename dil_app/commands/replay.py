@@ -30,9 +30,9 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.record.recorder import Recorder, file_info, run_folder, run_metadata
     from dil_app.record.recording import RecordingError, read_lap
-    from dil_app.runtime.coupling_source import FixedCoupling
     from dil_app.runtime.replay import compare_outputs, recorded_coupling, replay, time_lap
     from dil_app.vehicle import layout as L
+    from dil_app.vehicle.coupling_source import FixedCoupling
     from dil_app.vehicle.pack import Car
 
     lap = read_lap(args.lap)
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     course = None
     rcourse = meta.get("course") or {}
     if rcourse.get("path"):
-        from dil_app.track.course import load_course
+        from dil_app.config.course_file import load_course
 
         try:
             course = load_course(rcourse["path"])

@@ -139,9 +139,9 @@ def run(args: argparse.Namespace) -> int:
             "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "ranges": args.ranges, "samples": int(len(y)), "y_scale": result.y_scale}
     export_network(result, out, meta)
-    from dil_app.ecu.slipnet import SlipNet
+    from dil_app.config.network_file import load_slip_net
 
-    net = SlipNet.load(out)  # what the ECU will read
+    net = load_slip_net(out)  # what the ECU will read
     err = net.batch(X) - y
     c = net.cost()
     print(f"stopped: {result.stop_reason} after {result.epochs} epochs, MSE {result.mse:.4e} (rad/s)^2 "

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dil_app.config.schema import build, quantity
-from dil_app.config.vehicle_file import read_yaml
+from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
+from dil_app.schema import build, quantity
 from dil_app.vehicle import layout as L
 
 Keys = tuple[tuple[float, float], ...]

@@ -3,59 +3,18 @@
 from __future__ import annotations
 
 import hashlib
-import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from dil_app.config.schema import build, deep_merge
-from dil_app.config.tir import TireParams, load_tir, with_scaling
+from dil_app.config.tir import load_tir
+from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
-from dil_app.vehicle.params import VehicleParams
+from dil_app.schema import build, deep_merge
+from dil_app.vehicle.params import Vehicle, VehicleParams
+from dil_app.vehicle.tire_params import with_scaling
 
 VEHICLES_DIR = Path(__file__).resolve().parents[2] / "vehicles"
 DEFAULT_VEHICLE = VEHICLES_DIR / "fs_racecar.yaml"
-
-
-@dataclass(frozen=True)
-class Vehicle:
-    """A loaded vehicle: typed parameters, its tire, where they came from and their hash."""
-
-    params: VehicleParams
-    tire: TireParams
-    path: str
-    sha256: str  # over the vehicle file, its bases and the .tir, in load order
-
-
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``7.89e5`` as a float (YAML 1.2; PyYAML's 1.1 wants ``7.89e+5``)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
-
-
-def read_yaml(path: Path) -> Any:
-    """Read a YAML file; syntax errors become one-line ConfigErrors naming the file and line."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(str(path), None, "file not found") from None
-    except OSError as e:
-        raise ConfigError(str(path), None, f"cannot read: {e.strerror}") from None
-    try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise ConfigError(str(path), None, f"YAML syntax error: {where}{e.problem}") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(str(path), None, f"YAML error: {e}") from None
 
 
 def _load_chain(path: Path, seen: tuple[Path, ...], hasher: Any) -> dict[str, Any]:

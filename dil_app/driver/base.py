@@ -8,12 +8,10 @@ on every driver without asking what it has.
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from dil_app.runtime.live import UiCommand
+from dil_app.driver.controls import DriverCommand
 
 
 class Driver(abc.ABC):
@@ -51,7 +49,7 @@ class Driver(abc.ABC):
         The autopilot learns from it where to stay clear.
         """
 
-    def command(self, cmd: UiCommand) -> None:
+    def command(self, cmd: DriverCommand) -> None:
         """A live command for the driver (the browser's keys, a shift); default: ignored."""
 
     def line_offset(self, s: float) -> float | None:

@@ -1,9 +1,10 @@
 """A person at the wheel: sequential gears, a launch clutch for pedal sets without one, and a
 controlled stop when the device goes away.
 
-Pure: it reads a :class:`~dil_app.adapters.wheel.HumanControls` snapshot (any object with
-those fields) and the car's last output row, and returns the car's inputs like
-:meth:`Autopilot.control`. Time is the ``dt`` the caller counts.
+Pure: it reads a :class:`~dil_app.driver.controls.HumanControls` snapshot (any object with
+those fields; the wheel adapter, :mod:`dil_app.adapters.wheel`, polls one from a device, the
+live driver makes one from the browser's keys) and the car's last output row, and returns
+the car's inputs like :meth:`Autopilot.control`. Time is the ``dt`` the caller counts.
 
 * Gears: ``shift_up`` / ``shift_down`` actions step through N(0), 1 .. n. A shift asked for
   while the gearbox is still changing (the model's flat shift holds neutral for

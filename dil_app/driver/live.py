@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dil_app.driver.base import Driver
-from dil_app.runtime.live import KeyDrive, Shift, UiCommand
+from dil_app.driver.controls import DriverCommand, HumanControls, KeyDrive, Shift
 from dil_app.vehicle import layout as L
 
 if TYPE_CHECKING:
@@ -28,7 +28,7 @@ class LiveDriver(Driver):
 
     * wheel connected and someone at it (``HumanControls.active``), or active within
       ``idle_s``: the person drives (:class:`~dil_app.driver.human.HumanDriver`);
-    * the browser's keyboard/mouse driving (:class:`~dil_app.runtime.live.KeyDrive` active,
+    * the browser's keyboard/mouse driving (:class:`~dil_app.driver.controls.KeyDrive` active,
       or within ``idle_s``): the same human driver on the keys' controls;
     * a wheel unplugged while the person drove: the human driver's controlled stop (throttle
       off, steady brake to standstill) until it is plugged in again -- nobody else takes the
@@ -81,7 +81,7 @@ class LiveDriver(Driver):
         self.key_steer = 0.0
         self.learn_lap = True
 
-    def command(self, cmd: UiCommand) -> None:
+    def command(self, cmd: DriverCommand) -> None:
         """The browser's keyboard driving (:class:`KeyDrive`) or a shift (:class:`Shift`)."""
         if isinstance(cmd, KeyDrive):
             self.key = cmd
@@ -165,8 +165,6 @@ class LiveDriver(Driver):
         return self.human.control(hc, out, dt)
 
     def _key_controls(self, dt: float):
-        from dil_app.adapters.wheel import HumanControls
-
         k = self.key
         want = min(max(k.steer, -1.0), 1.0) * self.steer_max if k.active else 0.0
         step = self.key_steer_rate * dt

@@ -6,7 +6,7 @@ then sets the inputs for the block. Steering follows the scripted profile at eve
 model step (ramps and sines are evaluated per 1 ms step); pedals, clutch and gear come
 from the shared speed controller (:mod:`dil_app.driver.longitudinal`) - "using the
 driver" in the thesis's tables - or from a direct throttle value; the Haldex command
-comes from a :class:`~dil_app.runtime.coupling_source.CouplingSource` once per block.
+comes from a :class:`~dil_app.vehicle.coupling_source.CouplingSource` once per block.
 
 A run that goes wrong is a result, not an exception: leaving the test area stops it
 (lost control), a diverging model stops it (``status = "diverged"``) with the rows
@@ -20,12 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dil_app.analysis.maneuver_metrics import ManeuverFigures, maneuver_figures
 from dil_app.driver.longitudinal import longitudinal_for, peak_grip
+from dil_app.driver.maneuver_metrics import ManeuverFigures, maneuver_figures
 from dil_app.errors import SimulationError
-from dil_app.runtime.coupling_source import CouplingSource, coupling_inputs
 from dil_app.track import maneuver as M
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource, coupling_inputs
 from dil_app.vehicle.pack import Car
 
 PERIOD = 0.01  # [s] driver / ECU period
@@ -114,8 +114,8 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource, recor
     ``driver``: settings of :data:`DRIVER_DEFAULTS` to change for this run.
 
     ``recorder``: a :class:`~dil_app.record.recorder.Recorder` (metadata from
-    :func:`maneuver_metadata`) receives every model step and ECU tick as lap 1, ended with the
-    run's status and figures.
+    :func:`dil_app.runtime.headless.maneuver_metadata`) receives every model step and ECU tick
+    as lap 1, ended with the run's status and figures.
     """
     dt = car.dt
     n = max(1, int(round(PERIOD / dt)))
@@ -271,20 +271,6 @@ def run_maneuver(car: Car, maneuver: M.Maneuver, coupling: CouplingSource, recor
                           "event_times": fired, "figures": figures,
                           "response_window": w_resp, "deviation_window": w_dev})
     return result
-
-
-def maneuver_metadata(car: Car, maneuver: M.Maneuver, coupling: CouplingSource) -> dict:
-    """Run metadata of a maneuver recording (``driver`` "maneuver: <name>", ``kind`` "maneuver").
-
-    ``tick_first_rows`` 0: the coupling source is ticked before the first model step (with
-    :func:`dil_app.runtime.replay.rest_row`), which a closed-loop replay repeats.
-    """
-    from dil_app.record.recorder import file_info, run_metadata
-
-    return run_metadata(car=car, coupling=coupling, driver=f"maneuver: {maneuver.name}", kind="maneuver",
-                        extra={"maneuver": maneuver.name, "direction": maneuver.direction,
-                               "maneuver_file": file_info(getattr(maneuver, "path", None) or None),
-                               "road_mu": maneuver.road_mu, "tick_first_rows": 0})
 
 
 def _f(x: float, fmt: str, unit: str, why: str = "n/a") -> str:

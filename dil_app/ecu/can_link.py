@@ -1,7 +1,9 @@
 """The ECU's CAN bus (thesis 3.1, 3.2.5, 3.4): IMU frames in, coupling command out, feedback in.
 
 Frames are defined in the DBC dil-app ships (``vehicles/can/dil_awd.dbc``: IDs,
-signals with scale, offset and unit) and travel one of two ways:
+signals with scale, offset and unit; read and compiled by
+:func:`dil_app.config.can_file.load_can_codecs`, the link takes the compiled codecs) and
+travel one of two ways:
 
 * **fast path** (default when no real bus is configured and nothing is logged):
   in-process mailboxes, one per frame ID, written by the sender and read by the
@@ -25,8 +27,8 @@ from the last one accepted; a unit that keeps repeating its last frame (hung
 firmware, :meth:`CanLink.freeze`) ages like one that went silent, so the fault
 monitor (:mod:`dil_app.ecu.faults`) sees both as a timeout.
 
-Tick order used by the runtime and by the micro-benchmark (``python -m
-dil_app.ecu.can_link``)::
+Tick order used by the runtime and by the micro-benchmark (:func:`bench_tick`, run by
+``python -m dil_app.bench --can``)::
 
     link.send_imu(t, ax, ay, r)            # IMU: 2 frames
     cc = link.receive_coupling(t)          # coupling reads its command (None: no new frame)
@@ -34,26 +36,24 @@ dil_app.ecu.can_link``)::
     m = link.receive_ecu(t)                # ECU reads its mailboxes
     link.send_command(t, command)          # ECU -> coupling
 
-python-can and cantools are imported only when a link or codec is built, so
-importing this module costs nothing in the pure ECU core.
+python-can and cantools are imported only when a bus is opened or a codec is built, so
+importing this module costs nothing in the pure ECU core. Nothing here reads a file: the
+CAN configuration (``vehicles/ecu/can.yaml``) and the DBC are read by
+:mod:`dil_app.config.can_file`.
 """
 
 from __future__ import annotations
 
 import difflib
-import functools
 import itertools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from dil_app.config.schema import build, quantity
 from dil_app.errors import ConfigError
-
-VEHICLES_DIR = Path(__file__).resolve().parents[2] / "vehicles"
-DBC_PATH = VEHICLES_DIR / "can" / "dil_awd.dbc"
-CAN_YAML = VEHICLES_DIR / "ecu" / "can.yaml"
+from dil_app.schema import quantity
 
 G = 9.80665  # [m/s^2] standard gravity: the IMU's acceleration unit
 RAD2DEG = 180.0 / math.pi
@@ -66,6 +66,8 @@ LSC_FEEDBACK = "LSC_Feedback"
 GROUPS = {"imu": (IMU_RATE, IMU_AX), "coupling": (LSC_FEEDBACK,), "command": (LSC_COMMAND,)}
 
 _IDX = {IMU_RATE: 0, IMU_AX: 1, LSC_COMMAND: 2, LSC_FEEDBACK: 3}
+#: The messages the link needs in its DBC.
+REQUIRED_MESSAGES = tuple(_IDX)
 _INF = math.inf
 
 
@@ -83,6 +85,9 @@ class MessageCodec:
     encode: Callable[..., bytes]  # encode(*physical values) -> payload; values saturate at min/max
     decode: Callable[[bytes], tuple]  # decode(payload) -> physical values (ints for scale 1, offset 0)
     source: str  # the generated Python, for inspection
+    # per signal, names order: (scale, offset, lowest raw, highest raw): the raw range is the
+    # signal's bits cut to its DBC minimum / maximum, where encode saturates
+    limits: tuple[tuple[float, float, float, float], ...] = ()
 
 
 def _lit(x: float | int) -> str:
@@ -103,7 +108,7 @@ def compile_codec(message: Any) -> MessageCodec:
 
     n = message.length
     nbits = 8 * n
-    args, lines, little, big, outs = [], [], [], [], []
+    args, lines, little, big, outs, limits = [], [], [], [], [], []
     for i, s in enumerate(message.signals):
         if s.is_multiplexer or s.multiplexer_ids:
             raise NotImplementedError(f"{message.name}.{s.name}: multiplexed signals are not supported")
@@ -120,6 +125,7 @@ def compile_codec(message: Any) -> MessageCodec:
         conv = s.conversion
         lo = lo_bits if s.minimum is None else max(lo_bits, round(conv.numeric_scaled_to_raw(s.minimum)))
         hi = hi_bits if s.maximum is None else min(hi_bits, round(conv.numeric_scaled_to_raw(s.maximum)))
+        limits.append((float(scale), float(offset), float(lo), float(hi)))
         if s.byte_order == "little_endian":
             shift = s.start
             little.append(f"r{i}{' & ' + hex(mask) if s.is_signed else ''}) << {shift}")
@@ -168,30 +174,8 @@ def compile_codec(message: Any) -> MessageCodec:
         encode=namespace["encode"],
         decode=namespace["decode"],
         source=source,
+        limits=tuple(limits),
     )
-
-
-def load_database(path: str | Path = DBC_PATH) -> Any:
-    """The cantools database of ``path``; a missing or malformed file is a ConfigError."""
-    import cantools
-
-    try:
-        return cantools.database.load_file(str(path), strict=True)
-    except FileNotFoundError:
-        raise ConfigError(str(path), None, "file not found") from None
-    except Exception as e:  # cantools raises ParseError, UnsupportedDatabaseFormatError, ...
-        raise ConfigError(str(path), None, f"not a valid DBC file: {str(e).splitlines()[0]}") from None
-
-
-@functools.lru_cache(maxsize=8)
-def load_codecs(path: str | Path = DBC_PATH) -> dict[str, MessageCodec]:
-    """Compiled codecs of every message of the DBC at ``path``, by message name (cached)."""
-    db = load_database(path)
-    codecs = {m.name: compile_codec(m) for m in db.messages}
-    missing = [name for name in _IDX if name not in codecs]
-    if missing:
-        raise ConfigError(str(path), None, f"missing message(s) {', '.join(missing)}")
-    return codecs
 
 
 # --------------------------------------------------------------------------- configuration
@@ -233,28 +217,6 @@ class CanConfig:
         """True when frames go through python-can (a real interface, logging, or ``fast: false``)."""
         return not (self.fast and self.interface == "virtual" and self.log_file is None)
 
-    @classmethod
-    def load(cls, path: str | Path | None = CAN_YAML, **overrides: Any) -> CanConfig:
-        """Build from the YAML file at ``path`` (None: defaults), with field ``overrides`` from code."""
-        from dil_app.config.vehicle_file import read_yaml
-
-        data: dict[str, Any] = {}
-        file = "<code>"
-        if path is not None:
-            file = str(path)
-            raw = read_yaml(Path(path))
-            if raw is not None and not isinstance(raw, dict):
-                raise ConfigError(file, None, "must be a mapping of fields (interface, channel, ...)")
-            data = dict(raw or {})
-        if overrides:
-            file = f"{file} (with overrides from code)" if path is not None else file
-            data.update(overrides)
-        if isinstance(data.get("log_file"), Path):
-            data["log_file"] = str(data["log_file"])
-        cfg = build(cls, data, file)
-        object.__setattr__(cfg, "_file", file)  # for error messages of the link it opens; not a field
-        return cfg
-
 
 # --------------------------------------------------------------------------- the link
 
@@ -270,11 +232,26 @@ class CanLink:
     """
 
     def __init__(
-        self, config: CanConfig | None = None, dbc: str | Path = DBC_PATH, *, source: str | None = None
+        self, config: CanConfig | None, codecs: Mapping[str, MessageCodec], *, source: str | None = None
     ):
+        """Open the link.
+
+        Args:
+            config: Where the frames travel; None: the fast in-process link.
+            codecs: The DBC's compiled codecs by message name
+                (:func:`dil_app.config.can_file.load_can_codecs`); must hold
+                :data:`REQUIRED_MESSAGES`.
+            source: The configuration's file, for error messages (default: the one it was
+                loaded from, or ``<code>``).
+
+        Raises:
+            ConfigError: A bus that cannot be opened, or a log file that cannot be written.
+        """
         self.config = cfg = config if config is not None else CanConfig()
         self._source = source or getattr(cfg, "_file", "<code>")
-        codecs = load_codecs(str(dbc))
+        missing = [name for name in REQUIRED_MESSAGES if name not in codecs]
+        if missing:
+            raise ValueError(f"the CAN codecs lack message(s) {', '.join(missing)}")
         self.codecs = codecs
         self._enc = [codecs[n].encode for n in _IDX]
         self._dec = [codecs[n].decode for n in _IDX]
@@ -549,16 +526,19 @@ class CanLink:
         self.close()
 
 
-def open_link(path: str | Path | None = CAN_YAML, **overrides: Any) -> CanLink:
-    """A :class:`CanLink` from the YAML file at ``path`` with field ``overrides`` from code."""
-    return CanLink(CanConfig.load(path, **overrides))
-
-
 # --------------------------------------------------------------------------- micro-benchmark
 
 
-def _bench_tick(link: CanLink, n: int) -> float:
-    """Wall time per tick [us] of one ECU period's traffic: 2 IMU frames, command, feedback."""
+def bench_tick(link: CanLink, n: int) -> float:
+    """Wall time per tick [us] of one ECU period's traffic: 2 IMU frames, command, feedback.
+
+    Args:
+        link: The link to time.
+        n: Ticks to run.
+
+    Returns:
+        Microseconds of wall time per tick (the mean over ``n``).
+    """
     import time
 
     dt = 0.010
@@ -574,23 +554,3 @@ def _bench_tick(link: CanLink, n: int) -> float:
         m = link.receive_ecu(t)
         link.send_command(t, 1000.0 + m["ax"], True)
     return (time.perf_counter() - t0) / n * 1e6
-
-
-def main() -> None:
-    """Print microseconds per ECU tick for the fast path and the virtual-bus path."""
-    import tempfile
-
-    rows = [("fast path (in-process mailboxes, compiled codecs)", CanConfig(), 20000)]
-    rows.append(("virtual bus (python-can, 2 bus objects)", CanConfig(fast=False), 5000))
-    tmp = tempfile.TemporaryDirectory()
-    rows.append(("virtual bus + .blf logging", CanConfig(log_file=str(Path(tmp.name) / "bench.blf")), 5000))
-    for label, cfg, n in rows:
-        with CanLink(cfg) as link:
-            _bench_tick(link, 200)  # warm up
-            us = min(_bench_tick(link, n) for _ in range(3))
-        print(f"{label:55s} {us:8.2f} us/tick  (2 IMU frames + command + feedback)")
-    tmp.cleanup()
-
-
-if __name__ == "__main__":
-    main()

@@ -48,14 +48,10 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from dil_app.config.schema import build, quantity
-from dil_app.config.vehicle_file import VEHICLES_DIR, read_yaml
 from dil_app.ecu.contract import ControllerInput
 from dil_app.ecu.shaping import ShapingCalibration
 from dil_app.errors import ConfigError
-
-DEFAULT_CALIBRATION = VEHICLES_DIR / "ecu" / "controllers.yaml"
-
+from dil_app.schema import quantity
 
 # --------------------------------------------------------------------------- calibration
 
@@ -213,7 +209,8 @@ class FuzzyCalibration:
 
 @dataclass(frozen=True)
 class ControllerCalibration:
-    """Everything in ``vehicles/ecu/controllers.yaml``."""
+    """Everything in ``vehicles/ecu/controllers.yaml`` (read by
+    :func:`dil_app.config.ecu_calibration.load_controller_calibration`)."""
 
     ytc: GainCalibration  # [MBengt/(rad/s)]
     ydc: YdcCalibration
@@ -223,17 +220,6 @@ class ControllerCalibration:
     fuzzy: FuzzyCalibration
     shaping: ShapingCalibration = field(default_factory=ShapingCalibration)
     path: str = field(default="", init=False, compare=False)  # where it was loaded from (not a YAML field)
-
-
-def load_controller_calibration(path: str | Path | None = None) -> ControllerCalibration:
-    """Load and validate a controller calibration file (default ``vehicles/ecu/controllers.yaml``)."""
-    p = Path(path) if path is not None else DEFAULT_CALIBRATION
-    data = read_yaml(p)
-    if not isinstance(data, dict):
-        raise ConfigError(str(p), None, "must be a mapping of sections (ytc, ydc, svc, ...)")
-    cal = build(ControllerCalibration, data, str(p))
-    object.__setattr__(cal, "path", str(p))  # frozen; set once here
-    return cal
 
 
 # --------------------------------------------------------------------------- controllers
@@ -507,7 +493,7 @@ def _import_module(spec: str, where: str) -> Any:
         raise ConfigError("controller", where, msg) from None
 
 
-def make_controller(name_or_path: str, calibration: ControllerCalibration | None = None) -> Controller:
+def make_controller(name_or_path: str, calibration: ControllerCalibration) -> Controller:
     """A controller by registry name (``svc``) or a user's class as ``module:Class``.
 
     ``module`` is an importable module name (``my_pkg.ctrl``) or a ``.py`` file
@@ -515,8 +501,18 @@ def make_controller(name_or_path: str, calibration: ControllerCalibration | None
     argument, else with none; it must have ``command(inp) -> float`` and may have
     ``reset()`` and ``signals()``. Unknown names and failing imports raise a
     one-line ConfigError naming the controller and the known names.
+
+    Args:
+        name_or_path: A registry name (:data:`CONTROLLERS`) or ``module:Class``.
+        calibration: The controller calibration the controller is made with.
+
+    Returns:
+        The controller (a user's class wrapped to give ``reset``/``signals`` when it lacks them).
+
+    Raises:
+        ConfigError: An unknown name, a failing import or a class that cannot be made.
     """
-    cal = calibration if calibration is not None else load_controller_calibration()
+    cal = calibration
     name = str(name_or_path).strip()
     if name in CONTROLLERS:
         return CONTROLLERS[name](cal)

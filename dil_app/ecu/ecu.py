@@ -17,7 +17,11 @@ tick just run) does what the MPC555 did:
    of the next tick.
 
 The ECU never reads the simulator's state, with one declared exception: the
-``oracle`` slip estimator, kept for comparison with the network.
+``oracle`` slip estimator, kept for comparison with the network. Nor does it read a file:
+its calibration (:class:`EcuCalibration`: the sensor, estimator, controller and fault
+files of ``vehicles/ecu/``, the DBC's compiled codecs, the network, and where each came
+from) is read once by :func:`dil_app.config.ecu_calibration.load_ecu`, which builds the
+ECU with it.
 """
 
 from __future__ import annotations
@@ -25,24 +29,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from dil_app.config.vehicle_file import VEHICLES_DIR
 from dil_app.ecu import kernel_host as kernel
-from dil_app.ecu.can_link import CanConfig, CanLink
+from dil_app.ecu.can_link import CanConfig, CanLink, MessageCodec
 from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
-from dil_app.ecu.controllers import DEFAULT_CALIBRATION, load_controller_calibration, make_controller
+from dil_app.ecu.controllers import ControllerCalibration, make_controller
 from dil_app.ecu.estimators import Estimator
-from dil_app.ecu.faults import FAULTS_YAML, FaultMonitor, FaultParams, fault_names
-from dil_app.ecu.sensors import DEFAULT_SENSORS, Sensors, load_estimator_calibration, load_sensor_params
+from dil_app.ecu.faults import FaultMonitor, FaultParams, fault_names
+from dil_app.ecu.sensors import EstimatorCalibration, SensorParams, Sensors
 from dil_app.ecu.shaping import OutputShaping
-from dil_app.record.provenance import file_info
-from dil_app.runtime.coupling_source import CouplingSource
+from dil_app.ecu.slipnet import SlipNet
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource
 from dil_app.vehicle.pack import Car
 
 # ECU signals recorded each tick beside the vehicle's outputs (units in SIGNAL_UNITS)
@@ -66,27 +68,50 @@ class EcuConfig:
     net_path: str | None = None  # network file for estimator "net" (default vehicles/<car>_slip_net.npz)
 
 
+@dataclass(frozen=True)
+class EcuCalibration:
+    """Everything the ECU is calibrated with, read once from its files by
+    :func:`dil_app.config.ecu_calibration.load_ecu_calibration`.
+
+    A reset (every lap of a session) must not re-read YAML (measured 40 ms a lap, on the
+    paced loop's thread), and a run's recorded file hashes must be what it ran with.
+    """
+
+    sensors: SensorParams  # vehicles/ecu/sensors.yaml
+    estimators: EstimatorCalibration  # its estimators: section
+    controllers: ControllerCalibration  # vehicles/ecu/controllers.yaml
+    faults: FaultParams  # vehicles/ecu/faults.yaml
+    codecs: Mapping[str, MessageCodec]  # the DBC (vehicles/can/dil_awd.dbc), compiled
+    net: SlipNet | None = None  # the slip-velocity network, for estimator "net"
+    # where they came from, for the recorder: {"path", "sha256"} of "controllers", "sensors",
+    # "faults" and (estimator "net") "network"; a missing key records None
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+
 class Ecu(CouplingSource):
-    """The ECU for one car: a :class:`~dil_app.runtime.coupling_source.CouplingSource`.
+    """The ECU for one car: a :class:`~dil_app.vehicle.coupling_source.CouplingSource`.
 
     A tick runs compiled (:mod:`dil_app.ecu.kernel`, bit for bit the Python objects) whenever
     the kernel runs every part, else on the Python objects: :attr:`path` says which, and
     :meth:`path_reason` why Python. ``compiled=False`` keeps it on the Python objects.
     """
 
-    def __init__(self, car: Car, config: EcuConfig | None = None, compiled: bool = True):
+    def __init__(self, car: Car, config: EcuConfig | None = None, compiled: bool = True, *,
+                 calibration: EcuCalibration):
+        """Power the ECU up for ``car``.
+
+        Args:
+            car: The car whose sensors it reads and whose coupling it commands.
+            config: Controller, slip estimator, noise seed and CAN link (default :class:`EcuConfig`).
+            compiled: Use the compiled tick whenever it runs every part (False: the Python objects).
+            calibration: The calibration it runs with (``load_ecu`` reads the shipped files).
+        """
         self.config = config or EcuConfig()
         self.compiled = compiled  # use the compiled tick whenever it runs every part
         self.car = car
+        self.calibration = calibration
         self.link: CanLink | None = None
-        # the calibration files, read once: a reset (every lap of a session) must not re-read
-        # YAML (measured 40 ms a lap, on the paced loop's thread), and a run's recorded file
-        # hashes must be what it ran with
-        self._sensor_params = load_sensor_params()
-        self._estimator_cal = load_estimator_calibration()
-        self._controller_cal = load_controller_calibration()
-        self._fault_params = FaultParams.load()  # vehicles/ecu/faults.yaml
-        self._slip = None  # the slip estimator (its network file read once), made by the first reset
+        self._slip = None  # the slip estimator, made by the first reset and kept
         self.reset()
 
     def reset(self) -> None:
@@ -95,15 +120,14 @@ class Ecu(CouplingSource):
         car = self.car
         if self.link is not None:
             self.link.close()
-        self.sensors = Sensors(self._sensor_params, seed=cfg.seed)
-        vname = car.vehicle.path.rsplit("/", 1)[-1].removesuffix(".yaml")
-        self.estimator = Estimator(car.P, self._estimator_cal, slip=self._slip or cfg.estimator, car=vname,
-                                   slip_path=cfg.net_path)
+        cal = self.calibration
+        self.sensors = Sensors(cal.sensors, seed=cfg.seed)
+        self.estimator = Estimator(car.P, cal.estimators, slip=self._slip or cfg.estimator, net=cal.net)
         self._slip = self.estimator.slip  # stateless (a network, or the oracle): kept for the next run
-        self.controller = make_controller(cfg.controller, self._controller_cal)
-        self.shaping = OutputShaping(self._controller_cal.shaping)
-        self.faults = FaultMonitor(self._fault_params)
-        self.link = CanLink(cfg.can)
+        self.controller = make_controller(cfg.controller, cal.controllers)
+        self.shaping = OutputShaping(cal.controllers.shaping)
+        self.faults = FaultMonitor(cal.faults)
+        self.link = CanLink(cfg.can, cal.codecs)
         self._sig = np.zeros(len(SIGNALS))  # the signals of the last tick, SIGNALS order
         self.last = SignalView(self._sig)  # the same by name
         self._kernel = None  # the compiled tick's arrays: packed at the first tick (kernel.select)
@@ -149,18 +173,17 @@ class Ecu(CouplingSource):
         and their hashes, the controller calibration, the CAN link; and the slip network's
         file and hash (``estimator_weights``, estimator ``net`` only; None otherwise)."""
         cfg = self.config
-        vname = Path(self.car.vehicle.path).name.removesuffix(".yaml")
-        net = Path(cfg.net_path) if cfg.net_path else VEHICLES_DIR / f"{vname}_slip_net.npz"
+        files = self.calibration.provenance
         can = cfg.can if isinstance(cfg.can, CanConfig) else None
         return {
             "type": "ecu", "controller": cfg.controller, "estimator": cfg.estimator, "seed": int(cfg.seed),
             "net_path": cfg.net_path,
-            "calibration_files": {"controllers": file_info(DEFAULT_CALIBRATION),
-                                  "sensors": file_info(DEFAULT_SENSORS), "faults": file_info(FAULTS_YAML)},
-            "controller_calibration": dataclasses.asdict(self._controller_cal),
+            "calibration_files": {"controllers": files.get("controllers"),
+                                  "sensors": files.get("sensors"), "faults": files.get("faults")},
+            "controller_calibration": dataclasses.asdict(self.calibration.controllers),
             "can": None if can is None else {"interface": can.interface, "channel": can.channel,
                                              "bitrate": can.bitrate, "log_file": can.log_file},
-            "estimator_weights": file_info(net) if cfg.estimator == "net" else None,
+            "estimator_weights": files.get("network") if cfg.estimator == "net" else None,
         }
 
     # -- one ECU period ----------------------------------------------------------------------
@@ -241,4 +264,4 @@ def ecu_columns() -> list[tuple[str, str]]:
     return [(k, SIGNAL_UNITS[k]) for k in SIGNALS]
 
 
-__all__ = ["Ecu", "EcuConfig", "SIGNALS", "ecu_columns", "ECU_PERIOD", "math"]
+__all__ = ["Ecu", "EcuCalibration", "EcuConfig", "SIGNALS", "ecu_columns", "ECU_PERIOD", "math"]

@@ -44,18 +44,17 @@
 * slip-angle velocity (3.6.6) by name from :data:`SLIP_ESTIMATORS`: ``oracle``
   reads the simulator's true ``O_BETA_RATE`` from ``truth_row`` -- the only
   estimate that peeks at the truth, kept to compare against; ``net`` is the
-  thesis's 7-20-20-1 tansig network, loaded from ``vehicles/<car>_slip_net.npz``.
+  thesis's 7-20-20-1 tansig network (a :class:`~dil_app.ecu.slipnet.SlipNet`, read from
+  ``vehicles/<car>_slip_net.npz`` by :mod:`dil_app.config.network_file`).
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from pathlib import Path
 
 import numpy as np
 
-from dil_app.config.vehicle_file import VEHICLES_DIR
 from dil_app.ecu.contract import Estimates, Readings
 from dil_app.ecu.sensors import EstimatorCalibration
 from dil_app.ecu.slipnet import NET_INPUTS, SlipNet  # noqa: F401 (NET_INPUTS re-exported)
@@ -75,9 +74,6 @@ class OracleSlip:
 
     name = "oracle"
 
-    def __init__(self, car: str = "fs_racecar", path: str | Path | None = None):
-        pass
-
     def estimate(self, x: np.ndarray, truth_row: np.ndarray | None) -> float:
         if truth_row is None:
             raise ValueError("the oracle slip estimator needs the simulator's output row (truth_row)")
@@ -85,21 +81,19 @@ class OracleSlip:
 
 
 class NetSlip:
-    """Slip-angle velocity from the thesis's network (3.6.6.1, eq. 3.4), weights from a file.
+    """Slip-angle velocity from the thesis's network (3.6.6.1, eq. 3.4).
 
-    ``vehicles/<car>_slip_net.npz`` is read by :class:`dil_app.ecu.slipnet.SlipNet` (file
-    format there: ``W0..Wn`` with the bias in column 0, ``topology``, ``inputs``, ``x_mean``,
-    ``x_scale``, ``y_scale``, ``meta``); hidden layers tansig (tanh), the output neuron
-    linear. A network over fewer inputs (e.g. without ``ax``) picks its columns from
-    :data:`NET_INPUTS`.
+    ``net`` is a loaded :class:`dil_app.ecu.slipnet.SlipNet` (the file
+    ``vehicles/<car>_slip_net.npz`` is read by :func:`dil_app.config.network_file.load_slip_net`);
+    hidden layers tansig (tanh), the output neuron linear. A network over fewer inputs (e.g.
+    without ``ax``) picks its columns from :data:`NET_INPUTS`.
     """
 
     name = "net"
 
-    def __init__(self, car: str = "fs_racecar", path: str | Path | None = None):
-        p = Path(path) if path is not None else VEHICLES_DIR / f"{car}_slip_net.npz"
-        self.path = p
-        self.net = SlipNet.load(p)  # ConfigError naming the file when missing or malformed
+    def __init__(self, net: SlipNet):
+        self.net = net
+        self.path = net.path  # where it was read from (None: made in memory)
 
     def estimate(self, x: np.ndarray, truth_row: np.ndarray | None) -> float:
         return self.net(x)
@@ -108,14 +102,28 @@ class NetSlip:
 SLIP_ESTIMATORS: dict[str, type] = {"oracle": OracleSlip, "net": NetSlip}
 
 
-def make_slip_estimator(name: str, car: str = "fs_racecar", path: str | Path | None = None):
-    """A slip-velocity estimator by name (``oracle`` / ``net``)."""
-    try:
-        cls = SLIP_ESTIMATORS[name]
-    except KeyError:
+def make_slip_estimator(name: str, net: SlipNet | None = None) -> OracleSlip | NetSlip:
+    """A slip-velocity estimator by name (``oracle`` / ``net``).
+
+    Args:
+        name: ``oracle`` or ``net``.
+        net: The network ``net`` evaluates (unused by ``oracle``).
+
+    Returns:
+        The estimator.
+
+    Raises:
+        ConfigError: An unknown name, or ``net`` without a network.
+    """
+    if name not in SLIP_ESTIMATORS:
         raise ConfigError("estimators", "slip_estimator",
-                          f"unknown slip estimator {name!r}; known: {', '.join(SLIP_ESTIMATORS)}") from None
-    return cls(car=car, path=path)
+                          f"unknown slip estimator {name!r}; known: {', '.join(SLIP_ESTIMATORS)}")
+    if name == "net":
+        if net is None:
+            raise ConfigError("estimators", "slip_estimator",
+                              "the net estimator needs a slip-velocity network (none was loaded)")
+        return NetSlip(net)
+    return OracleSlip()
 
 
 # ------------------------------------------------------------------------ the estimator
@@ -148,13 +156,20 @@ class Estimator:
     """All of 3.6 for one run: ``update(readings, truth_row) -> Estimates`` once per tick."""
 
     def __init__(self, P: np.ndarray, calibration: EstimatorCalibration | None = None,
-                 slip: str | OracleSlip | NetSlip | None = None, car: str = "fs_racecar",
-                 slip_path: str | Path | None = None):
+                 slip: str | OracleSlip | NetSlip | None = None, net: SlipNet | None = None):
+        """Set up the estimators for one run.
+
+        Args:
+            P: The car's packed parameters (``Car.P``).
+            calibration: The ``estimators:`` calibration (default: its code defaults).
+            slip: The slip-velocity estimator: a name (``oracle``, ``net``; default the
+                calibration's ``slip_estimator``) or one already made.
+            net: The network for the ``net`` estimator.
+        """
         self.P = np.asarray(P, float)
         self.cal = calibration if calibration is not None else EstimatorCalibration()
         # a name, or an estimator already made (the ECU keeps its network across resets)
-        self.slip = slip if hasattr(slip, "estimate") else make_slip_estimator(slip or self.cal.slip_estimator, car,
-                                                                                slip_path)
+        self.slip = slip if hasattr(slip, "estimate") else make_slip_estimator(slip or self.cal.slip_estimator, net)
         self.i_f = float(P[L.P_IF])
         self.i_r = float(P[L.P_IR])
         self.L = float(P[L.P_WHEELBASE])

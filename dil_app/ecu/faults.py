@@ -3,7 +3,8 @@
 Pure and deterministic: no clock, no I/O; one :meth:`FaultMonitor.update` per
 10 ms ECU tick (``ECU_PERIOD``) from what the ECU itself sees (frame ages from
 its CAN mailboxes, raw ADC voltages, decoded values). Calibration:
-``vehicles/ecu/faults.yaml`` (:class:`FaultParams`).
+``vehicles/ecu/faults.yaml`` (:class:`FaultParams`, read by
+:func:`dil_app.config.ecu_calibration.load_fault_params`).
 
 Faults, their detection bound and the safe coupling command (:func:`safe_command`):
 
@@ -47,13 +48,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Mapping
 
-from dil_app.config.schema import build, quantity
 from dil_app.errors import ConfigError
-
-FAULTS_YAML = Path(__file__).resolve().parents[2] / "vehicles" / "ecu" / "faults.yaml"
+from dil_app.schema import quantity
 
 IMU_TIMEOUT = 1
 IMU_RANGE = 2
@@ -125,14 +123,6 @@ class FaultParams:
             "analog_range": (self.analog_debounce - 1) * self.period,
             "recovery": self.recover_ticks * self.period,
         }
-
-    @classmethod
-    def load(cls, path: str | Path = FAULTS_YAML) -> FaultParams:
-        """Build from the YAML file at ``path``."""
-        from dil_app.config.vehicle_file import read_yaml
-
-        data = read_yaml(Path(path))
-        return build(cls, data if data is not None else {}, str(path))
 
 
 def safe_command(faults: int, normal_cmd: float, params: FaultParams | None = None) -> float:

@@ -9,13 +9,12 @@ state when it changes; :func:`why_python` says why a tick runs on the Python pat
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
 
 from dil_app.ecu import kernel_layout as K
-from dil_app.ecu.can_link import DBC_PATH, IMU_AX, IMU_RATE, LSC_FEEDBACK, CanLink, load_codecs
+from dil_app.ecu.can_link import IMU_AX, IMU_RATE, LSC_FEEDBACK, CanLink
 from dil_app.ecu.controllers import (
     LegacyMapControl,
     LockedCoupling,
@@ -45,29 +44,37 @@ class NotCompiled(Exception):
     """Why an ECU runs on the Python path (the message says what the kernel does not run)."""
 
 
-@functools.lru_cache(maxsize=4)
-def _can_signals(dbc: str) -> np.ndarray:
-    """(scale, offset, lo, hi) per kernel CAN signal, as :func:`~dil_app.ecu.can_link.compile_codec`
-    makes them: the raw limits are the signal's bits cut to its DBC minimum / maximum."""
-    from dil_app.ecu.can_link import load_database
+# the physical signals the kernel quantises, where CanLink puts them: (message, position)
+_CAN_WHERE = {K.CAN_YAW_RATE: (IMU_RATE, 0), K.CAN_AY: (IMU_RATE, 1), K.CAN_AX: (IMU_AX, 0),
+              K.CAN_STIFFNESS: (LSC_FEEDBACK, 0)}
+# the counters and status fields CanLink writes, which the kernel carries as plain integers:
+# (message, position, highest value CanLink writes)
+_CAN_INTEGERS = ((IMU_RATE, 2, 15), (IMU_RATE, 3, 15), (IMU_AX, 1, 15), (IMU_AX, 2, 15),
+                 (LSC_FEEDBACK, 1, 15), (LSC_FEEDBACK, 2, 15))
 
-    db = load_database(dbc)
+
+def _can_signals(codecs) -> np.ndarray:
+    """(scale, offset, lo, hi) per kernel CAN signal, from the link's compiled codecs
+    (:attr:`~dil_app.ecu.can_link.MessageCodec.limits`, as
+    :func:`~dil_app.ecu.can_link.compile_codec` makes them: the raw limits are the signal's
+    bits cut to its DBC minimum / maximum)."""
     out = np.zeros((4, 4))
-    # the physical signals where CanLink puts them: (message, position in the message's signals)
-    where = {K.CAN_YAW_RATE: (IMU_RATE, 0), K.CAN_AY: (IMU_RATE, 1), K.CAN_AX: (IMU_AX, 0),
-             K.CAN_STIFFNESS: (LSC_FEEDBACK, 0)}
-    for k, (msg, pos) in where.items():
-        s = db.get_message_by_name(msg).signals[pos]
-        length = s.length
-        if s.is_signed:
-            lo_bits, hi_bits = -(1 << (length - 1)), (1 << (length - 1)) - 1
-        else:
-            lo_bits, hi_bits = 0, (1 << length) - 1
-        conv = s.conversion
-        lo = lo_bits if s.minimum is None else max(lo_bits, round(conv.numeric_scaled_to_raw(s.minimum)))
-        hi = hi_bits if s.maximum is None else min(hi_bits, round(conv.numeric_scaled_to_raw(s.maximum)))
-        out[k] = (float(s.scale), float(s.offset), float(lo), float(hi))
+    for k, (msg, pos) in _CAN_WHERE.items():
+        out[k] = codecs[msg].limits[pos]
     return out
+
+
+def _check_codecs(codecs) -> None:
+    """NotCompiled unless the codecs carry the frames as the kernel models them: the four
+    physical signals quantised by scale and offset, and the counters and status fields
+    CanLink writes as integers (scale 1, offset 0, 0..15 within their raw range), as in
+    vehicles/can/dil_awd.dbc."""
+    for msg, pos, top in _CAN_INTEGERS:
+        scale, offset, lo, hi = codecs[msg].limits[pos]
+        if (scale, offset) != (1.0, 0.0) or lo > 0 or hi < top:
+            name = codecs[msg].names[pos]
+            raise NotCompiled(f"the CAN link's DBC carries {msg}.{name} otherwise than the kernel "
+                              f"models it (an integer 0..{top})")
 
 
 def _patched(*objs) -> str | None:
@@ -114,8 +121,7 @@ class EcuKernel:
             raise NotCompiled(f"the slip estimator {type(slip).__qualname__} is not net or oracle")
         if link.uses_bus:
             raise NotCompiled("the CAN frames go through a python-can bus")
-        if link.codecs is not load_codecs(str(DBC_PATH)):
-            raise NotCompiled("the CAN link uses another DBC than vehicles/can/dil_awd.dbc")
+        _check_codecs(link.codecs)
         why = _patched(s, *s.wheels, s.engine, s.gear_sensor, est, est.delay, slip, flt, ctl, sh, sh.delay, link)
         if why:
             raise NotCompiled(why)
@@ -201,7 +207,7 @@ class EcuKernel:
 
         C[K.K_CAN_G] = G
         C[K.K_CAN_RAD2DEG] = RAD2DEG
-        sigs = _can_signals(str(DBC_PATH))
+        sigs = _can_signals(ecu.link.codecs)
         C[K.K_CAN_SCALE:K.K_CAN_SCALE + 4] = sigs[:, 0]
         C[K.K_CAN_OFFSET:K.K_CAN_OFFSET + 4] = sigs[:, 1]
         C[K.K_CAN_LO:K.K_CAN_LO + 4] = sigs[:, 2]

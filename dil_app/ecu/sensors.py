@@ -31,27 +31,24 @@ Called once per 10 ms ECU tick with the model's output rows of that tick (an
   whole flat shift, the drum position keeps the old gear while O_GEAR reads 0
   for less than ``neutral_hold``.
 
-Nothing here reads the wall clock; all randomness comes from one seeded
-``numpy.random.Generator``.
+Nothing here reads the wall clock or a file (the calibration, :class:`SensorParams`, is
+read from ``vehicles/ecu/sensors.yaml`` by :mod:`dil_app.config.ecu_calibration`); all
+randomness comes from one seeded ``numpy.random.Generator``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numba import njit
 
-from dil_app.config.schema import build, quantity
-from dil_app.config.vehicle_file import VEHICLES_DIR, read_yaml
 from dil_app.ecu.contract import Readings
 from dil_app.errors import ConfigError
+from dil_app.schema import quantity
 from dil_app.vehicle import layout as L
 
-DEFAULT_SENSORS = VEHICLES_DIR / "ecu" / "sensors.yaml"
 PSI_PER_MPA = 1.0e6 / 6894.757293168  # [psi/MPa]
 RPM = 60.0 / (2.0 * math.pi)
 ANALOG_CHANNELS = ("steering", "brake_front", "brake_rear", "throttle")
@@ -230,27 +227,6 @@ class EstimatorCalibration:
 YAW_ERROR_READINGS = ("target - measured", "measured - target")
 
 
-def _read(path: str | Path | None) -> tuple[Path, dict[str, Any]]:
-    p = Path(path) if path is not None else DEFAULT_SENSORS
-    data = read_yaml(p)
-    if not isinstance(data, dict):
-        raise ConfigError(str(p), None, "must be a mapping of sensor sections (imu, gps, ...)")
-    return p, data
-
-
-def load_sensor_params(path: str | Path | None = None) -> SensorParams:
-    """Sensor calibration from ``path`` (default ``vehicles/ecu/sensors.yaml``)."""
-    p, data = _read(path)
-    data = {k: v for k, v in data.items() if k != "estimators"}
-    return build(SensorParams, data, str(p))
-
-
-def load_estimator_calibration(path: str | Path | None = None) -> EstimatorCalibration:
-    """The ``estimators:`` section of the sensor file (defaults where it is absent)."""
-    p, data = _read(path)
-    return build(EstimatorCalibration, data.get("estimators", {}), str(p), "estimators")
-
-
 # ------------------------------------------------------------------------ sensor models
 
 @njit(cache=True)
@@ -356,8 +332,15 @@ class Sensors:
     ``read(t, block)`` once per ECU tick with the model rows since the last call.
     """
 
-    def __init__(self, params: SensorParams | None = None, seed: int = 0):
-        self.p = params if params is not None else load_sensor_params()
+    def __init__(self, params: SensorParams, seed: int = 0):
+        """Power the sensors up for a run.
+
+        Args:
+            params: The sensor calibration (``vehicles/ecu/sensors.yaml``, read by
+                :func:`dil_app.config.ecu_calibration.load_sensor_params`).
+            seed: Seed of the noise and of the toothed wheels' starting phases.
+        """
+        self.p = params
         self.rng = np.random.default_rng(seed)
         phases = self.rng.random(5)
         self.wheels = [ToothedWheel(self.p.wheel_speed, phases[i]) for i in range(4)]

@@ -43,9 +43,9 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from dil_app.config.schema import quantity
 from dil_app.ecu.contract import ECU_PERIOD
 from dil_app.errors import ConfigError
+from dil_app.schema import quantity
 
 _EPS_T = 1e-9  # [s] time tolerance: 0.010 * k + 0.025 is not exact in binary
 

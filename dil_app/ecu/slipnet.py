@@ -5,7 +5,8 @@ output neuron (``purelin``). The ECU runs it every tick, so :meth:`SlipNet.__cal
 is one compiled kernel over a flat weight vector with preallocated scratch (about
 2 us for 7-20-20-1; ``python -m dil_app.training.bench`` measures it).
 
-Network file (``.npz``, loaded with ``allow_pickle=False``):
+Network file (``.npz``, read and written by :mod:`dil_app.config.network_file` with
+``allow_pickle=False``):
 
 * ``W0``, ``W1``, ..., ``Wn`` -- layer k is (out, in + 1); column 0 multiplies the bias
   input 1 (eq. 3.4: x0 = 1, h1_0 = 1, h2_0 = 1). The last layer has one row.
@@ -40,11 +41,8 @@ same bytes; plus 2 per input and 1 for the output scaling (``norm_ops``).
 
 from __future__ import annotations
 
-import json
 import math
-import zipfile
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -193,92 +191,6 @@ class SlipNet:
             return NetCost(sum(a * b for a, b in pairs), sum(a * b for a, b in pairs),
                            sum(topo[1:-1]), 8 * nw, nw)
         raise ValueError(f"unknown cost rule {rule!r}")
-
-    # ---- files
-    def save(self, path: str | Path) -> Path:
-        """Write the ``.npz`` network file (no pickled objects)."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {f"W{k}": w for k, w in enumerate(self.weights)}
-        arrays.update(x_mean=self.x_mean, x_scale=self.x_scale, y_scale=np.float64(self.y_scale),
-                      inputs=np.array(self.inputs, dtype=str),
-                      topology=np.array(self.topology, np.int64),
-                      meta=np.array(json.dumps(self.meta, sort_keys=True)))
-        tmp = p.with_name(p.name + ".tmp")
-        with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
-        tmp.replace(p)
-        return p
-
-    @classmethod
-    def load(cls, path: str | Path) -> SlipNet:
-        """Read and validate a network file; every problem is one ConfigError naming the file."""
-        p = Path(path)
-        f = str(p)
-        if not p.is_file():
-            raise ConfigError(f, None, "no trained slip-velocity network; run dil train")
-        if not zipfile.is_zipfile(p):
-            raise ConfigError(f, None, "not a network .npz file (not a zip archive)")
-        try:
-            with np.load(p, allow_pickle=False) as z:
-                d = {k: z[k] for k in z.files}
-        except ValueError as e:
-            if "pickle" in str(e):
-                raise ConfigError(f, None, "holds pickled objects; a network file must not") from None
-            raise ConfigError(f, None, f"not a network .npz file: {e}") from None
-        except (OSError, zipfile.BadZipFile, EOFError) as e:
-            raise ConfigError(f, None, f"not a network .npz file: {e}") from None
-        if "W0" not in d and {"W1", "W2", "V"} <= set(d):
-            return cls._legacy(d, f)
-        missing = [k for k in ("W0", "topology", "inputs", "x_mean", "x_scale", "y_scale") if k not in d]
-        if missing:
-            raise ConfigError(f, missing[0], f"missing from the network file (keys: {', '.join(sorted(d))})")
-        try:
-            topo = [int(v) for v in np.asarray(d["topology"]).ravel()]
-            inputs = tuple(str(s) for s in np.asarray(d["inputs"]).ravel())
-            y_scale = float(np.asarray(d["y_scale"]).ravel()[0])
-        except (TypeError, ValueError, IndexError) as e:
-            raise ConfigError(f, None, f"unreadable topology / inputs / y_scale: {e}") from None
-        if len(topo) < 2 or topo[-1] != 1 or min(topo) < 1:
-            raise ConfigError(f, "topology", f"{topo}: expected [n_inputs, hidden..., 1]")
-        if topo[0] != len(inputs):
-            raise ConfigError(f, "topology", f"{topo} says {topo[0]} inputs but the file names "
-                              f"{len(inputs)}: {list(inputs)}")
-        layers = sorted(int(k[1:]) for k in d if k[:1] == "W" and k[1:].isdigit())
-        if layers != list(range(len(topo) - 1)):
-            raise ConfigError(f, "topology", f"{topo} needs weight layers W0..W{len(topo) - 2}, "
-                              f"the file has {', '.join(f'W{k}' for k in layers)}")
-        weights = [np.asarray(d[f"W{k}"]) for k in layers]
-        for k, w in enumerate(weights):
-            want = (topo[k + 1], topo[k] + 1)
-            if w.shape != want:
-                raise ConfigError(f, "topology", f"weight shapes {[tuple(x.shape) for x in weights]} "
-                                  f"do not fit topology {topo}: W{k} is {tuple(w.shape)}, expected {want}")
-            if w.dtype.kind not in "fiu":
-                raise ConfigError(f, f"W{k}", f"dtype {w.dtype} is not numeric")
-        meta = {}
-        if "meta" in d:
-            try:
-                meta = json.loads(str(np.asarray(d["meta"]).ravel()[0]))
-            except (ValueError, IndexError) as e:
-                raise ConfigError(f, "meta", f"not a JSON string: {e}") from None
-        return cls(weights, d["x_mean"], d["x_scale"], y_scale, inputs, meta, f)
-
-    @classmethod
-    def _legacy(cls, d: dict, f: str) -> SlipNet:
-        """The first ECU commit's file: W1, W2, V for the 7 inputs, optional scaling."""
-        n = len(NET_INPUTS)
-        W1, W2 = np.asarray(d["W1"], float), np.asarray(d["W2"], float)
-        V = np.asarray(d["V"], float).ravel()
-        h1, h2 = W1.shape[0], W2.shape[0]
-        if W1.shape != (h1, n + 1) or W2.shape != (h2, h1 + 1) or V.shape != (h2 + 1,):
-            raise ConfigError(f, None, f"weight shapes W1 {W1.shape}, W2 {W2.shape}, "
-                              f"V {V.shape} do not fit {n} inputs")
-        x_mean = d.get("x_mean", np.zeros(n))
-        x_scale = d.get("x_scale", np.ones(n))
-        y_scale = float(np.asarray(d.get("y_scale", 1.0)).ravel()[0])
-        return cls([W1, W2, V[None, :]], x_mean, x_scale, y_scale, NET_INPUTS,
-                   {"format": "legacy W1/W2/V"}, f)
 
 
 def ranges_to_scaling(lo, hi) -> tuple[np.ndarray, np.ndarray]:

@@ -58,11 +58,11 @@ import numpy as np
 
 from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
-from dil_app.record.provenance import file_info
+from dil_app.config.provenance import file_info
 from dil_app.vehicle import layout as L
 
 if TYPE_CHECKING:
-    from dil_app.runtime.coupling_source import CouplingSource
+    from dil_app.vehicle.coupling_source import CouplingSource
 
 CAN_LOG_NAME = "can.blf"
 FLUSH_SIM_S = 1.0  # [s] simulated time of rows per journal block (the most a crash loses)
@@ -95,7 +95,7 @@ def _jsonable(x: object) -> object:
 def _coupling_meta(coupling: CouplingSource | None) -> tuple[dict, dict | None, int | None]:
     """(coupling description, estimator weights file info, source's seed) of a coupling source.
 
-    From the source's own :meth:`~dil_app.runtime.coupling_source.CouplingSource.describe`;
+    From the source's own :meth:`~dil_app.vehicle.coupling_source.CouplingSource.describe`;
     its ``estimator_weights`` go to the metadata's top level, its ``seed`` is the run's default.
     """
     if coupling is None:

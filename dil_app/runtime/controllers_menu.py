@@ -1,6 +1,6 @@
 """The controllers a driver can switch between live in ``dil drive`` (a registry of coupling sources).
 
-Each entry makes a fresh :class:`~dil_app.runtime.coupling_source.CouplingSource` for the car
+Each entry makes a fresh :class:`~dil_app.vehicle.coupling_source.CouplingSource` for the car
 and lists its live-tunable gains (name, value, range). The ECU's controllers keep their
 calibration in a frozen :class:`~dil_app.ecu.controllers.ControllerCalibration` that they
 read at every tick (``self.cal``); a gain change builds a new calibration with
@@ -44,10 +44,11 @@ from typing import Any
 
 import numpy as np
 
-from dil_app.ecu.controllers import ControllerCalibration, load_controller_calibration
+from dil_app.config.ecu_calibration import load_controller_calibration
+from dil_app.ecu.controllers import ControllerCalibration
 from dil_app.errors import DilError
-from dil_app.runtime.coupling_source import CouplingSource, fixed_description
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource, fixed_description
 from dil_app.vehicle.pack import Car
 
 DW_FLOOR = 0.5  # [rad/s] passive-like: below this the command holds (estimated, see the module doc)
@@ -249,10 +250,11 @@ class ControllerMenu:
             curve, drag = self._passive()
             inner = PassiveLike(self.car, curve, drag, self.passive_scale)
         else:
-            from dil_app.ecu.ecu import Ecu, EcuConfig
+            from dil_app.config.ecu_calibration import load_ecu
+            from dil_app.ecu.ecu import EcuConfig
 
-            inner = Ecu(self.car, EcuConfig(controller=e.controller, estimator=e.estimator, seed=self.seed,
-                                            can=self.can, net_path=self.net_path))
+            inner = load_ecu(self.car, EcuConfig(controller=e.controller, estimator=e.estimator, seed=self.seed,
+                                                 can=self.can, net_path=self.net_path))
         src = MenuSource(e.name, inner, self._apply_to)
         self._apply_to(inner)
         return src

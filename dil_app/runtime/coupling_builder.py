@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from dil_app.runtime.coupling_source import CouplingSource
+    from dil_app.vehicle.coupling_source import CouplingSource
     from dil_app.vehicle.pack import Car
 
 
@@ -36,19 +36,20 @@ def build_coupling_source(car: Car, *, coupling: float = 0.0, controller: str | 
         DilError: A controller, estimator, network or CAN file that cannot be used.
     """
     if not controller:
-        from dil_app.runtime.coupling_source import FixedCoupling
+        from dil_app.vehicle.coupling_source import FixedCoupling
 
         return FixedCoupling(coupling), f"Haldex command {coupling:.0f} MBengt"
-    from dil_app.ecu.can_link import CanConfig
-    from dil_app.ecu.ecu import Ecu, EcuConfig
+    from dil_app.config.can_file import load_can_config
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.ecu.ecu import EcuConfig
 
     can_config = None
     if can or can_log:
         # the file alone first: its own errors name it without "(with overrides from code)"
-        can_config = CanConfig.load(can) if can else CanConfig.load()
+        can_config = load_can_config(can) if can else load_can_config()
         if can_log:
-            can_config = (CanConfig.load(can, log_file=str(can_log)) if can
-                          else CanConfig.load(log_file=str(can_log)))
-    ecu = Ecu(car, EcuConfig(controller=controller, estimator=estimator, can=can_config,
-                             net_path=None if net is None else str(net)))
+            can_config = (load_can_config(can, log_file=str(can_log)) if can
+                          else load_can_config(log_file=str(can_log)))
+    ecu = load_ecu(car, EcuConfig(controller=controller, estimator=estimator, can=can_config,
+                                  net_path=None if net is None else str(net)))
     return ecu, f"ECU controller {controller} (slip estimator {estimator})"

@@ -23,7 +23,7 @@ controller and observations, the lap timer and its LapRecords, the loop's counte
 the recorder), so the Python path (``Loop.tick``) stays the reference implementation and the
 two can alternate block by block. :func:`why_python` says when the compiled path does not
 apply (then the loop ticks in Python): anything not built in (a driver other than the
-autopilot, a coupling source other than :class:`~dil_app.runtime.coupling_source.FixedCoupling`
+autopilot, a coupling source other than :class:`~dil_app.vehicle.coupling_source.FixedCoupling`
 or an :class:`~dil_app.ecu.ecu.Ecu` on its compiled tick, observers, a pacer, a switch in
 flight, a wrapped method). ``DIL_LOOP=python`` in the environment turns the compiled path off.
 
@@ -34,7 +34,7 @@ Every ECU period (``ecu_steps`` model steps; the compiled path requires one bloc
 [MBengt], from the time ``t`` [s] of the last output row and the output rows of the period just
 run (``rows``, shape (ecu_steps, O_SIZE); at a lap's first tick the single row of the first step,
 ``LS[LS_FIRST_N]`` rows).
-With a :class:`~dil_app.runtime.coupling_source.FixedCoupling` it writes the fixed command
+With a :class:`~dil_app.vehicle.coupling_source.FixedCoupling` it writes the fixed command
 ``LP[LP_CC]``. With an :class:`~dil_app.ecu.ecu.Ecu` whose compiled tick applies
 (:func:`dil_app.ecu.kernel_host.why_python` is None; ``LP[LP_ECU]`` set) it does what
 ``Ecu.command_column`` does: :func:`dil_app.ecu.kernel.ecu_tick` over ``rows`` at ``t`` (the
@@ -304,8 +304,8 @@ def why_python(loop) -> str:
     from dil_app.driver.autopilot import Autopilot
     from dil_app.driver.longitudinal import Longitudinal
     from dil_app.ecu.ecu import Ecu
-    from dil_app.runtime.coupling_source import FixedCoupling
     from dil_app.track.course import Course
+    from dil_app.vehicle.coupling_source import FixedCoupling
     from dil_app.vehicle.pack import Car
 
     if not ENABLED:

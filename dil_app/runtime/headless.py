@@ -1,4 +1,5 @@
-"""Headless, unpaced runs of the model from a scripted input file (``dil sim``)."""
+"""Headless, unpaced runs of the model from a scripted input file (``dil sim``), and the
+recording metadata of the headless scripted runs (``dil sim``, ``dil maneuver``)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ from pathlib import Path
 from dil_app.config.inputs_file import InputScript
 from dil_app.errors import ConfigError, SimulationError
 from dil_app.record.csv_writer import CsvWriter
+from dil_app.track.maneuver import Maneuver
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource
 from dil_app.vehicle.pack import Car
 
 BLOCK_S = 1.0  # [s] simulated time per compiled call; output is flushed after each
@@ -73,3 +76,17 @@ def sim_metadata(car: Car, script_file: str | Path) -> dict:
 
     return run_metadata(car=car, coupling=None, driver=f"script: {script_file}", kind="sim",
                         extra={"inputs_file": file_info(script_file), "tick_first_rows": 0})
+
+
+def maneuver_metadata(car: Car, maneuver: Maneuver, coupling: CouplingSource) -> dict:
+    """Run metadata of a maneuver recording (``driver`` "maneuver: <name>", ``kind`` "maneuver").
+
+    ``tick_first_rows`` 0: the coupling source is ticked before the first model step (with
+    :func:`dil_app.runtime.replay.rest_row`), which a closed-loop replay repeats.
+    """
+    from dil_app.record.recorder import file_info, run_metadata
+
+    return run_metadata(car=car, coupling=coupling, driver=f"maneuver: {maneuver.name}", kind="maneuver",
+                        extra={"maneuver": maneuver.name, "direction": maneuver.direction,
+                               "maneuver_file": file_info(getattr(maneuver, "path", None) or None),
+                               "road_mu": maneuver.road_mu, "tick_first_rows": 0})

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dil_app.driver.controls import KeyDrive, Shift
+
 
 @dataclass(frozen=True)
 class LapClock:
@@ -70,21 +72,6 @@ class SetGain:
 
 
 @dataclass(frozen=True)
-class KeyDrive:
-    """Keyboard / mouse driving from the browser: held-state of the four controls."""
-
-    steer: float = 0.0  # -1 (right) .. +1 (left), ISO 8855 sign
-    throttle: float = 0.0  # 0..1
-    brake: float = 0.0  # 0..1
-    active: bool = True  # False: the browser let go of the controls
-
-
-@dataclass(frozen=True)
-class Shift:
-    direction: int  # +1 up, -1 down
-
-
-@dataclass(frozen=True)
 class Reset:
     """Put the car back on the course (start line, or the nearest point if ``nearest``)."""
 
@@ -106,4 +93,5 @@ class Rate:
     overall: int
 
 
+# KeyDrive and Shift, the commands the loop hands to its driver, are the driver's (driver/controls.py)
 UiCommand = SelectController | SetGain | KeyDrive | Shift | Reset | Pause | Rate

@@ -7,7 +7,7 @@ a person drives: the devices are polled every block). Each block:
    row and gives steering-wheel angle, throttle, brake, clutch and gear;
 2. every ``ecu_steps`` steps (10 ms) the coupling source (fixed command, the ECU, a menu
    entry) ticks with the output rows of the period just run and gives the command for each
-   step of the next period (:func:`~dil_app.runtime.coupling_source.coupling_inputs`);
+   step of the next period (:func:`~dil_app.vehicle.coupling_source.coupling_inputs`);
 3. the surface under each tire is looked up, the inputs are held over the block's steps and
    ``car.run`` runs them (compiled);
 4. the pacer accounts the block's lateness (paced runs only; :mod:`dil_app.runtime.pacer`);
@@ -23,7 +23,7 @@ part of the car state and carries over untouched), gains, reset to the track, pa
 keyboard driving and shifts.
 
 The loop calls every method of its driver (:class:`~dil_app.driver.base.Driver`) and of its
-coupling source (:class:`~dil_app.runtime.coupling_source.CouplingSource`) without asking what
+coupling source (:class:`~dil_app.vehicle.coupling_source.CouplingSource`) without asking what
 they have: their base classes give the defaults.
 
 Headless, when everything in the loop is built in (the autopilot, a fixed coupling command or
@@ -48,11 +48,11 @@ import numpy as np
 
 from dil_app.driver.base import Driver
 from dil_app.errors import SimulationError
-from dil_app.runtime.coupling_source import CouplingSource, coupling_inputs
 from dil_app.runtime.live import KeyDrive, LapClock, LoopStats, Pause, Reset, Shift, UiCommand
 from dil_app.runtime.pacer import Pacer, Unpaced
 from dil_app.track.timing import LapTimer
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource, coupling_inputs
 from dil_app.vehicle.pack import Car
 
 SPIN_BETA = 1.2  # [rad] body slip that, below SPIN_SPEED, ends a run as "spun" (autopilot sessions)

@@ -27,8 +27,8 @@ import numpy as np
 
 from dil_app.errors import SimulationError
 from dil_app.record.recording import RecordedLap, RecordingError
-from dil_app.runtime.coupling_source import CouplingSource, FixedCoupling, coupling_inputs
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.coupling_source import CouplingSource, FixedCoupling, coupling_inputs
 from dil_app.vehicle.pack import Car
 
 ECU_PERIOD_S = 0.01  # [s] the driver/ECU tick (thesis 3.1: 100 Hz), used when no ECU ticks were recorded
@@ -85,13 +85,14 @@ def recorded_coupling(lap: RecordedLap, car: Car, controller: str | None = None,
         if c.get("type") == "fixed":
             return FixedCoupling(float(c.get("command", 0.0)))
         return None
-    from dil_app.ecu.ecu import Ecu, EcuConfig
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.ecu.ecu import EcuConfig
 
     seed = c.get("seed", lap.meta.get("seed"))
-    return Ecu(car, EcuConfig(controller=controller or c.get("controller", "svc"),
-                              estimator=estimator or c.get("estimator", "oracle"),
-                              seed=int(seed) if seed is not None else 0,
-                              net_path=c.get("net_path")))
+    return load_ecu(car, EcuConfig(controller=controller or c.get("controller", "svc"),
+                                   estimator=estimator or c.get("estimator", "oracle"),
+                                   seed=int(seed) if seed is not None else 0,
+                                   net_path=c.get("net_path")))
 
 
 def tick_schedule(lap: RecordedLap, dt: float) -> tuple[np.ndarray, np.ndarray]:

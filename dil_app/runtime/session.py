@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
-from dil_app.runtime.coupling_source import CouplingSource, FixedCoupling
 from dil_app.runtime.loop import LapResult, Loop
+from dil_app.vehicle.coupling_source import CouplingSource, FixedCoupling
 from dil_app.vehicle.pack import Car
 
 TICK = 10  # model steps per driver/ECU period

@@ -1,6 +1,6 @@
-"""Course geometry (road definition files in tracks/) and lap timing."""
+"""Course geometry, scripted maneuvers and lap timing (the files are read by :mod:`dil_app.config`)."""
 
-from dil_app.track.course import Course, Segment, load_course
+from dil_app.track.course import Course, Segment
 from dil_app.track.timing import LapRecord, LapTimer, TimingEvent
 
-__all__ = ["Course", "Segment", "load_course", "LapTimer", "LapRecord", "TimingEvent"]
+__all__ = ["Course", "LapRecord", "LapTimer", "Segment", "TimingEvent"]

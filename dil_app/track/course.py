@@ -1,6 +1,7 @@
 """Courses: a start pose and a chain of straights and constant-radius turns (CarMaker-like).
 
-A course file (``tracks/*.yaml``)::
+:class:`Course` is built from typed values; the course file (``tracks/*.yaml``) is read
+by :func:`dil_app.config.course_file.load_course`::
 
     name: FSAE autocross 2007
     start_pose: {x: 0.0, y: 0.0, heading: 0.0}   # m, m, rad (ISO 8855: x east, y north, ccw +)
@@ -20,36 +21,19 @@ straight for ``runoff`` metres beyond both ends (the car has to stop somewhere).
 
 from __future__ import annotations
 
-import difflib
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
-from dil_app.config.schema import build, quantity
-from dil_app.config.vehicle_file import read_yaml
 from dil_app.errors import ConfigError
 from dil_app.track import kernels as K
 
-TRACKS_DIR = Path(__file__).resolve().parents[2] / "tracks"
 SEGMENT_KINDS = ("straight", "turn_left", "turn_right")
 SURFACES = ("road", "margin", "outside")
 
 
 # --------------------------------------------------------------------------- segments
-
-
-@dataclass(frozen=True)
-class _StraightSpec:
-    length: float = quantity("m", gt=0.0, doc="length of the straight")
-
-
-@dataclass(frozen=True)
-class _TurnSpec:
-    radius: float = quantity("m", gt=0.0, doc="centreline radius")
-    angle: float = quantity("deg", gt=0.0, le=3600.0, doc="heading change")
 
 
 @dataclass(frozen=True)
@@ -67,69 +51,6 @@ class Segment:
         if self.kind == "straight":
             return 0.0
         return (1.0 if self.kind == "turn_left" else -1.0) / self.radius
-
-    @classmethod
-    def from_config(cls, value: Any, file: str, path: str) -> "Segment":
-        if not isinstance(value, dict) or len(value) != 1:
-            raise ConfigError(file, path, "must be one of straight: {length}, turn_left: {radius, angle}, "
-                                          f"turn_right: {{radius, angle}}; got {value!r}")
-        (kind, params), = value.items()
-        if kind not in SEGMENT_KINDS:
-            close = difflib.get_close_matches(str(kind), SEGMENT_KINDS, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise ConfigError(file, path, f"unknown segment type '{kind}'{hint}; known: {', '.join(SEGMENT_KINDS)}")
-        sub = f"{path}.{kind}"
-        if kind == "straight":
-            spec = build(_StraightSpec, params, file, sub)
-            return cls("straight", spec.length)
-        spec = build(_TurnSpec, params, file, sub)
-        return cls(kind, spec.radius * math.radians(spec.angle), spec.radius, spec.angle)
-
-
-# --------------------------------------------------------------------------- file schema
-
-
-@dataclass(frozen=True)
-class _Pose:
-    x: float = quantity("m", default=0.0)
-    y: float = quantity("m", default=0.0)
-    heading: float = quantity("rad", default=0.0)
-
-
-@dataclass(frozen=True)
-class _Road:
-    width: float = quantity("m", gt=0.0, doc="road (lane) width")
-    margin_width: float = quantity("m", ge=0.0, default=6.0, doc="margin each side of the road")
-    mu_road: float = quantity("-", gt=0.0, le=2.0, default=0.8)
-    mu_margin: float = quantity("-", gt=0.0, le=2.0, default=0.7)
-    mu_outside: float = quantity("-", gt=0.0, le=2.0, default=0.5, doc="beyond the margin (grass)")
-
-
-@dataclass(frozen=True)
-class _Cones:
-    spacing: float = quantity("m", ge=0.0, default=5.0, doc="along each road edge; 0 = no cones")
-    offset: float = quantity("m", ge=0.0, default=0.0, doc="outside the road edge")
-
-
-@dataclass(frozen=True)
-class _Timing:
-    start_line: float = quantity("m", ge=0.0, default=0.0)
-    finish_line: float | None = quantity("m", gt=0.0, default=None, doc="default: end of the course")
-    sectors: tuple[float, ...] = quantity("m", gt=0.0, default=(), doc="split distances")
-
-
-@dataclass(frozen=True)
-class _CourseFile:
-    name: str
-    segments: tuple[Segment, ...]
-    road: _Road
-    start_pose: _Pose = field(default_factory=_Pose)
-    cones: _Cones = field(default_factory=_Cones)
-    timing: _Timing = field(default_factory=_Timing)
-    closed: bool = False
-    allow_self_overlap: bool = False  # skidpad: laps drive over each other by design
-    runoff: float = quantity("m", ge=0.0, default=50.0, doc="road continues straight beyond open ends")
-    description: str = ""
 
 
 # --------------------------------------------------------------------------- course
@@ -387,41 +308,4 @@ class Course:
         return self._arrs[0][:, 0].copy()
 
 
-# --------------------------------------------------------------------------- loading
-
-
-def resolve_course_path(path_or_name: str | Path) -> Path:
-    p = Path(path_or_name)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
-    return TRACKS_DIR / f"{p.name}.yaml"
-
-
-def shipped_courses() -> list[str]:
-    return sorted(p.stem for p in TRACKS_DIR.glob("*.yaml"))
-
-
-def load_course(path_or_name: str | Path) -> Course:
-    """Load a course file, or a shipped course by name (``autocross_2007``, ``skidpad``, ...)."""
-    path = resolve_course_path(path_or_name)
-    if not path.exists() and not Path(path_or_name).suffix:
-        raise ConfigError(str(path_or_name), None,
-                          f"no such course; shipped courses: {', '.join(shipped_courses())}")
-    file = str(path)
-    data = read_yaml(path)
-    if not isinstance(data, dict):
-        raise ConfigError(file, None, "must be a mapping with name, road, segments, ...")
-    if isinstance(data.get("segments"), list) and not data["segments"]:
-        raise ConfigError(file, "segments", "a course needs at least one segment")
-    cf: _CourseFile = build(_CourseFile, data, file)
-    return Course(
-        cf.segments, name=cf.name, path=file, road_width=cf.road.width, margin_width=cf.road.margin_width,
-        mu_road=cf.road.mu_road, mu_margin=cf.road.mu_margin, mu_outside=cf.road.mu_outside,
-        start_pose=(cf.start_pose.x, cf.start_pose.y, cf.start_pose.heading), closed=cf.closed,
-        start_s=cf.timing.start_line, finish_s=cf.timing.finish_line, sectors=cf.timing.sectors,
-        cone_spacing=cf.cones.spacing, cone_offset=cf.cones.offset, runoff=cf.runoff,
-        allow_self_overlap=cf.allow_self_overlap, description=cf.description,
-    )
-
-
-__all__ = ["Course", "Segment", "load_course", "TRACKS_DIR", "SEGMENT_KINDS", "SURFACES", "shipped_courses"]
+__all__ = ["SEGMENT_KINDS", "SURFACES", "Course", "Segment"]

@@ -7,16 +7,15 @@
    the shipped data and the seconds those of 72 000 samples -- or, with
    ``--synthetic`` or without a shipped file, 72 000 samples of a smooth made-up
    slip-velocity function of the seven inputs.
-2. Microseconds per network evaluation: ``SlipNet.__call__`` alone, through
-   ``NetSlip.estimate``, and inside the ECU loop (a ``step_steer_left`` maneuver with
-   the ``svc`` controller and the ``net`` estimator, each ``estimate`` call timed in
-   place; ``--no-loop`` skips it), against the ECU's 10 ms period.
+2. Microseconds per network evaluation (:func:`dil_app.training.train.time_call`):
+   ``SlipNet.__call__`` alone, through ``NetSlip.estimate``, and inside the ECU loop (a
+   ``step_steer_left`` maneuver with the ``svc`` controller and the ``net`` estimator, each
+   ``estimate`` call timed in place; ``--no-loop`` skips it), against the ECU's 10 ms period.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import tempfile
 import time
@@ -24,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from dil_app.config.network_file import load_slip_net
 from dil_app.config.vehicle_file import VEHICLES_DIR
-from dil_app.ecu.slipnet import NET_INPUTS, SlipNet
+from dil_app.ecu.slipnet import NET_INPUTS
 
 THESIS_SAMPLES = 72000
 DEFAULT_DATA = VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"
@@ -48,27 +48,17 @@ def tiled(X: np.ndarray, y: np.ndarray, n: int = THESIS_SAMPLES) -> tuple[np.nda
     return X[idx], y[idx]
 
 
-def time_call(f, arg, n: int = 20000, repeat: int = 5) -> float:
-    f(arg)
-    best = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            f(arg)
-        best = min(best, (time.perf_counter() - t0) / n)
-    return best * 1e6
-
-
 def loop_us(net_path: Path) -> tuple[float, int, float]:
     """Mean / max us of the net's estimate calls in a real ECU loop, and the ticks."""
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.ecu.ecu import Ecu, EcuConfig
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.ecu.ecu import EcuConfig
     from dil_app.vehicle.pack import Car
 
     car = Car.from_vehicle(load_vehicle(None))
-    ecu = Ecu(car, EcuConfig(controller="svc", estimator="net", net_path=str(net_path)))
+    ecu = load_ecu(car, EcuConfig(controller="svc", estimator="net", net_path=str(net_path)))
     times: list[float] = []
 
     def wrap(slip):
@@ -105,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-loop", action="store_true", help="skip the ECU-loop measurement")
     args = ap.parse_args(argv)
 
-    from dil_app.training.train import train_network
+    from dil_app.training.train import time_call, train_network  # torch: imported only here
 
     if not args.synthetic and Path(args.data).is_file():
         from dil_app.training.train import load_arrays
@@ -129,12 +119,12 @@ def main(argv: list[str] | None = None) -> int:
         from dil_app.training.train import export_network
 
         p = export_network(r, Path(tmp) / "bench_slip_net.npz", {"data": what})
-        net = SlipNet.load(p)
+        net = load_slip_net(p)
         x = np.ascontiguousarray(X[len(X) // 2])
         t0 = time.perf_counter()
-        SlipNet.load(p)(x)
+        load_slip_net(p)(x)
         print(f"load + first call {1000 * (time.perf_counter() - t0):.1f} ms")
-        est = NetSlip(path=p)
+        est = NetSlip(load_slip_net(p))
         us_call = time_call(net, x)
         us_est = time_call(lambda v: est.estimate(v, None), x)
         Xb = X[:1000]

@@ -184,17 +184,19 @@ def make_training_data(vehicle=None, controller: str = "ytdc", seed: int = 0,
                        *, command: str | None = None, progress=None) -> DataSet:
     """Drive ``maneuvers`` with the ECU (``controller``) in the loop and collect the samples.
 
-    ``vehicle``: a loaded :class:`~dil_app.config.vehicle_file.Vehicle`, a vehicle file or
+    ``vehicle``: a loaded :class:`~dil_app.vehicle.params.Vehicle`, a vehicle file or
     shipped name (default ``fs_racecar``). Run ``i`` uses sensor-noise seed ``seed + i``.
     ``laps``: recorded autopilot lap CSV files with ECU columns, appended as more runs
     (checked before anything is simulated). ``progress(name, n)`` is called after each run.
     """
-    from dil_app.config.vehicle_file import Vehicle, load_vehicle
+    from dil_app.config.ecu_calibration import load_ecu
+    from dil_app.config.maneuver_file import load_maneuver
+    from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
-    from dil_app.track.maneuver import load_maneuver
+    from dil_app.ecu.ecu import SIGNALS, EcuConfig
     from dil_app.vehicle import layout as L
     from dil_app.vehicle.pack import Car
+    from dil_app.vehicle.params import Vehicle
 
     lap_ds = dataset_from_laps(laps) if laps else None
     v = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
@@ -204,7 +206,7 @@ def make_training_data(vehicle=None, controller: str = "ytdc", seed: int = 0,
     parts = []
     runs_meta = []
     for i, (name, man) in enumerate(zip(names, loaded)):
-        ecu = Ecu(car, EcuConfig(controller=controller, estimator="oracle", seed=seed + i))
+        ecu = load_ecu(car, EcuConfig(controller=controller, estimator="oracle", seed=seed + i))
         try:
             r = run_maneuver(car, man, ecu)
         finally:

@@ -28,7 +28,7 @@ simulated slip-angle velocity, as the thesis did with Matlab's ``trainbfg``:
   [-0.7 S^(1/R), +0.7 S^(1/R)]), uniform +-1/sqrt(fan-in) for the linear output layer;
   from ``torch.Generator().manual_seed(seed)``, so a seed gives the same network.
 
-:func:`export_network` writes the ``.npz`` that :class:`dil_app.ecu.slipnet.SlipNet`
+:func:`export_network` writes the ``.npz`` that :func:`dil_app.config.network_file.load_slip_net`
 loads; :func:`plot_training_curve` draws figure 5.11 (log MSE against epoch).
 """
 
@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from dil_app.config.network_file import save_slip_net
 from dil_app.ecu.slipnet import NET_INPUTS, SlipNet, ranges_to_scaling
 from dil_app.errors import ConfigError
 
@@ -254,7 +255,7 @@ def export_network(result: TrainResult, path: str | Path, meta: dict | None = No
             "optimiser": "torch LBFGS strong_wolfe float64, full batch, epoch = 1 iteration",
             "torch": torch.__version__}
     info.update(meta or {})
-    return result.network(info).save(path)
+    return save_slip_net(result.network(info), path)
 
 
 def plot_training_curve(history: Sequence[tuple[int, float, float]], png: str | Path,
@@ -367,10 +368,30 @@ class StudyRow:
     to_goal: tuple[int, float] | None  # (epoch, seconds) when the training MSE first reached the goal
 
 
+def time_call(f: Callable, arg, n: int = 20000, repeat: int = 5) -> float:
+    """Best-of-``repeat`` wall time of one ``f(arg)`` call [us], each the mean over ``n`` calls.
+
+    Args:
+        f: The callable (called once first, to warm up).
+        arg: Its one argument.
+        n: Calls per timing.
+        repeat: Timings; the fastest is kept (noise only ever slows a call down).
+
+    Returns:
+        Microseconds per call.
+    """
+    f(arg)
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            f(arg)
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best * 1e6
+
+
 def eval_us(net: SlipNet, x7: np.ndarray, n: int = 20000, repeat: int = 5) -> float:
     """Best-of-``repeat`` wall time of one ``net(x7)`` call [us]."""
-    from dil_app.training.bench import time_call
-
     return time_call(net, x7, n, repeat)
 
 

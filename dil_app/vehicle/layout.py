@@ -26,7 +26,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from dil_app.config.tir import TIR_FIELDS
+from dil_app.vehicle.tire_params import TIR_FIELDS
 
 # isort: off
 # BEGIN generated imports (python -m dil_app.vehicle.layout --write)

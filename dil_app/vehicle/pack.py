@@ -13,11 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dil_app.config.vehicle_file import Vehicle
 from dil_app.errors import SimulationError
 from dil_app.vehicle import layout as L
 from dil_app.vehicle import model
-from dil_app.vehicle.params import PRESSURE_LAWS, HaldexCoupling, MassBody, NoCoupling, VehicleParams, ViscousCoupling
+from dil_app.vehicle.params import (
+    PRESSURE_LAWS,
+    HaldexCoupling,
+    MassBody,
+    NoCoupling,
+    Vehicle,
+    VehicleParams,
+    ViscousCoupling,
+)
 
 G = 9.81  # [m/s^2] standard gravity (rounded as CarMaker uses it)
 

@@ -1,5 +1,7 @@
 """Typed, frozen vehicle parameters (thesis chapter 4), built from YAML by ``config.vehicle_file``.
 
+:class:`Vehicle` is what a loaded vehicle file gives: these parameters and its tyre.
+
 Every field states its unit. Positions are in the thesis's datum frame Fr1
 (4.2.5): origin on the ground 0.5 m behind the rear axle at design ride height,
 ISO 8855 axes (x forward, y left, z up).
@@ -10,8 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from dil_app.config.schema import build, quantity
 from dil_app.errors import ConfigError
+from dil_app.schema import build, quantity
+from dil_app.vehicle.tire_params import TireParams
 
 Vec3 = tuple[float, float, float]
 Curve = tuple[tuple[float, float], ...]
@@ -283,3 +286,13 @@ class VehicleParams:
             raise ConfigError(file, "body.mass", f"must be > 0 kg, got {self.body.mass}")
         if self.mass_removed is not None and self.mass_removed.mass >= self.body.mass:
             raise ConfigError(file, "mass_removed.mass", "must be less than body.mass")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A loaded vehicle: typed parameters, its tire, where they came from and their hash."""
+
+    params: VehicleParams
+    tire: TireParams
+    path: str
+    sha256: str  # over the vehicle file, its bases and the .tir, in load order

@@ -63,7 +63,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dil_app.config.tir import TireParams
+from dil_app.vehicle.tire_params import TireParams
 
 # isort: off
 # the .tir coefficients' slots in T: one commented line each in indices.py (layout.TIRE)
@@ -317,7 +317,7 @@ def _array(params) -> np.ndarray:
 def _fields(params):
     if isinstance(params, TireParams):
         return params.fields
-    from dil_app.config.tir import TIR_FIELDS
+    from dil_app.vehicle.tire_params import TIR_FIELDS
     a = np.asarray(params, dtype=np.float64)
     return dict(zip(TIR_FIELDS, a.tolist()))
 

@@ -1,5 +1,5 @@
 # The AWD ECU's CAN bus (thesis 3.1: MPC555, CAN 2.0A at 500 kbit/s; frames: vehicles/can/dil_awd.dbc).
-# Loaded by dil_app.ecu.can_link.CanConfig.load(); every field can be overridden from code.
+# Loaded by dil_app.config.can_file.load_can_config(); every field can be overridden from code.
 interface: virtual   # [-] python-can interface: virtual (in process), socketcan, pcan, vector, kvaser, ...
 channel: null        # [-] interface channel (vcan0, can0, PCAN_USBBUS1, 0); null: a private virtual channel
 bitrate: 500000      # [bit/s] thesis 3.1 (ignored by the virtual interface)

@@ -1,5 +1,5 @@
 # AWD ECU controller calibration (Gryphon Racing 2005 car; MSc thesis sections named per number).
-# Loaded by dil_app.ecu.controllers.load_controller_calibration. Units in [brackets].
+# Loaded by dil_app.config.ecu_calibration.load_controller_calibration. Units in [brackets].
 # "thesis" = the number is stated in the text; "estimated" = the thesis shows it only
 # as a figure (or not at all) and the value here is our estimate of that figure.
 

@@ -1,5 +1,5 @@
 # Sensor calibration of the Gryphon Racing 2005 AWD ECU (thesis chapter 3), read by
-# dil_app.ecu.sensors.load_sensor_params / load_estimator_calibration.
+# dil_app.config.ecu_calibration.load_sensor_params / load_estimator_calibration.
 # Every number states its unit and its source: a thesis section, or "estimated: why".
 # Angles of the steering channel are steering-wheel degrees, ISO 8855 signs (left positive).
 

@@ -38,9 +38,9 @@ def _frames(car, course, n: int):
 
 def run(seconds: float = 10.0, hz: float = 60.0, browsers: int = 1, course_name: str = "autocross_2007") -> dict:
     from dil_app.adapters.viewer import Viewer
+    from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.runtime.live import LapClock, LiveFrame, LoopStats
-    from dil_app.track.course import load_course
     from dil_app.vehicle.pack import Car
 
     car = Car.from_vehicle(load_vehicle("fs_racecar"))

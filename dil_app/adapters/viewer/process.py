@@ -141,8 +141,8 @@ def _serve(course_file: str, vehicle_file: str, host: str, port: int, controller
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C belongs to the parent, which closes us
     try:
         from dil_app.adapters.viewer.viewer import Viewer
+        from dil_app.config.course_file import load_course
         from dil_app.config.vehicle_file import load_vehicle
-        from dil_app.track.course import load_course
         from dil_app.vehicle.pack import Car
 
         course = load_course(Path(course_file))

@@ -1,9 +1,10 @@
 """Where a run's inputs came from: a file's path and the hash of what it held.
 
-The recorder stores it for the course, the inputs script and the maneuver file; a coupling
-source's :meth:`~dil_app.runtime.coupling_source.CouplingSource.describe` for its
-calibration files (the ECU's controllers, sensors and faults files, the slip network), so
-that a replay can tell whether they changed since.
+The recorder stores it for the course, the inputs script and the maneuver file; the ECU's
+calibration (:func:`dil_app.config.ecu_calibration.load_ecu_calibration`) for its files
+(the controllers, sensors and faults files, the slip network), taken when they are read and
+given by :meth:`~dil_app.vehicle.coupling_source.CouplingSource.describe`, so that a replay
+can tell whether they changed since.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Engine-sound figures: render cost per block, ``EngineSound.update()`` cost, latency.
 
-    python -m dil_app.audio.bench [--preset gsxr600] [--seconds 5] [--driver disk]
+    python -m dil_app.adapters.sound_bench [--preset gsxr600] [--seconds 5] [--driver disk]
 
 1. ``EngineSynth.render`` of one 10 ms block (441 samples at 44.1 kHz), engine orders and
    noise only, and with limiter, shift and tire squeal on as well;
@@ -9,7 +9,8 @@
    ``disk`` writing to /dev/null on a machine without a sound card): median, 99th percentile
    and worst call, how many calls render, underruns;
 3. latency: ``EngineSound.latency_ms`` (the estimate) and its measured part, the time a
-   rendered block waits in the channel queue before it starts playing.
+   rendered block waits in the channel queue before it starts playing
+   (``EngineSound.block_waiting``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ def _stats(us: np.ndarray) -> str:
 
 
 def bench_render(preset_name: str, blocks: int = 2000) -> None:
-    from dil_app.audio import EngineSynth, load_sound_preset
+    from dil_app.audio import EngineSynth
+    from dil_app.config.sound_file import load_sound_preset
 
     preset = load_sound_preset(preset_name)
     for label, kw in (("orders + noise", {}),
@@ -50,13 +52,12 @@ def bench_device(preset_name: str, seconds: float) -> None:
     print(snd.message)
     if not snd.available:
         return
-    ch = snd._ch
     costs, waits = [], []
     queued_at = None
     t0 = due = time.perf_counter()
     while (now := time.perf_counter()) - t0 < seconds:
         rpm = 4000.0 + 9000.0 * (((now - t0) / 3.0) % 1.0)
-        if queued_at is not None and ch.get_queue() is None:
+        if queued_at is not None and not snd.block_waiting:
             waits.append(now - queued_at)  # the block queued last has started playing
             queued_at = None
         blocks = snd.blocks
@@ -82,7 +83,7 @@ def bench_device(preset_name: str, seconds: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m dil_app.audio.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m dil_app.adapters.sound_bench", description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="gsxr600")
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--driver", default=None, help="SDL audio driver (default $SDL_AUDIODRIVER or disk)")

@@ -9,6 +9,9 @@ the rest; the base writes the shared behaviour once (the period's command column
 defaults of a source without delay, signals, calibration or resources), so the loop, the
 replay and the maneuver runner call every method on every source without asking what it
 has.
+
+It sits with the car it commands, below the ECU that subclasses it and the drivers and
+loops that tick it: plain numpy, no file and no other room.
 """
 
 from __future__ import annotations

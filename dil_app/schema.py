@@ -6,6 +6,17 @@ type and a mapping together; it rejects unknown keys (suggesting the closest
 known name), missing required keys, wrong types and out-of-range values, each
 as one :class:`~dil_app.errors.ConfigError` naming ``file`` and the dotted
 field path (``suspension.front.wheel_rate``).
+
+It sits at the bottom of the package, beside :mod:`dil_app.errors`: the pure rooms
+(``vehicle``, ``ecu``, ``track``, ``audio``) declare their frozen parameter classes with
+it, and :mod:`dil_app.config`, which knows the files, builds them.
+
+Field types: ``float``, ``int``, ``str``, ``bool``, nested dataclasses, ``tuple[X, ...]``,
+fixed ``tuple[X, Y]``, ``X | None``, ``Mapping[str, X]`` (a mapping of free names to X,
+each checked at ``path.name``; built as a read-only mapping) and any class with a
+``from_config(value, file, path)`` classmethod (tagged unions). A field's ``doc`` says
+what a value of the wrong kind should have been for text, mapping and nested fields
+(``must be text (a controller name or null), got 5``).
 """
 
 from __future__ import annotations
@@ -16,6 +27,7 @@ import math
 import types
 import typing
 from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 from dil_app.errors import ConfigError
@@ -33,7 +45,20 @@ def quantity(
     default: Any = _MISSING,
     doc: str = "",
 ) -> Any:
-    """Declare a numeric field with its unit and bounds (checked by :func:`build`)."""
+    """Declare a numeric field with its unit and bounds (checked by :func:`build`).
+
+    Args:
+        unit: The field's unit as written in the files (``"m/s^2"``; ``"-"`` for none).
+        gt: Exclusive lower bound.
+        ge: Inclusive lower bound.
+        lt: Exclusive upper bound.
+        le: Inclusive upper bound.
+        default: The value when the file leaves the field out; none makes it required.
+        doc: What the field means, for readers of the class.
+
+    Returns:
+        A :func:`dataclasses.field` carrying the unit and bounds in its metadata.
+    """
     meta = {"unit": unit, "gt": gt, "ge": ge, "lt": lt, "le": le, "doc": doc}
     if default is _MISSING:
         return dataclasses.field(metadata=meta)
@@ -67,6 +92,8 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
     if hasattr(tp, "from_config"):  # tagged union, e.g. coupling models looked up by `type`
         return tp.from_config(value, file, path)
     if dataclasses.is_dataclass(tp):
+        if meta.get("doc") and not isinstance(value, Mapping):
+            raise ConfigError(file, path, f"must be {meta['doc']}, got {value!r}")
         return build(tp, value, file, path)
     if tp is float:
         v = _as_float(value, file, path)
@@ -75,11 +102,12 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(file, path, f"must be a whole number, got {value!r}")
-        _check_range(float(value), meta, file, path)
+        _check_range(value, meta, file, path)
         return int(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(file, path, f"must be text, got {value!r}")
+            what = f"text ({meta['doc']})" if meta.get("doc") else "text"
+            raise ConfigError(file, path, f"must be {what}, got {value!r}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
@@ -94,6 +122,14 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
         if len(value) != len(args):
             raise ConfigError(file, path, f"must be a list of {len(args)} values, got {len(value)}")
         return tuple(_convert(a, v, meta, file, f"{path}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if origin in (Mapping, dict):
+        key_type, value_type = typing.get_args(tp)
+        if key_type is not str:
+            raise TypeError(f"schema: mapping keys must be str at {path}")  # programming error
+        if not isinstance(value, Mapping):
+            raise ConfigError(file, path, f"must be a mapping of {meta.get('doc') or 'names'}, got {value!r}")
+        return MappingProxyType({str(k): _convert(value_type, v, meta, file, _join(path, str(k)))
+                                 for k, v in value.items()})
     if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         if value is None:
@@ -102,8 +138,44 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
     raise TypeError(f"schema: unsupported field type {tp!r} at {path}")  # programming error
 
 
+def convert(tp: Any, value: Any, file: str, path: str, meta: Mapping[str, Any] | None = None) -> Any:
+    """Check and convert one value as :func:`build` does a field of type ``tp``.
+
+    For ``from_config`` hooks (tagged unions) that parse part of a value themselves and hand
+    the rest back to the builder.
+
+    Args:
+        tp: The field type (``float``, ``tuple[float, ...]``, a dataclass, ...).
+        value: The value read from the file.
+        file: The file's name, for error messages.
+        path: The value's dotted field path.
+        meta: Unit and bounds as :func:`quantity` records them (none: no range check).
+
+    Returns:
+        The converted value.
+
+    Raises:
+        ConfigError: A mistyped or out-of-range value, naming ``file`` and ``path``.
+    """
+    return _convert(tp, value, meta or {}, file, path)
+
+
 def build(cls: type, data: Any, file: str, path: str = "") -> Any:
-    """Construct dataclass ``cls`` from mapping ``data``; errors name ``file`` and field."""
+    """Construct dataclass ``cls`` from mapping ``data``; errors name ``file`` and field.
+
+    Args:
+        cls: A (frozen) dataclass whose fields are declared with :func:`quantity` or plain types.
+        data: The mapping read from the file.
+        file: The file's name, for error messages.
+        path: The dotted field path of ``data`` inside the file (``""`` at the top).
+
+    Returns:
+        The instance, after its ``validate(file, path)`` method ran (when it has one).
+
+    Raises:
+        ConfigError: An unknown, missing, mistyped or out-of-range field, one line naming
+            ``file`` and the field.
+    """
     if not isinstance(data, Mapping):
         raise ConfigError(file, path or None, f"must be a mapping of fields, got {data!r}")
     hints = typing.get_type_hints(cls)
@@ -140,6 +212,13 @@ def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, An
 
     A mapping whose ``type`` differs from the base's (a coupling model changed from
     ``haldex`` to ``viscous``) replaces the base mapping instead of merging with it.
+
+    Args:
+        base: The mapping merged onto (left unchanged).
+        over: The mapping whose values win.
+
+    Returns:
+        A new merged mapping.
     """
     out = dict(base)
     for k, v in over.items():

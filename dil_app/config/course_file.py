@@ -1,0 +1,164 @@
+"""Read a course file (``tracks/*.yaml``) into a :class:`~dil_app.track.course.Course`.
+
+The format (its fields and their units) is described in :mod:`dil_app.track.course`.
+Every field is checked by the schema builder (:func:`dil_app.schema.build`); a bad field,
+an unknown segment type or a course that crosses itself or does not close is one
+:class:`~dil_app.errors.ConfigError` naming the file and the field (``segments[3]``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dil_app.config.yaml_file import read_yaml
+from dil_app.errors import ConfigError
+from dil_app.schema import build, quantity
+from dil_app.track.course import SEGMENT_KINDS, Course, Segment
+
+TRACKS_DIR = Path(__file__).resolve().parents[2] / "tracks"
+
+
+# --------------------------------------------------------------------------- segments
+
+
+@dataclass(frozen=True)
+class _StraightSpec:
+    length: float = quantity("m", gt=0.0, doc="length of the straight")
+
+
+@dataclass(frozen=True)
+class _TurnSpec:
+    radius: float = quantity("m", gt=0.0, doc="centreline radius")
+    angle: float = quantity("deg", gt=0.0, le=3600.0, doc="heading change")
+
+
+class _SegmentEntry:
+    """One entry of ``segments``: ``{straight: {length}}`` or ``{turn_left|turn_right: {radius, angle}}``."""
+
+    @classmethod
+    def from_config(cls, value: Any, file: str, path: str) -> Segment:
+        """The :class:`Segment` of one list entry (the schema builder's tagged-union hook)."""
+        if not isinstance(value, dict) or len(value) != 1:
+            raise ConfigError(file, path, "must be one of straight: {length}, turn_left: {radius, angle}, "
+                                          f"turn_right: {{radius, angle}}; got {value!r}")
+        (kind, params), = value.items()
+        if kind not in SEGMENT_KINDS:
+            close = difflib.get_close_matches(str(kind), SEGMENT_KINDS, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ConfigError(file, path, f"unknown segment type '{kind}'{hint}; known: {', '.join(SEGMENT_KINDS)}")
+        sub = f"{path}.{kind}"
+        if kind == "straight":
+            spec = build(_StraightSpec, params, file, sub)
+            return Segment("straight", spec.length)
+        spec = build(_TurnSpec, params, file, sub)
+        return Segment(kind, spec.radius * math.radians(spec.angle), spec.radius, spec.angle)
+
+
+# --------------------------------------------------------------------------- file schema
+
+
+@dataclass(frozen=True)
+class _Pose:
+    x: float = quantity("m", default=0.0)
+    y: float = quantity("m", default=0.0)
+    heading: float = quantity("rad", default=0.0)
+
+
+@dataclass(frozen=True)
+class _Road:
+    width: float = quantity("m", gt=0.0, doc="road (lane) width")
+    margin_width: float = quantity("m", ge=0.0, default=6.0, doc="margin each side of the road")
+    # friction: thesis 4.3.0.5 (0.8 on the course, 0.7 on the margins)
+    mu_road: float = quantity("-", gt=0.0, le=2.0, default=0.8)
+    mu_margin: float = quantity("-", gt=0.0, le=2.0, default=0.7)
+    mu_outside: float = quantity("-", gt=0.0, le=2.0, default=0.5, doc="beyond the margin (grass)")
+
+
+@dataclass(frozen=True)
+class _Cones:
+    spacing: float = quantity("m", ge=0.0, default=5.0, doc="along each road edge; 0 = no cones")
+    offset: float = quantity("m", ge=0.0, default=0.0, doc="outside the road edge")
+
+
+@dataclass(frozen=True)
+class _Timing:
+    start_line: float = quantity("m", ge=0.0, default=0.0)
+    finish_line: float | None = quantity("m", gt=0.0, default=None, doc="default: end of the course")
+    sectors: tuple[float, ...] = quantity("m", gt=0.0, default=(), doc="split distances")
+
+
+@dataclass(frozen=True)
+class _CourseFile:
+    name: str
+    segments: tuple[_SegmentEntry, ...]  # built as Segment objects by _SegmentEntry.from_config
+    road: _Road
+    start_pose: _Pose = field(default_factory=_Pose)
+    cones: _Cones = field(default_factory=_Cones)
+    timing: _Timing = field(default_factory=_Timing)
+    closed: bool = False
+    allow_self_overlap: bool = False  # skidpad: laps drive over each other by design
+    runoff: float = quantity("m", ge=0.0, default=50.0, doc="road continues straight beyond open ends")
+    description: str = ""
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def resolve_course_path(path_or_name: str | Path) -> Path:
+    """A course by path, or by name in the shipped ``tracks/`` folder (``autocross_2007``).
+
+    Args:
+        path_or_name: A file path, or the stem of a shipped course file.
+
+    Returns:
+        The path (not checked for existence).
+    """
+    p = Path(path_or_name)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    return TRACKS_DIR / f"{p.name}.yaml"
+
+
+def shipped_courses() -> list[str]:
+    """Names of the course files in ``tracks/`` (sorted)."""
+    return sorted(p.stem for p in TRACKS_DIR.glob("*.yaml"))
+
+
+def load_course(path_or_name: str | Path) -> Course:
+    """Load a course file, or a shipped course by name (``autocross_2007``, ``skidpad``, ...).
+
+    Args:
+        path_or_name: A course file, or the name of a shipped one.
+
+    Returns:
+        The course, its geometry checked (closes when closed, does not cross itself).
+
+    Raises:
+        ConfigError: No such course, or a bad field, naming the file and the field.
+    """
+    path = resolve_course_path(path_or_name)
+    if not path.exists() and not Path(path_or_name).suffix:
+        raise ConfigError(str(path_or_name), None,
+                          f"no such course; shipped courses: {', '.join(shipped_courses())}")
+    file = str(path)
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(file, None, "must be a mapping with name, road, segments, ...")
+    if isinstance(data.get("segments"), list) and not data["segments"]:
+        raise ConfigError(file, "segments", "a course needs at least one segment")
+    cf: _CourseFile = build(_CourseFile, data, file)
+    return Course(
+        cf.segments, name=cf.name, path=file, road_width=cf.road.width, margin_width=cf.road.margin_width,
+        mu_road=cf.road.mu_road, mu_margin=cf.road.mu_margin, mu_outside=cf.road.mu_outside,
+        start_pose=(cf.start_pose.x, cf.start_pose.y, cf.start_pose.heading), closed=cf.closed,
+        start_s=cf.timing.start_line, finish_s=cf.timing.finish_line, sectors=cf.timing.sectors,
+        cone_spacing=cf.cones.spacing, cone_offset=cf.cones.offset, runoff=cf.runoff,
+        allow_self_overlap=cf.allow_self_overlap, description=cf.description,
+    )
+
+
+__all__ = ["TRACKS_DIR", "load_course", "resolve_course_path", "shipped_courses"]
