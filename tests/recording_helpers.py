@@ -1,7 +1,7 @@
 """A recorded autopilot lap, driven the way the session loop drives it (``runtime/session.drive_lap``),
 with every model step and ECU tick handed to a :class:`~dil_app.record.recorder.Recorder`.
 
-Shared by tests/test_recording.py, tests/test_replay.py and the killed-writer subprocess.
+Shared by tests/record/test_recording.py, tests/runtime/test_replay.py and the killed-writer subprocess.
 """
 
 from __future__ import annotations

@@ -319,8 +319,8 @@ STATE = Layout("F", "ECU state S, loaded from the Python objects by EcuKernel.lo
 ], corner_blocks=False)
 
 # ----------------------------------------------------------------------------- G: signals
-# the recorded signals, dil_app.ecu.ecu.SIGNALS and SIGNAL_UNITS (tests/test_ecu_kernel.py and
-# tests/test_kernel_layout.py check they agree)
+# the recorded signals, dil_app.ecu.ecu.SIGNALS and SIGNAL_UNITS (tests/ecu/test_ecu_kernel.py and
+# tests/ecu/test_kernel_layout.py check they agree)
 _SIGNALS = [
     ("ecu_time", "s", "ECU time of the tick"),
     ("speed_est", "m/s", "estimated speed: GPS fix + integrated ax"),

@@ -11,7 +11,7 @@ import pytest
 
 from dil_app.cli import COMMANDS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("numba", "torch", "viser", "pygame")
 
 

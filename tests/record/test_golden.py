@@ -24,8 +24,8 @@ from dil_app.record.recording import read_lap
 from dil_app.runtime.replay import recorded_coupling, replay
 from dil_app.vehicle.pack import Car
 
-DATA = Path(__file__).resolve().parent / "data"
-DBC = Path(__file__).resolve().parents[1] / "vehicles" / "can" / "dil_awd.dbc"
+DATA = Path(__file__).resolve().parents[1] / "data"
+DBC = Path(__file__).resolve().parents[2] / "vehicles" / "can" / "dil_awd.dbc"
 ECU_PERIOD = 0.01  # [s] thesis 3.1: the ECU's 100 Hz
 
 

@@ -26,7 +26,7 @@ from dil_app.runtime.live import KeyDrive, SelectController, SetGain
 from dil_app.runtime.loop import Loop
 from dil_app.vehicle import layout as L
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy", "PYTHONUNBUFFERED": "1"}
 
 

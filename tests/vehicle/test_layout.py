@@ -13,7 +13,7 @@ from dil_app.vehicle import tire_params as tir
 from dil_app.vehicle import indices
 from dil_app.vehicle import layout as L
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 VEHICLE = ROOT / "dil_app" / "vehicle"
 
 

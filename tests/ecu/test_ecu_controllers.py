@@ -20,7 +20,7 @@ from dil_app.ecu.controllers import (
 from dil_app.ecu.shaping import OutputShaping, ShapingCalibration, TransportDelay
 from dil_app.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CAL = load_controller_calibration()
 
 

@@ -15,7 +15,7 @@ from dil_app.vehicle import tire as T
 from dil_app.vehicle import indices as tir
 from dil_app.vehicle.tire_params import TIR_FIELDS, TireParams, params_from_mapping, with_scaling
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "vehicles" / "tires" / "fsae_20x7-13.tir"
 LOADS = (500.0, 750.0, 1000.0, 1500.0)
 DEG = math.pi / 180.0

@@ -18,7 +18,7 @@ from dil_app.ecu.faults import IMU_TIMEOUT
 from dil_app.record.csv_writer import read_csv
 from dil_app.vehicle import layout as L
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 col = SIGNALS.index
 
 

@@ -15,7 +15,7 @@ from dil_app.ecu.estimators import NET_INPUTS, NetSlip
 from dil_app.ecu.slipnet import SlipNet, ranges_to_scaling
 from dil_app.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def random_net(topology=(7, 20, 20, 1), inputs=NET_INPUTS, seed=0) -> SlipNet:

@@ -12,7 +12,7 @@ import pytest
 from dil_app.commands.latency import measure
 from dil_app.runtime.pacer import FakeClock, Pacer
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 class StallingClock(FakeClock):

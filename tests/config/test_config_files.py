@@ -18,7 +18,7 @@ from dil_app.ecu.ecu import Ecu, EcuCalibration, EcuConfig
 from dil_app.errors import ConfigError
 from dil_app.schema import build, quantity
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def variant(tmp_path: Path, src: Path, old: str, new: str, name: str | None = None) -> Path:

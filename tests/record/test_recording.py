@@ -30,7 +30,7 @@ from dil_app.record.recording import (
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import coupling_inputs
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1]  # tests/
 
 
 def drive_rows(car, ecu, seconds: float, seed: int = 0):

@@ -17,7 +17,7 @@ from dil_app.runtime.loop import Loop
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import CouplingSource, FixedCoupling, coupling_inputs
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 class Constant(CouplingSource):

@@ -22,7 +22,7 @@ from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import FixedCoupling
 from dil_app.vehicle.pack import Car
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DRIVER_COLS = [L.U_STEER, L.U_THROTTLE, L.U_BRAKE, L.U_CLUTCH, L.U_GEAR] + [L.U_MU + i for i in range(4)]
 
 

@@ -15,7 +15,7 @@ from dil_app.errors import ConfigError
 from dil_app.record.csv_writer import read_csv
 from dil_app.vehicle.params import HaldexCoupling, NoCoupling, ViscousCoupling
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MAIN = VEHICLES_DIR / "fs_racecar.yaml"
 
 

@@ -13,7 +13,7 @@ from dil_app.errors import ConfigError
 from dil_app.track import LapTimer
 from dil_app.track.course import Course, Segment
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

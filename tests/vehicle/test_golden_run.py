@@ -9,7 +9,7 @@ refactoring of the model may not move a single bit.
 
 The arrays belong to the machine's floating point (numba/LLVM version, libm): after a deliberate
 physics change, or a toolchain upgrade that moves the last bits, regenerate them with
-``python tests/test_golden_run.py --write`` and say why in the commit.
+``python tests/vehicle/test_golden_run.py --write`` and say why in the commit.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dil_app.config.vehicle_file import load_vehicle
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
-DATA = Path(__file__).resolve().parent / "data" / "golden_run.npz"
+DATA = Path(__file__).resolve().parents[1] / "data" / "golden_run.npz"
 VEHICLES = ("fs_racecar", "fs_racecar_passive", "fs_racecar_rwd")
 SECONDS = 2.0
 EVERY = 20
@@ -91,5 +91,5 @@ def _write() -> None:
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
-        raise SystemExit("usage: python tests/test_golden_run.py --write")
+        raise SystemExit("usage: python tests/vehicle/test_golden_run.py --write")
     _write()

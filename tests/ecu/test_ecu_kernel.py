@@ -28,7 +28,7 @@ from dil_app.ecu.ecu import SIGNALS, Ecu, EcuConfig
 from dil_app.runtime.session import learning_session
 from dil_app.vehicle import layout as L
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MANEUVERS = sorted(p.stem for p in (ROOT / "tracks" / "maneuvers").glob("*.yaml"))
 CONFIGS = [("svc", "net"), ("svc", "oracle"), ("ytdc", "oracle")]
 

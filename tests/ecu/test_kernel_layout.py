@@ -11,7 +11,7 @@ from dil_app.ecu import kernel_indices
 from dil_app.ecu import kernel_layout as KL
 from dil_app.ecu.ecu import SIGNAL_UNITS, SIGNALS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ECU = ROOT / "dil_app" / "ecu"
 
 

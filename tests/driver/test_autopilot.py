@@ -18,7 +18,7 @@ from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import FixedCoupling
 from dil_app.vehicle.pack import Car
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow

@@ -32,7 +32,7 @@ from dil_app.training.dataset import (
 )
 from dil_app.vehicle import layout as L
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"
 col = SIGNALS.index
 
