@@ -130,7 +130,6 @@ def read_journal(path: str | Path) -> JournalContents:
             (veh if tag == TAG_VEH else ecu).append(np.frombuffer(payload, "<f8").reshape(rows, cols))
         pos = start + size
     nveh = int(header.get("veh_cols", 0))
-    necu = int(header.get("ecu_cols", 0))
     V = np.concatenate(veh).astype(float, copy=False) if veh else np.zeros((0, nveh))
     E = np.concatenate(ecu).astype(float, copy=False) if ecu else None
     return JournalContents(header=header, veh=V, ecu=E, summary=summary, problem=problem)

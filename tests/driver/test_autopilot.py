@@ -58,12 +58,18 @@ def test_racing_line_stays_inside_and_cuts_the_corner():
     x, y, h = [], [], []
     for si in s:
         if si < 20:
-            x.append(si); y.append(0.0); h.append(0.0)
+            x.append(si)
+            y.append(0.0)
+            h.append(0.0)
         elif si < 20 + math.pi * 5:
             a = (si - 20) / 10
-            x.append(20 + 10 * math.sin(a)); y.append(10 - 10 * math.cos(a)); h.append(a)
+            x.append(20 + 10 * math.sin(a))
+            y.append(10 - 10 * math.cos(a))
+            h.append(a)
         else:
-            x.append(30.0); y.append(10 + si - 20 - math.pi * 5); h.append(math.pi / 2)
+            x.append(30.0)
+            y.append(10 + si - 20 - math.pi * 5)
+            h.append(math.pi / 2)
     x, y, h = map(np.array, (x, y, h))
     n = racing_line(x, y, h, 1.5, closed=False)
     assert np.abs(n).max() <= 1.5 + 1e-12

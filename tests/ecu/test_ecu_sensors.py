@@ -336,7 +336,7 @@ def _acceleration_run(car, params, seed=0, seconds=3.0):
 
 def test_velocity_estimate_tracks_acceleration_run(car, params):
     log = _acceleration_run(car, params, seed=0)
-    t, v, v_est, new = log[:, 0], log[:, 1], log[:, 2], log[:, 3].astype(bool)
+    v, v_est = log[:, 1], log[:, 2]
     assert v[-1] - v[0] > 15.0 and 2 in log[:, 4]  # it really accelerated, through a shift to 2nd
     err = v_est - v
     assert np.abs(err).max() < 0.25  # [m/s] with the calibrated IMU and GPS noise

@@ -11,7 +11,7 @@ from dil_app.config.course_file import load_course
 from dil_app.config.ecu_calibration import load_ecu
 from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.driver.base import Driver
-from dil_app.ecu.ecu import Ecu, EcuConfig
+from dil_app.ecu.ecu import EcuConfig
 from dil_app.errors import SimulationError
 from dil_app.runtime.controllers_menu import ControllerMenu
 from dil_app.runtime.loop import Loop, observer

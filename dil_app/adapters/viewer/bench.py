@@ -12,7 +12,6 @@ GIL, which viser's server thread holds while it serialises and sends the message
 from __future__ import annotations
 
 import argparse
-import threading
 import time
 from pathlib import Path
 
