@@ -228,10 +228,10 @@ def importable_tests(monkeypatch):
 
 
 def test_plugin_class(importable_tests):
-    c = make_controller("tests.test_ecu_controllers:MyController", CAL)
+    c = make_controller("tests.ecu.test_ecu_controllers:MyController", CAL)
     assert c.command(make_input(slip_rate=0.1)) == pytest.approx(500.0)
     assert c.signals() == {"mine": pytest.approx(500.0)}
-    b = make_controller("tests.test_ecu_controllers:BareController", CAL)
+    b = make_controller("tests.ecu.test_ecu_controllers:BareController", CAL)
     b.reset()
     assert b.command(make_input()) == 42.0
     assert b.signals() == {"plugin": 42.0}
@@ -247,9 +247,9 @@ def test_plugin_from_file(tmp_path):
     ("fuzzzy", ["did you mean 'fuzzy'", "ytc", "legacy-map", "module:Class"]),
     ("pid", ["unknown controller", "svc"]),
     ("no_such_module_xyz:C", ["cannot import", "no_such_module_xyz", "ytc"]),
-    ("tests.test_ecu_controllers:Nope", ["has no class 'Nope'", "ytc"]),
-    ("tests.test_ecu_controllers:NotAController", ["no command"]),
-    ("tests.test_ecu_controllers:", ["module:Class"]),
+    ("tests.ecu.test_ecu_controllers:Nope", ["has no class 'Nope'", "ytc"]),
+    ("tests.ecu.test_ecu_controllers:NotAController", ["no command"]),
+    ("tests.ecu.test_ecu_controllers:", ["module:Class"]),
     ("/nowhere/x.py:C", ["no file"]),
 ])
 def test_bad_controller_names(importable_tests, spec, words):
