@@ -24,11 +24,12 @@ class Command(NamedTuple):
     name: str  # what the user types
     module: str  # under dil_app.commands
     help: str  # the line in ``dil --help``
+    compiles: bool = True  # runs compiled code: say so when it compiles (commands.jit_notice)
 
 
 COMMANDS = (  # in the order of ``dil --help``
     Command("sim", "sim", "Run the model headless from a scripted input file and write a CSV time series."),
-    Command("check", "check", "Validate vehicle files and print their derived mass properties."),
+    Command("check", "check", "Validate vehicle files and print their derived mass properties.", compiles=False),
     Command("autopilot", "autopilot",
             "Headless learning session: the autopilot drives laps of a course and gets faster."),
     Command("maneuver", "maneuver", "Run one scripted maneuver (thesis 4.3) and print its figures."),
@@ -39,22 +40,22 @@ COMMANDS = (  # in the order of ``dil --help``
     Command("evaluate-estimator", "evaluate_estimator",
             "Evaluate the slip-velocity network in the ECU (thesis 5.2) and compare SVC net vs oracle."),
     Command("events", "events", "FSAE sanity events: 75 m acceleration and skidpad for each shipped car."),
-    Command("train", "train", "Train the slip-angle-velocity network (thesis 3.6.6.2) and write it for the ECU."),
+    Command("train", "train", "Train the slip-angle-velocity network (thesis 3.6.6.2) and write it for the ECU.", compiles=False),
     Command("net-study", "net_study",
-            "Accuracy against cost of smaller slip networks and one without ax; recommends one for the ECU."),
-    Command("calibrate", "calibrate", "walk through a wheel's / gamepad's axes and buttons and write a preset"),
+            "Accuracy against cost of smaller slip networks and one without ax; recommends one for the ECU.", compiles=False),
+    Command("calibrate", "calibrate", "walk through a wheel's / gamepad's axes and buttons and write a preset", compiles=False),
     Command("compare", "compare", "Align laps by distance along the course; HTML report with overlaid plots, "
-                                  "delta time, lap/sector times."),
+                                  "delta time, lap/sector times.", compiles=False),
     Command("drive", "drive", "real-time driving: wheel or keys, browser view, engine sound, "
                               "live controller switching, blind comparison"),
     Command("latency", "latency",
             "how late this machine wakes a real-time loop (the floor under dil drive's figures)"),
     Command("replay", "replay",
             "Replay a recorded lap's driver inputs; exact with the same car, or what a change does."),
-    Command("export", "export", "Export a recorded lap as CSV (MoTeC i2 layout, or --plain for one header row)."),
+    Command("export", "export", "Export a recorded lap as CSV (MoTeC i2 layout, or --plain for one header row).", compiles=False),
     Command("info", "info", "Print a recording's metadata and channels (a lap file, a .partial journal, "
-                            "or a run folder)."),
-    Command("recover", "recover", "Turn the crash journals (lap_NN.partial) of a run folder into lap files."),
+                            "or a run folder).", compiles=False),
+    Command("recover", "recover", "Turn the crash journals (lap_NN.partial) of a run folder into lap files.", compiles=False),
     Command("study", "study", "The thesis's study: maneuvers of 4.3 and autocross learning for each "
                               "configuration, one HTML report."),
     Command("validate", "validate", "Score the thesis's chapter-5 claims on our car: maneuvers in a minute, "
@@ -105,7 +106,12 @@ def main(argv: list[str] | None = None) -> int:
         ap.print_help()
         return 0
     try:
-        return command_module(args.command).run(args)
+        module = command_module(args.command)
+        if _BY_NAME[args.command].compiles:
+            from dil_app.commands import jit_notice
+
+            jit_notice.install()
+        return module.run(args)
     except DilError as e:
         print(f"dil: error: {e}", file=sys.stderr)
         return e.exit_status
