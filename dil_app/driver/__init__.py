@@ -1,0 +1,1 @@
+"""Who drives the car: the learning autopilot, a person at the controls, and scripted maneuvers."""

@@ -1,0 +1,1 @@
+"""The vehicle: typed parameters, their packing into flat arrays, and the compiled full-vehicle model."""

@@ -661,6 +661,11 @@ def stale() -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m dil_app.vehicle.layout [--write | --check]`` (see :func:`generator_main`).
+
+    Returns:
+        The process exit code: 1 from ``--check`` when a generated file is stale, else 0.
+    """
     return generator_main(argv, _COMMAND, INDICES, Path(__file__).resolve(), render, stale, _import_block)
 
 

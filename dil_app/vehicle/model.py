@@ -918,6 +918,7 @@ def step(S: np.ndarray, U: np.ndarray, P: np.ndarray, T: np.ndarray, O: np.ndarr
 
 @njit(**_JIT)
 def finite(S: np.ndarray) -> bool:
+    """Return whether the state ``S`` is finite: its sum is, so no entry is NaN or inf."""
     s = 0.0
     for k in range(S.size):
         s += S[k]

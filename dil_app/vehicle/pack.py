@@ -223,10 +223,12 @@ class Car:
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> Car:
+        """Pack ``vehicle``'s parameters and tire arrays into a :class:`Car`."""
         return cls(vehicle=vehicle, P=pack(vehicle), T=np.array(vehicle.tire.array, dtype=float))
 
     @property
     def dt(self) -> float:
+        """Model time step [s]."""
         return float(self.P[L.P_DT])
 
     def initial_state(self, speed: float = 0.0, gear: int = 0, x: float = 0.0, y: float = 0.0,

@@ -31,6 +31,8 @@ class MassBody:
 
 @dataclass(frozen=True)
 class Geometry:
+    """Wheelbase, front and rear track [m] and rear-axle position in Fr1 [m]."""
+
     wheelbase: float = quantity("m", gt=0.0)
     track_front: float = quantity("m", gt=0.0)
     track_rear: float = quantity("m", gt=0.0)
@@ -50,6 +52,8 @@ class Corner:
 
 @dataclass(frozen=True)
 class AxleSuspension:
+    """Suspension of one axle: rates [N/m], damping [N s/m], static alignment [deg], travel [m]."""
+
     wheel_rate: float = quantity("N/m", gt=0.0)
     damper_bump: float = quantity("N s/m", ge=0.0)
     damper_rebound: float = quantity("N s/m", ge=0.0)
@@ -62,6 +66,8 @@ class AxleSuspension:
 
 @dataclass(frozen=True)
 class Suspension:
+    """Front and rear axle suspensions."""
+
     front: AxleSuspension
     rear: AxleSuspension
 
@@ -79,11 +85,14 @@ class TireScaling:
     LRES: float | None = quantity("-", ge=0.0, default=None)
 
     def overrides(self) -> dict[str, float]:
+        """Return the scaling factors that are set, by .tir name (e.g. ``{"LMUX": 0.9}``)."""
         return {k: v for k, v in self.__dict__.items() if v is not None}
 
 
 @dataclass(frozen=True)
 class Tires:
+    """Tires: the .tir file, its scaling overrides and vertical damping [N s/m]."""
+
     file: str = quantity("", doc=".tir property file, relative to the vehicle file")
     scaling: TireScaling = field(default_factory=TireScaling)
     vertical_damping: float = quantity("N s/m", ge=0.0, default=50.0)
@@ -91,6 +100,8 @@ class Tires:
 
 @dataclass(frozen=True)
 class Engine:
+    """Engine: torque curves [rpm, N m] at full and zero throttle, speeds [rpm], inertia [kg m^2]."""
+
     full_throttle: Curve = quantity("rpm, N m")
     zero_throttle: Curve = quantity("rpm, N m")
     rev_limit: float = quantity("rpm", gt=0.0)
@@ -98,6 +109,14 @@ class Engine:
     inertia: float = quantity("kg m^2", gt=0.0)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on a bad torque curve or an idle speed at or above the rev limit.
+
+        Each curve needs 2 to 32 points with strictly increasing engine speed.
+
+        Args:
+            file: Vehicle file named in the error.
+            path: Dotted path of this section in the file.
+        """
         for name in ("full_throttle", "zero_throttle"):
             curve = getattr(self, name)
             if len(curve) < 2:
@@ -113,6 +132,8 @@ class Engine:
 
 @dataclass(frozen=True)
 class Clutch:
+    """Drive clutch: torque capacity [N m] and inertias either side [kg m^2]."""
+
     max_torque: float = quantity("N m", gt=0.0)
     inertia_in: float = quantity("kg m^2", ge=0.0)
     inertia_out: float = quantity("kg m^2", ge=0.0)
@@ -120,18 +141,28 @@ class Clutch:
 
 @dataclass(frozen=True)
 class Gearbox:
+    """Gearbox: forward ratios [-], inertias either side [kg m^2] and shift time [s]."""
+
     ratios: tuple[float, ...] = quantity("-", gt=0.0)
     inertia_in: float = quantity("kg m^2", ge=0.0)
     inertia_out: float = quantity("kg m^2", ge=0.0)
     shift_time: float = quantity("s", ge=0.0, le=1.0)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless there are 1 to 8 forward gears.
+
+        Args:
+            file: Vehicle file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if not 1 <= len(self.ratios) <= 8:
             raise ConfigError(file, f"{path}.ratios", "needs 1 to 8 forward gears")
 
 
 @dataclass(frozen=True)
 class FinalDrive:
+    """Final drives: front and rear ratios [-] and inertias either side [kg m^2]."""
+
     ratio_front: float = quantity("-", gt=0.0)
     ratio_rear: float = quantity("-", gt=0.0)
     inertia_in: float = quantity("kg m^2", ge=0.0)
@@ -140,12 +171,16 @@ class FinalDrive:
 
 @dataclass(frozen=True)
 class Differentials:
+    """Axle limited-slip differentials: torque bias ratios [-] (1 = open)."""
+
     bias_ratio_front: float = quantity("-", ge=1.0)
     bias_ratio_rear: float = quantity("-", ge=1.0)
 
 
 @dataclass(frozen=True)
 class Brakes:
+    """Brakes: pedal force [N] and ratio, front bias [-], master cylinder [m^2], torque [N m/MPa]."""
+
     pedal_force_max: float = quantity("N", gt=0.0)
     pedal_ratio: float = quantity("-", gt=0.0)
     front_bias: float = quantity("-", ge=0.0, le=1.0)
@@ -156,6 +191,8 @@ class Brakes:
 
 @dataclass(frozen=True)
 class Steering:
+    """Steering: rack ratios [rad/m], steering-wheel travel [deg] and Ackermann fraction [-]."""
+
     rack_ratio: float = quantity("rad/m", gt=0.0, doc="steering-wheel angle per rack travel")
     rack_to_wheel: float = quantity("rad/m", gt=0.0, doc="road-wheel angle per rack travel")
     max_angle: float = quantity("deg", gt=0.0, doc="steering-wheel travel each way")
@@ -163,11 +200,14 @@ class Steering:
 
     @property
     def overall_ratio(self) -> float:
+        """Steering-wheel angle per road-wheel angle [-]."""
         return self.rack_ratio / self.rack_to_wheel
 
 
 @dataclass(frozen=True)
 class Aero:
+    """Aerodynamics: drag and lift areas [m^2], air density [kg/m^3], centre of pressure in Fr1 [m]."""
+
     drag_area: float = quantity("m^2", ge=0.0, default=0.0, doc="Cd*A")
     lift_area: float = quantity("m^2", default=0.0, doc="Cl*A, positive = downforce")
     air_density: float = quantity("kg/m^3", gt=0.0, default=1.2)
@@ -199,6 +239,12 @@ class HaldexCoupling:
     type: str = "haldex"
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``pressure_law`` is one of :data:`PRESSURE_LAWS`.
+
+        Args:
+            file: Vehicle file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if self.pressure_law not in PRESSURE_LAWS:
             p = f"{path}." if path else ""
             raise ConfigError(file, f"{p}pressure_law", f"must be one of {', '.join(PRESSURE_LAWS)}, "
@@ -217,6 +263,14 @@ class ViscousCoupling:
     type: str = "viscous"
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on a bad torque curve.
+
+        The curve needs 2 to 8 points, starting at (0 rad/s, 0 N m), with increasing speed difference.
+
+        Args:
+            file: Vehicle file named in the error.
+            path: Dotted path of this section in the file.
+        """
         xs = [p[0] for p in self.curve]
         if len(xs) < 2 or xs[0] != 0.0 or any(b <= a for a, b in zip(xs, xs[1:])):
             raise ConfigError(file, f"{path}.curve", "needs points starting at 0 rad/s with increasing speed difference")
@@ -242,6 +296,19 @@ class Coupling:
 
     @staticmethod
     def from_config(data: Any, file: str, path: str) -> Any:
+        """Build the coupling class named by ``data["type"]`` (one of :data:`COUPLINGS`).
+
+        Args:
+            data: The ``coupling`` mapping from the vehicle file.
+            file: Vehicle file named in errors.
+            path: Dotted path of this section in the file.
+
+        Returns:
+            A :class:`HaldexCoupling`, :class:`ViscousCoupling` or :class:`NoCoupling`.
+
+        Raises:
+            ConfigError: ``type`` is missing or unknown, or a field is invalid.
+        """
         if not isinstance(data, dict) or "type" not in data:
             raise ConfigError(file, f"{path}.type", f"missing; one of {', '.join(COUPLINGS)}")
         kind = data["type"]
@@ -253,6 +320,8 @@ class Coupling:
 
 @dataclass(frozen=True)
 class Numerics:
+    """Integration: time step ``dt`` [s], ``substeps`` per step, tire low-speed threshold [m/s]."""
+
     dt: float = quantity("s", gt=0.0, le=0.005, default=0.001)
     substeps: int = quantity("-", ge=1, le=20, default=1)
     low_speed: float = quantity("m/s", gt=0.0, default=1.0, doc="below this, tire low-speed damping fades in")
@@ -260,6 +329,8 @@ class Numerics:
 
 @dataclass(frozen=True)
 class VehicleParams:
+    """All parameters of one vehicle file (thesis chapter 4), one section per subsystem."""
+
     name: str
     body: MassBody
     driver: MassBody
@@ -282,6 +353,12 @@ class VehicleParams:
     description: str = ""
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless body mass is positive and exceeds ``mass_removed``.
+
+        Args:
+            file: Vehicle file named in the error.
+            path: Dotted path of this section (unused: errors name top-level fields).
+        """
         if self.body.mass <= 0.0:
             raise ConfigError(file, "body.mass", f"must be > 0 kg, got {self.body.mass}")
         if self.mass_removed is not None and self.mass_removed.mass >= self.body.mass:
