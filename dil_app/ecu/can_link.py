@@ -507,6 +507,7 @@ class CanLink:
 
     @property
     def uses_bus(self) -> bool:
+        """Whether frames go over a python-can bus (False: the in-process link)."""
         return self._bus_tx is not None
 
     def close(self) -> None:

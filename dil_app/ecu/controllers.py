@@ -58,21 +58,33 @@ from dil_app.schema import quantity
 
 @dataclass(frozen=True)
 class GainCalibration:
+    """A proportional gain [MBengt per unit of the controller's input] (YTC, SVC)."""
+
     gain: float = quantity("MBengt per input unit", ge=0.0)
 
 
 @dataclass(frozen=True)
 class YdcCalibration:
+    """YDC gain [MBengt/(rad/s^2)] and ``mode``: ``signed`` (sgn(ay) * yaw_acc) or ``abs`` (|yaw_acc|)."""
+
     gain: float = quantity("MBengt/(rad/s^2)", ge=0.0)
     mode: str = quantity("", default="signed", doc="signed: sgn(ay) * yaw_acc | abs: |yaw_acc|")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``mode`` is ``signed`` or ``abs``.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if self.mode not in ("signed", "abs"):
             raise ConfigError(file, f"{path}.mode", f"must be 'signed' or 'abs', got {self.mode!r}")
 
 
 @dataclass(frozen=True)
 class LockedCalibration:
+    """The stiffness [MBengt] of the ``locked`` controller."""
+
     stiffness: float = quantity("MBengt", ge=0.0)
 
 
@@ -87,6 +99,14 @@ class LegacyMapCalibration:
     locked_stiffness: float = quantity("MBengt", ge=0.0)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless the breakpoints rise strictly and the table fits them.
+
+        The table needs one row per |ay| breakpoint and one column per |ax| breakpoint.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this section in the file.
+        """
         for name in ("ax_breakpoints", "ay_breakpoints"):
             bp = getattr(self, name)
             if len(bp) < 2 or any(b <= a for a, b in zip(bp, bp[1:])):
@@ -109,6 +129,12 @@ class MembershipFunction:
     points: tuple[float, ...] = quantity("input unit")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on an unknown shape or a wrong, decreasing or all-equal point list.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this set in the file.
+        """
         n = {"tri": 3, "trap": 4}.get(self.shape)
         if n is None:
             raise ConfigError(file, f"{path}.shape", f"must be 'tri' or 'trap', got {self.shape!r}")
@@ -122,6 +148,7 @@ class MembershipFunction:
 
     @property
     def corners(self) -> tuple[float, float, float, float]:
+        """The set as a trapezoid (a, b, c, d); a triangle has b == c."""
         p = self.points
         return (p[0], p[1], p[1], p[2]) if self.shape == "tri" else (p[0], p[1], p[2], p[3])
 
@@ -155,10 +182,18 @@ class MembershipFunction:
 
 @dataclass(frozen=True)
 class FuzzyVariable:
+    """A fuzzy variable: its ``range`` [input unit] and named membership ``sets``."""
+
     range: tuple[float, float] = quantity("input unit")
     sets: tuple[MembershipFunction, ...] = ()
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on an empty range, no sets, or repeated set names.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this variable in the file.
+        """
         if not self.range[1] > self.range[0]:
             raise ConfigError(file, f"{path}.range", "needs [low, high] with high > low")
         if not self.sets:
@@ -169,6 +204,7 @@ class FuzzyVariable:
             raise ConfigError(file, f"{path}.sets", f"set names repeat: {', '.join(dup)}")
 
     def get(self, name: str) -> MembershipFunction | None:
+        """Return the set called ``name``, or None."""
         return next((s for s in self.sets if s.name == name), None)
 
 
@@ -183,6 +219,8 @@ class FuzzyRule:
 
 @dataclass(frozen=True)
 class FuzzyCalibration:
+    """Fuzzy controller calibration (6.7.3, appendix C.4): its three variables, the rules, the grid."""
+
     yaw_error: FuzzyVariable  # [rad/s]
     slip_rate: FuzzyVariable  # [rad/s], magnitude
     stiffness: FuzzyVariable  # [MBengt]
@@ -190,6 +228,12 @@ class FuzzyCalibration:
     grid_points: int = quantity("-", ge=11, le=100001, default=901)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on no rules, an unknown set, or two rules for one input pair.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if not self.rules:
             raise ConfigError(file, f"{path}.rules", "needs at least one rule")
         seen: set[tuple[str, str]] = set()
@@ -227,7 +271,11 @@ class ControllerCalibration:
 
 @runtime_checkable
 class Controller(Protocol):
-    def reset(self) -> None: ...
+    """What the ECU asks of a coupling controller (see the module docstring for the conventions)."""
+
+    def reset(self) -> None:
+        """Clear the controller's state and signals."""
+        ...
 
     def command(self, inp: ControllerInput) -> float:
         """Raw coupling command [MBengt], before output shaping."""
@@ -274,6 +322,7 @@ class YawTargetControl(_Base):
     name = "ytc"
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the YTC command [MBengt] for this tick."""
         u = _ytc(self.cal, inp)
         self._sig = {"ytc": u}
         return u
@@ -285,6 +334,7 @@ class YawDampingControl(_Base):
     name = "ydc"
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the YDC command [MBengt] for this tick."""
         u = _ydc(self.cal, inp)
         self._sig = {"ydc": u}
         return u
@@ -299,6 +349,7 @@ class YawTargetDampingControl(_Base):
         return ("ytc", "ydc")
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the YTDC command [MBengt] for this tick (its YTC and YDC terms go to :meth:`signals`)."""
         a, b = _ytc(self.cal, inp), _ydc(self.cal, inp)
         self._sig = {"ytc": a, "ydc": b}
         return a + b
@@ -310,6 +361,7 @@ class SlipVelocityControl(_Base):
     name = "svc"
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the SVC command [MBengt] for this tick."""
         u = self.cal.svc.gain * abs(inp.estimates.slip_rate)
         self._sig = {"svc": u}
         return u
@@ -344,6 +396,7 @@ class LegacyMapControl(_Base):
         return float(lo + fy * (hi - lo))
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the map value [MBengt] at the measured ax, ay, or the locked stiffness at full throttle."""
         r = inp.readings
         value = self.lookup(r.ax, r.ay)
         full = r.throttle >= self.cal.legacy_map.full_throttle
@@ -396,6 +449,7 @@ class FuzzyControl(_Base):
         return u, act
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the fuzzy command [MBengt] for this tick (inputs, set activations: :meth:`signals`)."""
         f = self.cal.fuzzy
         e = inp.estimates.yaw_error
         b = abs(inp.estimates.slip_rate)
@@ -415,6 +469,7 @@ class OpenCoupling(_Base):
     name = "open"
 
     def command(self, inp: ControllerInput) -> float:
+        """Return 0 MBengt."""
         self._sig = {"open": 0.0}
         return 0.0
 
@@ -425,6 +480,7 @@ class LockedCoupling(_Base):
     name = "locked"
 
     def command(self, inp: ControllerInput) -> float:
+        """Return the locked stiffness [MBengt] from the calibration."""
         u = self.cal.locked.stiffness
         self._sig = {"locked": u}
         return u

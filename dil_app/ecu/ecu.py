@@ -61,6 +61,8 @@ SIGNAL_UNITS = {"ecu_time": "s", "speed_est": "m/s", "yaw_rate_meas": "rad/s", "
 
 @dataclass(frozen=True)
 class EcuConfig:
+    """How to run the ECU: controller, slip estimator, sensor-noise seed, CAN link and network file."""
+
     controller: str = "svc"  # registry name or module:Class
     estimator: str = "oracle"  # slip-angle-velocity estimator: net | oracle
     seed: int = 0  # sensor noise
@@ -188,6 +190,17 @@ class Ecu(CouplingSource):
 
     # -- one ECU period ----------------------------------------------------------------------
     def tick(self, t: float, block: np.ndarray) -> SignalView:
+        """Run one 10 ms ECU period at ``t`` on the model output rows ``block`` of the tick just run.
+
+        Steps 1 to 6 of the module docstring, compiled when :attr:`path` is ``"compiled"``.
+
+        Args:
+            t: Time of the tick [s].
+            block: The model's 1 ms output rows since the last tick (the last row is the newest).
+
+        Returns:
+            The tick's :data:`SIGNALS` by name (:attr:`last`).
+        """
         k = kernel.select(self)
         if k is not None:  # the whole tick below, compiled
             k.tick(t, block, self._sig)
@@ -221,6 +234,7 @@ class Ecu(CouplingSource):
         return self.last
 
     def signal_row(self) -> np.ndarray:
+        """Return a copy of the last tick's signals, in :data:`SIGNALS` order."""
         return self._sig.copy()
 
     def live_signals(self) -> dict[str, float]:
@@ -228,9 +242,11 @@ class Ecu(CouplingSource):
         return dict(self.last)
 
     def fault_names(self) -> tuple[str, ...]:
+        """Return the names of the faults active at the last tick."""
         return fault_names(int(self._sig[_FAULTS]))
 
     def close(self) -> None:
+        """Close the CAN link."""
         self.link.close()
 
 
@@ -261,6 +277,7 @@ class SignalView(Mapping):
 
 
 def ecu_columns() -> list[tuple[str, str]]:
+    """Return the recorder's ECU columns: (signal name, unit) in :data:`SIGNALS` order."""
     return [(k, SIGNAL_UNITS[k]) for k in SIGNALS]
 
 

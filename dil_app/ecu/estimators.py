@@ -75,6 +75,11 @@ class OracleSlip:
     name = "oracle"
 
     def estimate(self, x: np.ndarray, truth_row: np.ndarray | None) -> float:
+        """Return the true slip-angle velocity [rad/s] from ``truth_row`` (``x`` is unused).
+
+        Raises:
+            ValueError: ``truth_row`` is None.
+        """
         if truth_row is None:
             raise ValueError("the oracle slip estimator needs the simulator's output row (truth_row)")
         return float(truth_row[L.O_BETA_RATE])
@@ -96,6 +101,7 @@ class NetSlip:
         self.path = net.path  # where it was read from (None: made in memory)
 
     def estimate(self, x: np.ndarray, truth_row: np.ndarray | None) -> float:
+        """Return the network's slip-angle velocity [rad/s] for the inputs ``x`` (``truth_row`` is unused)."""
         return self.net(x)
 
 
@@ -137,6 +143,10 @@ class DelayLine:
         self.x: deque[float] = deque(maxlen=depth)
 
     def push(self, t: float, x: float) -> float:
+        """Record sample ``x`` at time ``t`` [s] and return the signal's value ``delay`` seconds before ``t``.
+
+        Before the line reaches back that far it returns its oldest sample.
+        """
         self.t.append(t)
         self.x.append(x)
         tq = t - self.delay
@@ -193,6 +203,7 @@ class Estimator:
 
     # ---- pieces, usable on their own
     def speed(self, rd: Readings) -> float:
+        """Update and return the speed estimate [m/s]: GPS fix plus the IMU ax integrated since (3.6.1)."""
         t_frame = rd.t - rd.imu_age
         new_frame = self.t_imu_prev is None or t_frame > self.t_imu_prev + 1e-12
         if rd.gps_new:
@@ -204,23 +215,33 @@ class Estimator:
         return max(self.v_fix + self.v_int, 0.0)
 
     def engine_torque(self, rd: Readings) -> float:
+        """Return the engine torque [N m] from the engine maps at measured speed and throttle (3.6.2)."""
         return float(model.engine_torque(self.P, float(rd.engine_speed), float(rd.throttle)))
 
     def brake_torques(self, rd: Readings) -> tuple[float, float]:
+        """Return the front and rear axle brake torques [N m] from the line pressures (3.6.4)."""
         return (2.0 * self.P[L.P_KB_F] * max(rd.brake_pressure_front, 0.0),
                 2.0 * self.P[L.P_KB_R] * max(rd.brake_pressure_rear, 0.0))
 
     def coupling(self, rd: Readings) -> tuple[float, float]:
+        """Return the coupling speed difference [rad/s] and torque [N m] from the wheel speeds (3.6.3)."""
         w = np.asarray(rd.wheel_speed, float)
         dw = 0.5 * (w[2] + w[3]) * self.i_r - 0.5 * (w[0] + w[1]) * self.i_f
         tau, _ = C.coupling_torque(self.P, float(rd.coupling_feedback), float(dw))
         return float(dw), float(tau)
 
     def gear_ratio(self, gear: int) -> float:
+        """Return the gear ratio [-] of ``gear`` (0 in neutral or an out-of-range gear)."""
         return float(self.P[L.P_GEAR_RATIO + gear]) if 1 <= gear <= self.ngears else 0.0
 
     # ---- one tick
     def update(self, rd: Readings, truth_row: np.ndarray | None = None) -> Estimates:
+        """Run all of 3.6 for one tick and return the estimates.
+
+        Args:
+            rd: This tick's sensor readings.
+            truth_row: The simulator's last output row (read only by the ``oracle`` slip estimator).
+        """
         v = self.speed(rd)
         te = self.engine_torque(rd)
         tb_f, tb_r = self.brake_torques(rd)

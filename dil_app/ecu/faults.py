@@ -87,6 +87,12 @@ class AnalogBand:
     high: float | None = quantity("V", default=None)  # None: 5 V is a legitimate reading
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``low`` is below ``high`` (when both are set).
+
+        Args:
+            file: Fault file named in the error.
+            path: Dotted path of this band in the file.
+        """
         if self.low is not None and self.high is not None and not self.low < self.high:
             raise ConfigError(file, path, f"low ({self.low} V) must be below high ({self.high} V)")
 
@@ -193,6 +199,7 @@ class FaultMonitor:
 
     @property
     def names(self) -> tuple[str, ...]:
+        """Names of the faults active now."""
         return fault_names(self.faults)
 
     def update(

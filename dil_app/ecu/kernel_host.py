@@ -501,6 +501,16 @@ class EcuKernel:
 
     # ---- one tick
     def tick(self, t: float, block: np.ndarray, sig: np.ndarray) -> None:
+        """Run one compiled ECU tick at ``t`` [s] on the model output rows ``block``, writing ``sig``.
+
+        Args:
+            t: Time of the tick [s].
+            block: The model's output rows of the tick just run (one row may be given as a 1-D array).
+            sig: The ECU's signal array, filled in :data:`~dil_app.ecu.ecu.SIGNALS` order.
+
+        Raises:
+            ValueError: The raw command is not finite, or ``t`` is earlier than the last tick.
+        """
         S = self.S
         if S[K.F_NOISE_POS] > S[K.F_NOISE_N] - K.MAX_DRAWS:
             self.refill()
@@ -516,6 +526,7 @@ class EcuKernel:
             raise ValueError(f"transport delay: tick at t = {float(t)} s is earlier than the last one")
 
     def profile(self, times) -> np.ndarray:
+        """Return the delayed command [MBengt] at each model time of ``times`` (``Ecu.command_profile``)."""
         if type(times) is not np.ndarray or times.dtype is not _F64:
             times = np.asarray(times, np.float64)
         return command_profile(self.S, self.C, times, np.empty(times.shape[0]))

@@ -382,6 +382,11 @@ def stale() -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m dil_app.ecu.kernel_layout [--write | --check]`` (see ``generator_main``).
+
+    Returns:
+        The process exit code: 1 from ``--check`` when a generated file is stale, else 0.
+    """
     return generator_main(argv, _COMMAND, INDICES, Path(__file__).resolve(), render, stale, _import_block)
 
 

@@ -60,6 +60,8 @@ _EPS_T = 1e-9  # [s] tolerance on schedule times
 
 @dataclass(frozen=True)
 class ImuParams:
+    """IMU: frame period [s], resolutions and ranges [m/s^2, rad/s], noise and bias of ax, ay, yaw rate."""
+
     period: float = quantity("s", gt=0.0)
     accel_resolution: float = quantity("m/s^2", gt=0.0)
     yaw_rate_resolution: float = quantity("rad/s", gt=0.0)
@@ -75,6 +77,8 @@ class ImuParams:
 
 @dataclass(frozen=True)
 class ToothWheelParams:
+    """Toothed-wheel speed sensor: teeth per turn, edge timeout [s] and timer resolution [s]."""
+
     teeth: int = quantity("-", ge=1)
     timeout: float = quantity("s", gt=0.0)
     timer_resolution: float = quantity("s", ge=0.0, default=0.0)
@@ -92,6 +96,8 @@ class ToothWheelParams:
 
 @dataclass(frozen=True)
 class GpsParams:
+    """GPS speed: fix period and phase [s], resolution and noise [m/s]."""
+
     period: float = quantity("s", gt=0.0)
     phase: float = quantity("s", ge=0.0, default=0.0)
     resolution: float = quantity("m/s", ge=0.0, default=0.0)
@@ -100,6 +106,8 @@ class GpsParams:
 
 @dataclass(frozen=True)
 class AdcParams:
+    """ADC: resolution ``bits`` and reference voltage [V]."""
+
     bits: int = quantity("-", ge=1, le=24)
     reference: float = quantity("V", gt=0.0)
 
@@ -132,6 +140,12 @@ class AnalogChannel:
     noise: float = quantity("V", ge=0.0, default=0.0)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on an unknown ``cut_bias`` rail, a zero span, or valid_hi < valid_lo.
+
+        Args:
+            file: Sensor file named in the error.
+            path: Dotted path of this channel in the file.
+        """
         if self.cut_bias not in _RAILS:
             raise ConfigError(file, f"{path}.cut_bias", f"must be one of {', '.join(_RAILS)}, got {self.cut_bias!r}")
         if self.volts_hi == self.volts_lo:
@@ -154,6 +168,8 @@ class AnalogChannel:
 
 @dataclass(frozen=True)
 class GearParams:
+    """Gear-position sensor: nominal voltage per gear (N, 1st, ...) [V], valid band [V], filtering, noise."""
+
     volts: tuple[float, ...] = quantity("V", ge=0.0)  # nominal N, 1st, 2nd, ...
     valid_lo: float = quantity("V")
     valid_hi: float = quantity("V")
@@ -165,6 +181,12 @@ class GearParams:
     cut_bias: str = field(default="reference")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on bad band voltages, a valid band not enclosing them, or a bad rail.
+
+        Args:
+            file: Sensor file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if len(self.volts) < 2:
             raise ConfigError(file, f"{path}.volts", "needs neutral and at least one gear")
         if any(b <= a for a, b in zip(self.volts, self.volts[1:])):
@@ -189,6 +211,8 @@ class GearParams:
 
 @dataclass(frozen=True)
 class SensorParams:
+    """Every sensor model's parameters: ``vehicles/ecu/sensors.yaml`` less its ``estimators:``."""
+
     imu: ImuParams
     wheel_speed: ToothWheelParams
     engine_speed: ToothWheelParams
@@ -214,6 +238,12 @@ class EstimatorCalibration:
     yaw_error: str = quantity("", default="target - measured", doc="target - measured | measured - target")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``yaw_error`` is one of :data:`YAW_ERROR_READINGS`.
+
+        Args:
+            file: Sensor file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if self.yaw_error not in YAW_ERROR_READINGS:
             raise ConfigError(file, f"{path}.yaw_error" if path else "yaw_error",
                               f"must be one of {', '.join(map(repr, YAW_ERROR_READINGS))}, got {self.yaw_error!r}")
@@ -362,6 +392,11 @@ class Sensors:
         self.severed.add(channel)
 
     def restore(self, channel: str) -> None:
+        """Reconnect an analog line severed by :meth:`cut`.
+
+        Raises:
+            ValueError: ``channel`` is not one of :data:`CHANNELS`.
+        """
         if channel not in CHANNELS:
             raise ValueError(f"unknown analog channel {channel!r}; known: {', '.join(CHANNELS)}")
         self.severed.discard(channel)

@@ -64,6 +64,12 @@ class ShapingCalibration:
     delay: float = quantity("s", ge=0.0, le=1.0, default=0.025, doc="fig. C.2 transport delay")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on an unknown ``lag_weight`` or max_stiffness not above min_stiffness.
+
+        Args:
+            file: Calibration file named in the error.
+            path: Dotted path of this section in the file.
+        """
         p = f"{path}." if path else ""
         if self.lag_weight not in ("input", "previous"):
             msg = f"must be 'input' or 'previous', got {self.lag_weight!r}"
@@ -95,6 +101,7 @@ class TransportDelay:
         self.reset()
 
     def reset(self) -> None:
+        """Forget every stored value: until the next push, :meth:`command_at` gives the initial value."""
         self._q: deque[tuple[float, float]] = deque(maxlen=self._keep)  # (valid from [s], value)
         self._dropped = False
 
@@ -131,6 +138,7 @@ class OutputShaping:
         self.reset()
 
     def reset(self) -> None:
+        """Return to the state at t = 0: rate limiter at 0, lag at min_stiffness, delay line empty."""
         self._k = 0
         self._t = 0.0
         self._raw = 0.0

@@ -124,6 +124,7 @@ class SlipNet:
     # ---- structure
     @property
     def topology(self) -> tuple[int, ...]:
+        """Neuron count per layer: inputs, each hidden layer, the output (7-20-20-1 in the thesis)."""
         return (len(self.inputs), *(w.shape[0] for w in self.weights))
 
     def check(self) -> str | None:
