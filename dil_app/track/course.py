@@ -263,6 +263,7 @@ class Course:
         return s.reshape(xs.shape), d.reshape(xs.shape)
 
     def surface_at(self, s: float, d: float) -> str:
+        """Return 'road', 'margin' or 'outside' at centreline distance ``s`` and offset ``d`` [m]."""
         return SURFACES[K.surface_code(self._arrs[1], float(s), float(d))]
 
     def surface(self, x, y, s_hint=None) -> str:
@@ -299,12 +300,14 @@ class Course:
                 "left_margin": edge(m), "right_margin": edge(-m), "cones": self.cones}
 
     def bounding_box(self, include_margins: bool = False) -> tuple[float, float, float, float]:
+        """Return (xmin, ymin, xmax, ymax) [m] of the road edges, or of the margins' outer edges."""
         smp = self.sample(1.0)
         keys = ("left_margin", "right_margin") if include_margins else ("left_edge", "right_edge")
         pts = np.concatenate([smp[k] for k in keys])
         return (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max()))
 
     def segment_starts(self) -> np.ndarray:
+        """Return the centreline distance [m] at which each segment starts."""
         return self._arrs[0][:, 0].copy()
 
 

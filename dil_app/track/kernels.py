@@ -96,6 +96,7 @@ def _seg_pose_straight(x0, y0, h0, u):
 
 @njit(cache=True)
 def curvature_kernel(arrs, s):
+    """Return the centreline curvature [1/m] at ``s`` [m] (0 beyond the ends of an open course)."""
     seg, info = arrs
     s = _wrap_s(info, s)
     if s < 0.0 or s > info[0]:
@@ -310,6 +311,7 @@ def crossings_kernel(px, py, seg_of_pt, min_gap):
 
 @njit(cache=True)
 def project_many(arrs, xs, ys, s_hint):
+    """Return (s, d) [m] of each point (xs[i], ys[i]), projected with the same ``s_hint`` (NaN: none)."""
     n = xs.shape[0]
     s = np.empty(n)
     d = np.empty(n)
@@ -320,6 +322,7 @@ def project_many(arrs, xs, ys, s_hint):
 
 @njit(cache=True)
 def pose_many(arrs, ss):
+    """Return the centreline pose (x [m], y [m], heading [rad]) at each distance of ``ss``, one row each."""
     n = ss.shape[0]
     out = np.empty((n, 3))
     for i in range(n):

@@ -74,6 +74,8 @@ class SteerSine:
 
 @dataclass(frozen=True)
 class SpeedHold:
+    """Hold this speed [km/h] (the driver works throttle, brake and gears)."""
+
     hold: float = quantity("km/h", ge=0.0, le=200.0)
 
 
@@ -89,6 +91,8 @@ class Coast:
 
 @dataclass(frozen=True)
 class Throttle:
+    """A direct throttle pedal position [0..1] instead of the speed controller."""
+
     value: float = quantity("-", ge=0.0, le=1.0)
 
 
@@ -100,20 +104,32 @@ Longitudinal = SpeedHold | Accelerate | Coast | Throttle
 
 @dataclass(frozen=True)
 class At:
+    """Trigger at absolute time ``t`` [s]."""
+
     t: float = quantity("s", ge=0.0, le=3600.0)
 
 
 @dataclass(frozen=True)
 class After:
+    """Trigger ``dt`` [s] after the previous event fired."""
+
     dt: float = quantity("s", ge=0.0, le=3600.0)
 
 
 @dataclass(frozen=True)
 class When:
+    """Trigger once the speed rises above ``speed_above`` or falls below ``speed_below`` [km/h]."""
+
     speed_above: float | None = quantity("km/h", ge=0.0, le=300.0, default=None)
     speed_below: float | None = quantity("km/h", ge=0.0, le=300.0, default=None)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless exactly one of ``speed_above``, ``speed_below`` is set.
+
+        Args:
+            file: Maneuver file named in the error.
+            path: Dotted path of this trigger in the file.
+        """
         if (self.speed_above is None) == (self.speed_below is None):
             raise ConfigError(file, path, "needs exactly one of speed_above, speed_below")
 
@@ -123,6 +139,8 @@ Trigger = At | After | When
 
 @dataclass(frozen=True)
 class Event:
+    """One event: its trigger, an optional label, and the actions it sets (steer, speed, gear, end)."""
+
     trigger: Trigger
     label: str = ""
     steer: Steer | None = None
@@ -135,24 +153,32 @@ class Event:
 
 @dataclass(frozen=True)
 class Start:
+    """Start condition: speed [km/h] and gear (0 = the driver's best gear for that speed)."""
+
     speed: float = quantity("km/h", ge=0.0, le=200.0, default=0.0)
     gear: int = quantity("-", ge=0, le=8, default=0, doc="0 = the driver's best gear")
 
 
 @dataclass(frozen=True)
 class Window:
+    """An analysis window from the event labelled ``start`` to the one labelled ``end``."""
+
     start: str
     end: str
 
 
 @dataclass(frozen=True)
 class Analysis:
+    """The windows the figures are taken over: step ``response`` and lateral ``deviation``."""
+
     response: Window | None = None
     deviation: Window | None = None
 
 
 @dataclass(frozen=True)
 class Maneuver:
+    """A maneuver file (thesis 4.3, tables 4.6-4.8): start, road, test area, events and analysis."""
+
     name: str
     description: str
     direction: str  # "left" | "right"
@@ -170,6 +196,11 @@ class Maneuver:
         return 1.0 if self.direction == "left" else -1.0
 
     def label_index(self, label: str) -> int:
+        """Return the index in :attr:`events` of the event labelled ``label``.
+
+        Raises:
+            KeyError: No event has that label.
+        """
         for i, e in enumerate(self.events):
             if e.label == label:
                 return i

@@ -329,6 +329,7 @@ def update_many(TP, sectors, cones, cone_s, cone_order, TS, splits, cones_lap, r
 
 
 def scratch_lines() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return fresh scratch arrays for the ``lines`` argument of :func:`update` (``MAX_LINES`` each)."""
     return np.empty(MAX_LINES), np.empty(MAX_LINES, np.int64), np.empty(MAX_LINES, np.int64)
 
 

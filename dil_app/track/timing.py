@@ -27,6 +27,8 @@ from dil_app.track.course import Course
 
 @dataclass(frozen=True)
 class LapRecord:
+    """One finished lap: times [s] line to line and per sector, cone penalty [s], validity, cones hit."""
+
     number: int
     time: float  # s, line to line
     penalty: float  # s, cones
@@ -38,6 +40,8 @@ class LapRecord:
 
 @dataclass(frozen=True)
 class TimingEvent:
+    """Something the timer saw (lap started or finished, sector split, cone hit, off or back on course)."""
+
     kind: str  # 'lap_started' | 'sector' | 'lap_finished' | 'cone_hit' | 'off_course' | 'back_on_course'
     t: float  # s, when it happened (line crossings interpolated)
     lap: int
@@ -68,6 +72,7 @@ class LapTimer:
         self.reset()
 
     def reset(self) -> None:
+        """Start over: no laps, no lap running."""
         self.laps: list[LapRecord] = []
         self._t_prev: float | None = None
         self._s_prev: float | None = None  # continuous (unwrapped on closed courses)
@@ -86,6 +91,7 @@ class LapTimer:
 
     @property
     def running(self) -> bool:
+        """Whether a lap is being timed."""
         return self._running
 
     @property
@@ -95,30 +101,37 @@ class LapTimer:
 
     @property
     def lap_number(self) -> int:
+        """Number of the current (or last started) lap; 0 before the first."""
         return self._lap_no
 
     @property
     def current_lap_time(self) -> float | None:
+        """Time [s] since the current lap started; None when no lap is running."""
         return self._t_now - self._t_start if self._running else None
 
     @property
     def current_penalty(self) -> float:
+        """Cone penalty [s] of the current lap so far (0 when no lap is running)."""
         return self.cone_penalty * len(self._cones_lap) if self._running else 0.0
 
     @property
     def current_valid(self) -> bool:
+        """Whether the current lap is still valid (all four wheels never off the road)."""
         return self._valid
 
     @property
     def current_splits(self) -> tuple[float, ...]:
+        """Split times [s] of the current lap so far, from its start to each sector line crossed."""
         return tuple(self._splits)
 
     @property
     def last_lap(self) -> LapRecord | None:
+        """The last finished lap, or None."""
         return self.laps[-1] if self.laps else None
 
     @property
     def best_lap(self) -> LapRecord | None:
+        """The fastest valid lap by time with penalty, or None."""
         valid = [lap for lap in self.laps if lap.valid]
         return min(valid, key=lambda lap: lap.time_with_penalty) if valid else None
 
