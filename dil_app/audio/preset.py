@@ -21,6 +21,8 @@ from dil_app.schema import quantity
 
 @dataclass(frozen=True)
 class EngineLayout:
+    """The engine's layout: number of cylinders and stroke cycle (2 or 4)."""
+
     cylinders: int = quantity("-", ge=1, le=16, doc="number of cylinders")
     strokes: int = quantity("-", ge=2, le=4, doc="2 or 4 (stroke cycle)")
 
@@ -35,6 +37,12 @@ class EngineLayout:
         return self.cylinders / self.revs_per_cycle
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``strokes`` is 2 or 4.
+
+        Args:
+            file: Preset file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if self.strokes not in (2, 4):
             raise ConfigError(file, f"{path}.strokes", f"must be 2 or 4, got {self.strokes}")
 
@@ -64,6 +72,8 @@ class NoiseBand:
 
 @dataclass(frozen=True)
 class Level:
+    """Output level: master gain, soft-clip drive, loudness over engine speed [rpm], stall speed [rpm]."""
+
     master: float = quantity("-", gt=0.0, le=4.0, doc="overall gain before the soft clipper")
     drive: float = quantity("-", ge=1.0, le=10.0, doc="tanh soft-clip drive (1 = nearly clean)")
     rpm_ref: float = quantity("rpm", gt=0.0, doc="speed at which the rpm gain is 1")
@@ -103,6 +113,12 @@ class Tire:
     alpha_peak: float = quantity("rad", gt=0.0, le=1.0, doc="slip angle of peak force (slip 1)")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless ``full`` is above ``threshold``.
+
+        Args:
+            file: Preset file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if self.full <= self.threshold:
             raise ConfigError(file, f"{path}.full",
                               f"must be > threshold ({self.threshold}), got {self.full}")
@@ -110,11 +126,15 @@ class Tire:
 
 @dataclass(frozen=True)
 class Smoothing:
+    """Click-free cuts: the ``fade`` [ms] every cut ramps over."""
+
     fade: float = quantity("ms", gt=0.0, le=50.0, doc="ramp time of every cut (no clicks)")
 
 
 @dataclass(frozen=True)
 class SoundPreset:
+    """An engine-sound preset (``sounds/<name>.yaml``): orders, noise, level, limiter, shift, squeal."""
+
     name: str
     engine: EngineLayout
     orders: tuple[Order, ...]
@@ -128,6 +148,12 @@ class SoundPreset:
     description: str = ""
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on no orders, or an order not repeating once per working cycle.
+
+        Args:
+            file: Preset file named in the error.
+            path: Dotted path of this section (unused: errors name top-level fields).
+        """
         if not self.orders:
             raise ConfigError(file, "orders", "must list at least one engine order")
         n = self.engine.revs_per_cycle

@@ -42,12 +42,16 @@ CHANNELS = {
 
 @dataclass(frozen=True)
 class Start:
+    """Start condition: speed [m/s] and gear (0 = neutral)."""
+
     speed: float = quantity("m/s", ge=0.0, default=0.0)
     gear: int = quantity("-", ge=0, le=8, default=0)
 
 
 @dataclass(frozen=True)
 class InputScript:
+    """A scripted-inputs file: duration [s], start, road friction, output rate [Hz], keyframes."""
+
     duration: float = quantity("s", gt=0.0)
     start: Start = field(default_factory=Start)
     road_mu: float = quantity("-", gt=0.0, le=2.0, default=0.8)
@@ -61,6 +65,14 @@ class InputScript:
     description: str = ""
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on a channel without frames, a bad time or an out-of-range value.
+
+        Values must lie within each channel's bounds (:data:`CHANNELS`; gears 0 to 8, whole numbers).
+
+        Args:
+            file: Inputs file named in the error.
+            path: Dotted path of this section (unused: errors name top-level fields).
+        """
         for name in (*CHANNELS, "gear"):
             keys = getattr(self, name)
             if not keys:
@@ -95,6 +107,17 @@ class InputScript:
 
 
 def load_inputs(path: str | Path) -> InputScript:
+    """Read and check a scripted-inputs file.
+
+    Args:
+        path: The YAML file.
+
+    Returns:
+        The checked script.
+
+    Raises:
+        ConfigError: The file cannot be read or a field is missing or invalid.
+    """
     path = Path(path)
     data = read_yaml(path)
     return build(InputScript, data, str(path))

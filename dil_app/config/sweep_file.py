@@ -132,6 +132,12 @@ class SweepRun:
     maneuver: str | None = quantity("", default=None, doc="a maneuver name or file")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` unless exactly one of ``session`` and ``maneuver`` is given.
+
+        Args:
+            file: Sweep file named in the error.
+            path: Dotted path of this section in the file.
+        """
         if (self.session is None) == (self.maneuver is None):
             raise ConfigError(file, path or "run", "must be {session: {course, laps}} or {maneuver: NAME_OR_FILE}")
 
@@ -182,6 +188,14 @@ class SweepFile:
     path: str = field(default="", init=False, compare=False)  # the file read (not a YAML field)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on an unknown estimator, no run, or parameters missing or given twice.
+
+        Also refuses a sweep without ``samples`` or a grid, and a ``report.x`` that is not swept.
+
+        Args:
+            file: Sweep file named in the error.
+            path: Dotted path of this section (unused: errors name top-level fields).
+        """
         if self.estimator not in ESTIMATORS:
             raise ConfigError(file, "estimator", f"must be net or oracle, got {self.estimator!r}")
         if self.run is None:

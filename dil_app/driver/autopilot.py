@@ -139,6 +139,7 @@ class LapObservation:
 
     @classmethod
     def empty(cls, n: int) -> LapObservation:
+        """Return an observation of ``n`` bins with nothing seen yet."""
         return cls(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool))
 
 

@@ -41,6 +41,8 @@ class KeyDrive:
 
 @dataclass(frozen=True)
 class Shift:
+    """A gear change asked for from the browser: ``direction`` +1 up, -1 down."""
+
     direction: int  # +1 up, -1 down
 
 

@@ -53,6 +53,8 @@ class _Steer:
 
 @dataclass
 class ManeuverResult:
+    """The outcome of one maneuver run: status, event times, the chapter 5 figures and the recorded rows."""
+
     maneuver: str
     direction: str
     vehicle: str
@@ -74,6 +76,7 @@ class ManeuverResult:
 
     @property
     def lost_control(self) -> bool:
+        """Whether the car lost control or the simulation diverged."""
         return self.status in ("lost control", "diverged")
 
 

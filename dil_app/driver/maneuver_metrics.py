@@ -56,6 +56,8 @@ def crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
 
 @dataclass(frozen=True)
 class StepResponse:
+    """A step response (:func:`step_response`): initial, settled, rise time [s], overshoot [%], peak."""
+
     initial: float  # signal just before the step
     settled: float  # mean over the settling window at the end
     rise_time: float  # [s] 10 % -> 90 % of (settled - initial); nan if never reached
@@ -92,6 +94,7 @@ def step_response(t: np.ndarray, y: np.ndarray, t_step: float, t_end: float, set
 
 
 def mean_abs(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
+    """Return the mean of ``|y|`` over ``t0 <= t <= t1`` [s] (NaN when no sample falls inside)."""
     m = _window(t, t0, t1)
     return float(np.mean(np.abs(y[m]))) if m.any() else math.nan
 
@@ -126,6 +129,8 @@ def expected_yaw(t: np.ndarray, speed: np.ndarray, delta: np.ndarray, wheelbase:
 
 @dataclass(frozen=True)
 class LostControl:
+    """Whether and when control was lost, and why (see :func:`lost_control`)."""
+
     lost: bool
     reason: str  # "" when in control
     time: float  # [s] when it happened (nan when in control)
