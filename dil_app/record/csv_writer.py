@@ -30,12 +30,14 @@ class CsvWriter:
         self.rows = 0
 
     def write(self, block: np.ndarray) -> None:
+        """Append the rows of ``block`` and flush them to the file."""
         if len(block):
             np.savetxt(self._f, block, delimiter=",", fmt="%.9g")
             self._f.flush()
             self.rows += len(block)
 
     def close(self) -> None:
+        """Close the file."""
         self._f.close()
 
     def __enter__(self) -> CsvWriter:

@@ -46,11 +46,13 @@ class JournalWriter:
         self.sync()
 
     def write(self, tag: bytes, rows: np.ndarray) -> None:
+        """Append one record of ``rows`` (a 2-D float array) under ``tag`` (``TAG_VEH`` or ``TAG_ECU``)."""
         a = np.ascontiguousarray(rows, dtype="<f8")
         payload = a.tobytes()
         self._f.write(_REC.pack(tag, a.shape[0], a.shape[1], zlib.crc32(payload)) + payload)
 
     def write_summary(self, summary: dict[str, object]) -> None:
+        """Append the ``END`` record: the lap's summary as JSON."""
         blob = json.dumps(summary, allow_nan=True).encode("utf-8")
         self._f.write(_REC.pack(TAG_END, len(blob), 0, zlib.crc32(blob)) + blob)
 
@@ -64,6 +66,7 @@ class JournalWriter:
         os.fsync(self._f.fileno())
 
     def close(self) -> None:
+        """Sync and close the file (idempotent)."""
         if not self._f.closed:
             self.sync()
             self._f.close()
@@ -71,6 +74,8 @@ class JournalWriter:
 
 @dataclass(frozen=True)
 class JournalContents:
+    """What :func:`read_journal` recovered: header, vehicle and ECU rows, summary, and what cut it short."""
+
     header: dict
     veh: np.ndarray  # (n, O_SIZE + U_SIZE)
     ecu: np.ndarray | None  # (m, len(SIGNALS)) or None when no ECU rows were written

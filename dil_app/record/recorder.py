@@ -216,6 +216,7 @@ class Recorder:
 
     @property
     def lap_open(self) -> bool:
+        """Whether a lap has begun and not yet ended (its journal is open)."""
         return self._journal is not None
 
     def begin_lap(self, number: int, initial_state: np.ndarray | None = None,

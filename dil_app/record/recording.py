@@ -55,6 +55,8 @@ class RecordingError(DilError):
 
 @dataclass(frozen=True)
 class RecordedLap:
+    """One lap read back (from its .mf4 or a crash journal): metadata, model-rate channels, ECU signals."""
+
     path: Path
     meta: dict  # run metadata, this lap's summary keys at top level too (number, time, valid, ...)
     t: np.ndarray  # [s] model-rate time (O_TIME)
@@ -205,6 +207,7 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def fsync_dir(folder: Path) -> None:
+    """Fsync the directory ``folder`` so a rename in it survives a crash (best effort: errors ignored)."""
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:
@@ -504,6 +507,11 @@ SESSION_FILE = "session.json"
 
 
 def read_session(folder: str | Path) -> dict:
+    """Return the contents of ``folder``'s ``session.json`` (empty when there is none).
+
+    Raises:
+        RecordingError: The file exists but cannot be read or parsed.
+    """
     p = Path(folder) / SESSION_FILE
     try:
         return json.loads(p.read_text(encoding="utf-8"))
@@ -514,6 +522,7 @@ def read_session(folder: str | Path) -> dict:
 
 
 def lap_entry(number: int, file: str, summary: dict) -> dict:
+    """Return the ``session.json`` entry of lap ``number`` stored in ``file``, from its summary."""
     t = summary.get("time")
     return {"number": int(number), "file": file,
             "time": t if isinstance(t, (int, float)) and math.isfinite(t) else None,
