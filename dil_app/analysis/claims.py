@@ -205,17 +205,17 @@ def _stat(fn: Callable[[np.ndarray, np.ndarray], float]) -> Callable[[Trace, Met
 
 
 def _peak(t, y):
-    """largest |signal| in the window"""
+    """Largest |signal| in the window"""
     return np.max(y)
 
 
 def _mean(t, y):
-    """mean |signal| over the window"""
+    """Mean |signal| over the window"""
     return np.mean(y)
 
 
 def _end(t, y):
-    """mean |signal| over the last 0.25 s of the window"""
+    """Mean |signal| over the last 0.25 s of the window"""
     return np.mean(y[t >= t[-1] - 0.25])
 
 
@@ -225,7 +225,7 @@ def _time_to_peak(t, y):
 
 
 def _drop_after_peak(t, y):
-    """largest |signal| less the smallest |signal| after it, in the window (how far it falls back)"""
+    """Largest |signal| less the smallest |signal| after it, in the window (how far it falls back)"""
     k = int(np.argmax(y))
     return y[k] - np.min(y[k:])
 
@@ -250,7 +250,7 @@ def _overshoot(t, y):
 
 
 def _oscillation(t, y):
-    """how far |signal| swings back and forth after its peak: its total variation from the peak to
+    """How far |signal| swings back and forth after its peak: its total variation from the peak to
     the window's end less the net change (0 for a monotone rise-and-sag, > 0 when it oscillates)"""
     k = int(np.argmax(y))
     tail = y[k:]

@@ -436,11 +436,18 @@ class RateMeter:
         self.marks: deque[int] = deque()
 
     def mark(self, k: int) -> None:
+        """Record one event at model step ``k``."""
         self.marks.append(k)
         while self.marks and self.marks[0] <= k - self.window:
             self.marks.popleft()
 
     def rate(self, k: int, dt: float) -> float:
+        """Return the events per second [1/s] over the last ``window`` steps before step ``k``.
+
+        Args:
+            k: The current model step.
+            dt: The model step [s].
+        """
         while self.marks and self.marks[0] <= k - self.window:
             self.marks.popleft()
         return len(self.marks) / (self.window * dt)

@@ -30,6 +30,8 @@ CRITERIA = ("stability", "turn_in", "predictability", "overall")
 
 @dataclass
 class Stint:
+    """One stint of a blind comparison: its neutral label, the hidden controller, its laps and rating."""
+
     label: str  # neutral name shown to the driver
     controller: str  # the menu name (hidden until the reveal)
     laps: list[dict] = field(default_factory=list)  # lap summaries (LapResult.summary())
@@ -65,6 +67,7 @@ class WheelRating:
         self.index = 0
 
     def press(self, action: str) -> Rate | None:
+        """Apply one wheel action; return the :class:`Rate` after the last criterion, else None."""
         if action == "shift_up":
             self.values[self.index] = min(5, self.values[self.index] + 1)
         elif action == "shift_down":
@@ -76,6 +79,7 @@ class WheelRating:
         return None
 
     def prompt(self) -> str:
+        """Return the dashboard line showing the criteria, the current one in brackets."""
         parts = [f"[{n.replace('_', '-')} {v}]" if i == self.index else f"{n.replace('_', '-')} {v}"
                  for i, (n, v) in enumerate(zip(CRITERIA, self.values, strict=True))]
         last = self.index == len(CRITERIA) - 1
@@ -104,14 +108,17 @@ class BlindComparison:
 
     @property
     def labels(self) -> list[str]:
+        """The stints' neutral labels in driving order."""
         return [s.label for s in self.stints]
 
     @property
     def current(self) -> Stint | None:
+        """The stint being driven (None when all are done)."""
         return self.stints[self.index] if self.index < len(self.stints) else None
 
     @property
     def done(self) -> bool:
+        """Whether every stint has been driven."""
         return self.index >= len(self.stints)
 
     def lap_done(self, summary: dict) -> bool:

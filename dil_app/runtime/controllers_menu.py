@@ -67,6 +67,8 @@ class Gain:
 
 @dataclass(frozen=True)
 class MenuEntry:
+    """One entry of the controller menu: how to build its coupling source and which gains it exposes."""
+
     name: str
     kind: str  # "fixed" | "passive" | "ecu"
     controller: str = ""  # ECU controller registry name
@@ -279,12 +281,14 @@ class ControllerMenu:
 
     # ------------------------------------------------------------------ gains
     def gain_value(self, path: str, cal: ControllerCalibration | None = None) -> float:
+        """Return the gain at ``path`` (``section.field`` or ``passive.scale``) in ``cal`` (default: the menu's)."""
         if path == "passive.scale":
             return self.passive_scale if cal is None else 1.0
         section, fld = path.split(".")
         return float(getattr(getattr(cal or self.cal, section), fld))
 
     def gain_range(self, path: str) -> tuple[float, float]:
+        """Return the slider range (low, high) of the gain at ``path``, from the calibration file's values."""
         if path == "locked.stiffness" or path == "legacy_map.locked_stiffness":
             return 0.0, float(self.base.shaping.max_stiffness)
         if path == "legacy_map.full_throttle":
@@ -293,10 +297,12 @@ class ControllerMenu:
         return (0.0, 3.0 * v) if v > 0 else (0.0, 1.0)
 
     def gains(self, name: str) -> list[Gain]:
+        """Return the live-tunable gains of menu entry ``name`` with their values and ranges."""
         e = ENTRIES[resolve(name)]
         return [Gain(p, self.gain_value(p), *self.gain_range(p), unit=_UNITS.get(p, "")) for p in e.gains]
 
     def gain_dict(self, name: str) -> dict[str, float]:
+        """Return the live-tunable gains of menu entry ``name`` as ``{path: value}``."""
         return {g.name: g.value for g in self.gains(name)}
 
     def viewer_gains(self) -> dict[str, dict[str, tuple[float, float, float]]]:

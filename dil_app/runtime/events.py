@@ -64,6 +64,8 @@ STALL_DV = 0.05  # [m/s]
 
 @dataclass(frozen=True)
 class AccelResult:
+    """Result of the FSAE 75 m acceleration event."""
+
     time_s: float  # [s] clutch release start -> CG through the finish gate (nan if not finished)
     trap_speed_kmh: float  # [km/h] speed at the finish gate
     shifts: list[float] = field(default_factory=list)  # [s] up-shift request times, same origin
@@ -75,6 +77,8 @@ class AccelResult:
 
 @dataclass(frozen=True)
 class SkidpadResult:
+    """Result of the FSAE skidpad event (one circle at the highest speed held)."""
+
     lap_time_s: float  # [s] one lap of the driving line at the held speed: 2 pi R / v
     lateral_g: float  # [g] v^2 / R at the held speed
     measured_ay_g: float  # [g] mean measured lateral acceleration (O_AY) over the hold window

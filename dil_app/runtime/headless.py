@@ -19,6 +19,8 @@ BLOCK_S = 1.0  # [s] simulated time per compiled call; output is flushed after e
 
 @dataclass(frozen=True)
 class SimSummary:
+    """What :func:`simulate_script` ran and wrote."""
+
     steps: int
     rows: int
     sim_time: float  # [s]

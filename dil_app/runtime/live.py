@@ -19,6 +19,8 @@ from dil_app.driver.controls import KeyDrive, Shift
 
 @dataclass(frozen=True)
 class LapClock:
+    """The lap timing the dashboard shows."""
+
     number: int = 0  # lap being driven (1-based; 0 = not started)
     current_s: float = 0.0  # [s] time into the current lap
     last_s: float = math.nan  # [s] last completed lap incl. penalties
@@ -31,6 +33,8 @@ class LapClock:
 
 @dataclass(frozen=True)
 class LoopStats:
+    """The loop's real-time figures the dashboard shows."""
+
     wall_s: float = 0.0  # [s] since the loop started (paced) or CPU time (unpaced)
     sim_s: float = 0.0  # [s] simulated
     steps: int = 0  # model steps done
@@ -45,6 +49,8 @@ class LoopStats:
 
 @dataclass(frozen=True)
 class LiveFrame:
+    """One snapshot the loop publishes to its adapters (viewer, audio, devices)."""
+
     t: float  # [s] simulation time
     out: np.ndarray  # one model output row (vehicle.layout O_*), a copy
     driver: str  # "autopilot", "wheel: Logitech G25", "keyboard", "replay", ...
@@ -62,11 +68,15 @@ class LiveFrame:
 
 @dataclass(frozen=True)
 class SelectController:
+    """Switch the coupling source to another controller of the menu."""
+
     name: str  # a name of the loop's controller menu
 
 
 @dataclass(frozen=True)
 class SetGain:
+    """Set a live-tunable gain of the active controller."""
+
     name: str
     value: float
 
@@ -80,6 +90,8 @@ class Reset:
 
 @dataclass(frozen=True)
 class Pause:
+    """Pause (``paused`` True) or resume the loop."""
+
     paused: bool
 
 

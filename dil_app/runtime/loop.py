@@ -70,7 +70,9 @@ class Observer(Protocol):
     every: int
     slack: bool
 
-    def __call__(self, loop: Loop) -> None: ...
+    def __call__(self, loop: Loop) -> None:
+        """Read the loop (a snapshot between blocks)."""
+        ...
 
 
 @dataclass

@@ -56,6 +56,8 @@ from typing import Protocol
 
 
 class Clock(Protocol):
+    """What the pacer reads of time: wall time, process CPU time, and a sleep to a wall time."""
+
     def now(self) -> float:
         """Monotonic wall time [s]."""
         ...
@@ -78,12 +80,15 @@ class WallClock:
         self.spin = float(spin)  # [s] spin this long before a release (time.sleep overshoot)
 
     def now(self) -> float:
+        """Return the monotonic wall time [s] (``time.perf_counter``)."""
         return time.perf_counter()
 
     def cpu(self) -> float:
+        """Return the process CPU time [s]."""
         return time.process_time()
 
     def sleep_until(self, t: float) -> None:
+        """Return at (not before) wall time ``t`` [s]: ``time.sleep`` until ``spin`` before it, then spin."""
         pc = time.perf_counter
         remaining = t - pc()
         if remaining > self.spin:
@@ -101,9 +106,11 @@ class FakeClock:
         self.cpu_share = cpu_share  # fraction of advanced time counted as CPU
 
     def now(self) -> float:
+        """Return the fake wall time [s]."""
         return self.t
 
     def cpu(self) -> float:
+        """Return the fake process CPU time [s]."""
         return self.cpu_s
 
     def advance(self, dt: float) -> None:
@@ -116,6 +123,7 @@ class FakeClock:
         self.t += dt
 
     def sleep_until(self, t: float) -> None:
+        """Jump to wall time ``t`` [s] (no CPU counted); never goes back."""
         self.t = max(self.t, t)
 
 
@@ -222,6 +230,7 @@ class Pacer:
         self._was_late = False
 
     def now(self) -> float:
+        """Return the clock's wall time [s]."""
         return self.clock.now()
 
     def _enter_realtime(self) -> None:
@@ -334,6 +343,7 @@ class Pacer:
         return self._cpu_percent
 
     def figures(self) -> PacerFigures:
+        """Return a snapshot of what the pacer counted so far."""
         now = self.clock.now()
         wall = now - self.t_start if not math.isnan(self.t_start) else 0.0
         cpu = 100.0 * (self.clock.cpu() - self.cpu0) / wall if wall > 0 else 0.0
@@ -361,15 +371,19 @@ class Unpaced(Pacer):
         super().__init__(dt, **kw)
 
     def release(self, k: int) -> None:
+        """Start the run at step ``k`` if not started; never wait."""
         if math.isnan(self.t0):
             self.start(k)
 
     def behind(self, k: int) -> float:
+        """Return -1 [s]: always slack, so observers are never deferred."""
         return -1.0  # always slack: observers never deferred
 
     def rebase(self, k: int) -> None:
+        """Count a new run; nothing is scheduled, so there is no gap to measure."""
         self.rebases += 1  # nothing is scheduled, so there is no gap to measure
 
     def finished(self, k: int, n: int) -> int:
+        """Count the ``n`` steps of the finished block; return 0 (none is ever late)."""
         self.steps += n
         return 0

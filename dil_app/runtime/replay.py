@@ -36,6 +36,8 @@ ECU_PERIOD_S = 0.01  # [s] the driver/ECU tick (thesis 3.1: 100 Hz), used when n
 
 @dataclass(frozen=True)
 class ReplayResult:
+    """The result of replaying a recorded lap's inputs."""
+
     outputs: np.ndarray  # (n, O_SIZE) model-rate output rows
     inputs: np.ndarray  # (n, U_SIZE) the input rows used (closed loop: the new Haldex column)
     ecu: np.ndarray | None  # (m, len(SIGNALS)) ECU rows per tick, if an ECU ran
@@ -189,6 +191,8 @@ def _describe(c: CouplingSource) -> str:
 
 @dataclass(frozen=True)
 class LapTiming:
+    """A run's lap time as the session loop would have timed it."""
+
     time: float  # [s] nan if the finish was not crossed
     penalty: float  # [s]
     valid: bool

@@ -62,6 +62,7 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
 
 
 def best_lap(laps: list[LapResult]) -> LapResult | None:
+    """Return the fastest finished, valid lap (by total time incl. penalties), or None."""
     ok = [lap for lap in laps if lap.finished and lap.valid]
     return min(ok, key=lambda lap: lap.total) if ok else None
 

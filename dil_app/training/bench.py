@@ -32,7 +32,7 @@ DEFAULT_DATA = VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"
 
 
 def synthetic(n: int = THESIS_SAMPLES, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """n samples over the C.3.1 ranges and a smooth target of the size of the slip velocity."""
+    """Draw ``n`` samples over the C.3.1 ranges and a smooth target of the size of the slip velocity."""
     rng = np.random.default_rng(seed)
     lo = np.array([-0.25, -300.0, -300.0, -10.0, -15.0, -1.3, 5.0])
     hi = np.array([0.25, 1100.0, 1100.0, 12.0, 15.0, 1.3, 40.0])

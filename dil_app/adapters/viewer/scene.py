@@ -261,7 +261,7 @@ class CarGeometry:
 
 
 def quat_zyx(yaw: float, pitch: float = 0.0, roll: float = 0.0) -> np.ndarray:
-    """wxyz of R = Rz(yaw) Ry(pitch) Rx(roll), the model's body orientation (ISO 8855 Euler)."""
+    """Return the wxyz quaternion of R = Rz(yaw) Ry(pitch) Rx(roll) [rad] (ISO 8855 Euler)."""
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)

@@ -129,7 +129,7 @@ def _set_camera(camera, position, look_at, up) -> None:
 
 @contextlib.contextmanager
 def _quiet():
-    """viser prints a banner and a 'server stopped' line; the app prints the URL itself."""
+    """Silence viser, which prints a banner and a 'server stopped' line; the app prints the URL itself."""
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         yield
