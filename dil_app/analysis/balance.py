@@ -30,6 +30,8 @@ WHEELS = ("front inner", "front outer", "rear inner", "rear outer")
 
 @dataclass(frozen=True)
 class Balance:
+    """The car's balance over a window: per-wheel forces and slips and the yaw moments by source."""
+
     t0: float  # [s] window
     t1: float
     samples: int
@@ -49,6 +51,7 @@ class Balance:
     yaw_acc_moment: float  # [N m] Iz times the mean yaw acceleration, folded (what the sum must give)
 
     def axle(self, values: tuple[float, ...], front: bool) -> float:
+        """Return the sum over the front (``front``) or rear wheels of per-wheel ``values``."""
         return float(values[0] + values[1]) if front else float(values[2] + values[3])
 
     def axle_use(self, front: bool) -> float:
@@ -58,6 +61,7 @@ class Balance:
 
     @property
     def total(self) -> float:
+        """Sum [N m] of every wheel's yaw moments (side, drive/brake and aligning), folded."""
         return float(sum(self.m_side) + sum(self.m_drive) + sum(self.m_align))
 
 
@@ -112,6 +116,7 @@ def balance(rows: np.ndarray, x: np.ndarray, y: np.ndarray, yaw_inertia: float,
 
 
 def format_balance(b: Balance) -> str:
+    """Return a :class:`Balance` as a text table: per-wheel rows, then the axles' figures."""
     turn = {1: "left-hand", -1: "right-hand", 0: "both ways"}[b.direction]
     head = " ".join(f"{w:>12s}" for w in WHEELS)
     rows = [("load Fz [N]", b.fz, "{:12.0f}"), ("drive Fx [N]", b.fx, "{:12.0f}"),

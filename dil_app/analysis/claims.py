@@ -95,6 +95,7 @@ class TimeRef:
     offset: float = 0.0
 
     def resolve(self, events: Mapping[str, float]) -> float:
+        """Return the time [s] in a run with event times ``events`` (nan if the event did not occur)."""
         if self.event is None:
             return self.offset
         t = events.get(self.event)
@@ -121,6 +122,8 @@ def parse_time(value: Any, file: str, path: str) -> TimeRef:
 
 @dataclass(frozen=True)
 class Metric:
+    """What a claim measures: a statistic of a signal over a window of the run."""
+
     stat: str
     signal: str = ""
     start: TimeRef | None = None  # None: the start of the run
@@ -128,6 +131,7 @@ class Metric:
     unit: str = ""
 
     def describe(self) -> str:
+        """Return the metric as text, e.g. ``peak(beta) over [exit, exit + 3 s]``."""
         w = ""
         if self.start or self.end:
             w = f" over [{self.start or 'start'}, {self.end or 'end'}]"
@@ -136,6 +140,8 @@ class Metric:
 
 @dataclass(frozen=True)
 class Claim:
+    """One thesis claim (an entry of ``tracks/claims.yaml``): the run, configurations, metric and relation."""
+
     id: str
     section: str  # thesis section and page
     quote: str  # the thesis's words
@@ -152,6 +158,7 @@ class Claim:
 
     @property
     def is_session(self) -> bool:
+        """Whether the claim is about a session (not a maneuver)."""
         return self.run in SESSIONS
 
     def run_names(self) -> list[str]:
@@ -161,6 +168,8 @@ class Claim:
 
 @dataclass(frozen=True)
 class SignalInfo:
+    """A trace signal's unit and what it is."""
+
     unit: str
     doc: str
 
@@ -334,6 +343,8 @@ Values = dict[str, float]  # config -> value, for one side
 
 @dataclass(frozen=True)
 class Verdict:
+    """Whether a relation holds (None: cannot be judged) and what was found."""
+
     holds: bool | None  # None: cannot be judged (a value is missing)
     detail: str
 
@@ -401,6 +412,7 @@ RELATIONS: dict[str, tuple[Callable[[Values, Sequence[str], dict], Verdict], tup
 
 
 def relation_kind(spec: Mapping[str, Any]) -> str | None:
+    """Return the kind of relation ``spec`` states (a key of :data:`RELATIONS`), or None."""
     return next((k for k in RELATIONS if k in spec), None)
 
 
@@ -550,6 +562,8 @@ def load_claims(path: str | Path | None = None) -> list[Claim]:
 
 @dataclass
 class Score:
+    """A claim's values and verdicts on each side."""
+
     claim: Claim
     values: dict[str, Values]  # side -> config -> value
     verdicts: dict[str, Verdict]  # side -> verdict
@@ -567,6 +581,7 @@ class Score:
 
     @property
     def word(self) -> str:
+        """The verdict in a word: ``holds``, ``FAILS`` or ``not run``."""
         return {True: "holds", False: "FAILS", None: "not run"}[self.holds]
 
 
@@ -597,6 +612,7 @@ def score(claim: Claim, runs: Runs) -> Score:
 
 
 def score_all(claims: Sequence[Claim], runs: Runs) -> list[Score]:
+    """Score every claim of ``claims`` on ``runs``."""
     return [score(c, runs) for c in claims]
 
 

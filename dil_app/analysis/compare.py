@@ -59,6 +59,7 @@ def label_of(lap: Any) -> str:
 
 
 def is_maneuver(lap: Any) -> bool:
+    """Return whether ``lap`` is a recorded maneuver (metadata ``kind`` is ``maneuver``)."""
     return str((lap.meta or {}).get("kind", "")) == "maneuver"
 
 
@@ -197,6 +198,8 @@ def align(laps: Sequence[Any], course=None, ds: float = 1.0, ref: int = 0) -> Al
 
 @dataclass(frozen=True)
 class LapTimes:
+    """One lap's lap and sector times and its delta to the reference."""
+
     label: str
     time: float  # [s] lap time line to line (recorded timer if known, else from the trajectory)
     sectors: tuple[float, ...]  # [s]
@@ -233,6 +236,8 @@ def lap_times(al: Aligned, course) -> list[LapTimes]:
 
 @dataclass(frozen=True)
 class ManeuverRow:
+    """One maneuver run's figures for the comparison table."""
+
     label: str
     peak_beta: float  # [rad]
     peak_beta_rate: float  # [rad/s]
@@ -344,6 +349,7 @@ def _meta_courses(meta: dict) -> set[str]:
 
 
 def course_ids(course) -> set[str]:
+    """Return the names a recording may give ``course`` by: its name, its file path and the file's stem."""
     ids = {course.name}
     if course.path:
         ids |= {course.path, Path(course.path).stem}
@@ -492,6 +498,7 @@ def compare(laps: Sequence[Any], course, ref: int | None = None, ds: float = 1.0
 
 
 def times_table(c: Comparison) -> tuple[list[str], list[list[Any]]]:
+    """Return the headers and rows of the lap and sector times table."""
     nsec = max((len(x.sectors) for x in c.times), default=0)
     headers = ["lap", "lap time [s]"] + [f"S{k + 1} [s]" for k in range(nsec)] + \
               ["penalty [s]", "valid", "delta at end [s]", "timed from"]
@@ -505,6 +512,7 @@ def times_table(c: Comparison) -> tuple[list[str], list[list[Any]]]:
 
 
 def maneuver_table(c: Comparison) -> tuple[list[str], list[list[Any]]]:
+    """Return the headers and rows of the maneuver figures table."""
     headers = ["run", "peak beta [rad]", "peak dbeta/dt [rad/s]", "yaw-rate rise [s]", "overshoot [%]",
                "peak ay [m/s^2]", "lateral deviation [m]"]
     rows = [[r.label, r.peak_beta, r.peak_beta_rate, r.yaw_rate_rise_time, r.yaw_rate_overshoot, r.peak_ay,

@@ -35,6 +35,8 @@ HELDOUT_CORNER = (80.0, 140.0)  # [m] along the autocross centreline: the first 
 
 @dataclass(frozen=True)
 class EstimatorFigures:
+    """The estimate-against-truth figures of one run (see the module doc)."""
+
     run: str
     n: int
     mse: float  # [(rad/s)^2]
@@ -111,6 +113,7 @@ def plot_run(path: str | Path, run: str, t: np.ndarray, est: np.ndarray, truth: 
 
 
 def format_table(rows: list[EstimatorFigures]) -> str:
+    """Return the runs' figures as a text table, one line a run."""
     lines = [f"{'run':22s} {'n':>5s} {'MSE':>9s} {'zero MSE':>9s} {'bias':>8s} {'lag [s]':>8s} "
              f"{'peak err':>9s} {'spikes':>6s} {'spike pk':>9s}"]
     for r in rows:

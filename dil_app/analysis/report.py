@@ -84,13 +84,16 @@ class Report:
         self.plots: list[Path] = []  # every PNG this report references, in order
 
     def section(self, title: str, level: int = 2) -> None:
+        """Add a heading of ``level`` (``<h2>`` by default)."""
         self._body.append(f"<h{level}>{html.escape(title)}</h{level}>")
 
     def text(self, text: str, note: bool = False) -> None:
+        """Add a paragraph (styled as a note if ``note``)."""
         cls = ' class="note"' if note else ""
         self._body.append(f"<p{cls}>{html.escape(text)}</p>")
 
     def table(self, headers: Sequence[str], rows: Sequence[Sequence[Any]], caption: str = "") -> None:
+        """Add a table of ``rows`` under ``headers``; numbers are formatted with :func:`fmt`."""
         out = ["<table>"]
         if caption:
             out.append(f"<caption>{html.escape(caption)}</caption>")

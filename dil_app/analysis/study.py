@@ -50,6 +50,7 @@ class Config:
 
     @property
     def name(self) -> str:
+        """The short name (the key when there is none)."""
         return self.short or self.key
 
 
@@ -79,6 +80,8 @@ COST_LAP_ECU = 1.0  # the ECU in the loop about doubles a lap's cost (the full s
 
 @dataclass(frozen=True)
 class Job:
+    """One run of the study: a maneuver or a learning session of one configuration."""
+
     kind: str  # "maneuver" | "session"
     config: str
     maneuver: str = ""  # e.g. "lane_change_left"
@@ -94,6 +97,7 @@ class Job:
 
     @property
     def name(self) -> str:
+        """The job's name in progress lines and reports."""
         if self.kind == "session" and self.repeat:
             return f"autocross {CONFIGS[self.config].name} ({self.laps} laps, repeat {self.repeat})"
         return f"{self.maneuver} {CONFIGS[self.config].name}" if self.kind == "maneuver" else \
@@ -101,15 +105,19 @@ class Job:
 
     @property
     def cost(self) -> float:
+        """The job's estimated cost (relative units, for ordering and the time left)."""
         return COST_MANEUVER if self.kind == "maneuver" else self.lap_cost * self.laps
 
     @property
     def lap_cost(self) -> float:
+        """The estimated cost of one session lap (more with the ECU in the loop)."""
         return COST_LAP_ECU if CONFIGS[self.config].controller else COST_LAP
 
 
 @dataclass(frozen=True)
 class StudyPlan:
+    """What a study runs: which maneuvers, sides and configurations, session laps, overrides, repeats."""
+
     maneuvers: tuple[str, ...] = MANEUVERS
     sides: tuple[str, ...] = SIDES
     maneuver_configs: tuple[str, ...] = tuple(CONFIGS)
@@ -125,10 +133,12 @@ class StudyPlan:
     repeats: int = 1
 
     def overrides_for(self, config: str) -> tuple[tuple[str, Any], ...]:
+        """Return the plan's overrides that apply to configuration ``config``'s vehicle file."""
         v = CONFIGS[config].vehicle
         return tuple((p, x) for p, x, only in self.overrides if not only or v in only)
 
     def validate(self) -> StudyPlan:
+        """Check the plan's names and counts; return the plan, or raise DilError."""
         for k in (*self.maneuver_configs, *self.session_configs):
             if k not in CONFIGS:
                 raise DilError(f"--configs: unknown configuration {k!r}; known: {', '.join(CONFIGS)}")
@@ -145,6 +155,7 @@ class StudyPlan:
         return self
 
     def session_laps(self, config: str) -> int:
+        """Return the number of laps of ``config``'s session (the plan's, else the thesis's, else 30)."""
         return self.laps or TR.session_laps(config) or 30
 
     def repeat_overrides(self, config: str, k: int) -> tuple[tuple[str, Any], ...]:
@@ -159,6 +170,7 @@ class StudyPlan:
         return (*rest, ("autopilot.learn_rate", float(base) * (1.0 + REPEAT_NUDGE * k)))
 
     def jobs(self) -> list[Job]:
+        """Return the plan's jobs, the most costly first."""
         out = [Job("session", c, laps=self.session_laps(c), course=self.course,
                    overrides=self.repeat_overrides(c, k), repeat=k)
                for c in self.session_configs for k in range(max(1, self.repeats))]
@@ -177,6 +189,8 @@ def quick_plan(laps: int = 5) -> StudyPlan:
 
 @dataclass
 class ManeuverRun:
+    """A maneuver job's result (or its error) and its wall time [s]."""
+
     job: Job
     result: Any  # driver.maneuver_driver.ManeuverResult (rows at 100 Hz, ECU rows, figures)
     wall: float
@@ -185,6 +199,8 @@ class ManeuverRun:
 
 @dataclass
 class SessionRun:
+    """A session job's laps, best-lap traces (or its error) and its wall time [s]."""
+
     job: Job
     laps: list[dict]  # number, time, penalty, total, valid, finished, sectors, cones, reason
     best: dict | None  # the best lap's trace: t, x, y, speed, beta, ay (100 Hz)
@@ -193,11 +209,13 @@ class SessionRun:
     error: str = ""
 
     def best_lap(self) -> dict | None:
+        """Return the fastest finished, valid lap (by total time), or None."""
         ok = [x for x in self.laps if x["finished"] and x["valid"]]
         return min(ok, key=lambda x: x["total"]) if ok else None
 
 
 def coupling_for(cfg: Config, car, overrides: tuple[tuple[str, Any], ...] = ()):
+    """Return the coupling source of configuration ``cfg`` on ``car``, with the ``ecu.`` overrides."""
     from dil_app.vehicle.coupling_source import FixedCoupling
 
     if cfg.controller is None:
@@ -223,6 +241,7 @@ def coupling_for(cfg: Config, car, overrides: tuple[tuple[str, Any], ...] = ()):
 
 
 def car_for(cfg: Config, overrides: tuple[tuple[str, Any], ...] = ()):
+    """Return the car of configuration ``cfg`` with the vehicle-file overrides applied."""
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.vehicle.pack import Car
 
@@ -352,6 +371,8 @@ _LOCAL_REPORT: Callable[[tuple], None] | None = None
 
 @dataclass
 class StudyResult:
+    """Everything a study ran, with its wall time and machine figures."""
+
     plan: StudyPlan
     maneuvers: dict[tuple[str, str], ManeuverRun]  # (config, maneuver_side) -> run
     sessions: dict[str, SessionRun]
@@ -389,6 +410,7 @@ class Progress:
                  f"{eta} | {what}")
 
     def lap(self, job: Job, number: int, total: float) -> None:
+        """Count a finished session lap and print it (lap 1, every 10th and the last)."""
         self.laps += 1
         self.done_cost += job.lap_cost
         if number == 1 or number % 10 == 0 or number == job.laps:
@@ -396,6 +418,7 @@ class Progress:
             self._line(f"{job.name}: lap {number} {t}")
 
     def finished(self, run: ManeuverRun | SessionRun) -> None:
+        """Count a finished run and print its result."""
         self.done_runs += 1
         job = run.job
         if job.kind == "maneuver":
@@ -559,6 +582,7 @@ def difference(thesis: TR.Published, ours: float | str, bound: str | None = None
 
 
 def maneuver_rows(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
+    """Return the headers and rows of the maneuver figures table, one row per maneuver and configuration."""
     headers = ["maneuver", "configuration", "result", "peak beta [rad]", "peak dbeta/dt [rad/s]",
                "yaw-rate rise [s]", "overshoot [%]", "peak ay [m/s^2]", "settled ay [m/s^2]",
                "lateral dev. [m]", "peak command [MBengt]"]
@@ -606,6 +630,7 @@ def published_rows(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
 
 
 def table_5_1(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
+    """Return the headers and rows of table 5.1: best lap times, the thesis's against ours."""
     headers = ["configuration", "thesis best [s]", "thesis laps", "ours best [s]", "ours laps",
                "difference [s]", "difference [%]", "thesis first [s]", "ours first [s]", "ours laps run"]
     rows = []
@@ -646,6 +671,7 @@ def noise_table(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
 
 
 def table_b2(res: StudyResult) -> tuple[list[str], list[list[Any]]]:
+    """Return the headers and rows of table B.2: every lap's time, the thesis's against ours."""
     cfgs = [c for c in res.plan.session_configs if c in res.sessions]
     n = max([len(res.sessions[c].laps) for c in cfgs] + [0])  # the laps we drove (the thesis's count by default)
     headers = ["lap"] + [h for c in cfgs for h in (f"{CONFIGS[c].name} thesis", f"{CONFIGS[c].name} ours")]
@@ -1018,6 +1044,7 @@ def save_results(res: StudyResult, path: str | Path) -> Path:
 
 
 def load_results(path: str | Path) -> StudyResult:
+    """Return the study results pickled at ``path``; DilError if it is not a results file."""
     import pickle
 
     try:

@@ -88,6 +88,8 @@ CORNER_CURVATURE = 1.0 / 50.0  # [1/m] a learning bin with more line curvature t
 
 @dataclass(frozen=True)
 class Param:
+    """One swept parameter: its path and distribution."""
+
     path: str  # body.mass, tires.scaling.LMUY, ecu.svc.gain
     dist: str  # normal | uniform | list | grid
     args: tuple[float, ...]  # (mean, sd) | (low, high) | values
@@ -95,6 +97,7 @@ class Param:
 
     @property
     def random(self) -> bool:
+        """Whether the parameter is drawn at random (normal or uniform), not from a list or grid."""
         return self.dist in ("normal", "uniform")
 
     def central(self) -> float:
@@ -108,6 +111,8 @@ class Param:
 
 @dataclass(frozen=True)
 class Sweep:
+    """A parameter sweep file, checked and resolved."""
+
     file: str
     name: str
     vehicle: str  # resolved path
@@ -127,10 +132,12 @@ class Sweep:
 
     @property
     def metrics(self) -> tuple[str, ...]:
+        """The metric columns of the sweep's kind (session or maneuver)."""
         return SESSION_COLUMNS if self.kind == "session" else MANEUVER_COLUMNS
 
     @property
     def columns(self) -> tuple[str, ...]:
+        """The results table's columns."""
         return ("index", "seed", *(p.path for p in self.params), "status", *self.metrics, "wall_s", "worker")
 
     def identity(self) -> str:
@@ -145,6 +152,7 @@ class Sweep:
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     def with_samples(self, n: int) -> Sweep:
+        """Return the sweep with ``n`` samples; DilError if ``n`` < 1."""
         if n < 1:
             raise DilError(f"--samples: must be at least 1, got {n}")
         return dataclasses.replace(self, samples=int(n))
@@ -263,6 +271,7 @@ def _nest(path: str, value: float) -> dict[str, Any]:
 
 
 def vehicle_overrides(values: dict[str, float]) -> dict[str, Any]:
+    """Return the non-``ecu.`` dotted values as a nested vehicle-file override."""
     from dil_app.schema import deep_merge
 
     over: dict[str, Any] = {}
@@ -288,10 +297,12 @@ def calibration(values: dict[str, float]):
 
 
 def grid_size(params: Iterable[Param]) -> int:
+    """Return the number of points of the grid parameters' product (1 without any)."""
     return int(np.prod([len(q.args) for q in params if q.dist == "grid"] or [1]))
 
 
 def run_seed(seed: int, index: int) -> int:
+    """Return the seed of run ``index`` of a sweep seeded ``seed``."""
     return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
 
 
@@ -550,6 +561,8 @@ def _dask(sweep: Sweep, todo: list[int], client):
 
 @dataclass
 class SweepResult:
+    """What a sweep run did: runs done, skipped and failed, wall time [s], whether the table is complete."""
+
     out: Path
     ran: int  # runs done by this call
     skipped: int  # runs already in the table
@@ -626,6 +639,8 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
 
 @dataclass
 class Fit:
+    """A least-squares line of metric ``y`` against parameter ``x``: slope, its standard error, r."""
+
     x: str
     y: str
     n: int

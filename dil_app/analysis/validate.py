@@ -52,6 +52,7 @@ def runs_of(res: S.StudyResult) -> dict[tuple[str, str], Any]:
 
 
 def scorecard(res: S.StudyResult, claims: Sequence[C.Claim]) -> list[C.Score]:
+    """Score ``claims`` on a study's results."""
     return C.score_all(claims, runs_of(res))
 
 
@@ -75,6 +76,7 @@ def check_overrides(plan: S.StudyPlan) -> None:
 def run_validation(claims: Sequence[C.Claim], *, sessions: bool = False, laps: int | None = None,
                    workers: int | None = None, overrides: tuple = (), repeats: int = 1,
                    say: Callable[[str], None] | None = print) -> tuple[list[C.Score], S.StudyResult]:
+    """Run the study ``claims`` need and score them; return the scores and the study."""
     plan = plan_for(claims, sessions, laps, overrides, repeats).validate()
     check_overrides(plan)
     res = S.run_study(plan, workers=workers, say=say)
@@ -96,6 +98,7 @@ class Guess:
     vehicles: tuple[str, ...] = ()  # the vehicle files it belongs to (empty: all)
 
     def overrides(self, value: Any) -> tuple[tuple[str, Any, tuple[str, ...]], ...]:
+        """Return the plan overrides that set this guess to ``value``."""
         return ((self.path, value, self.vehicles),)
 
 
@@ -129,6 +132,8 @@ def primary(score: C.Score) -> float:
 
 @dataclass
 class TornadoRow:
+    """The scorecard with one guess at the low and at the high end of its range."""
+
     guess: Guess
     low: list[C.Score]
     high: list[C.Score]
@@ -182,6 +187,7 @@ def tornado_detail(base: Sequence[C.Score], rows: Sequence[TornadoRow]) -> tuple
 
 
 def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """Return ``rows`` under ``headers`` as a text table (floats to 4 significant digits)."""
     def cell(v: Any) -> str:
         if isinstance(v, float):
             return "-" if not math.isfinite(v) else f"{v:.4g}"
