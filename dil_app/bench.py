@@ -51,6 +51,7 @@ def bench_can() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark the options choose (``python -m dil_app.bench``); return the exit status."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", default=None, help="vehicle file (default: the shipped AWD car)")
     ap.add_argument("--inputs", default=str(BENCH_INPUTS), help="input script (default: 60 s bench drive)")

@@ -73,16 +73,20 @@ class _Capture:
 
 @dataclass
 class Figure:
+    """One way of driving the sessions, with its simulated and best wall time."""
+
     name: str
     sim_s: float  # [s] simulated
     wall_s: float  # [s] best wall time
 
     @property
     def us_per_ms(self) -> float:
+        """Wall time [us] per simulated millisecond."""
         return 1e6 * self.wall_s / (1e3 * self.sim_s)
 
     @property
     def factor(self) -> float:
+        """Real-time factor: simulated over wall time."""
         return self.sim_s / self.wall_s
 
 
@@ -213,6 +217,11 @@ def _breakdown(car: Car, course, laps: int, controller: str, estimator: str,
 
 def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callable[[str], None] = print,
         course: str = "autocross_2007") -> list[Figure]:
+    """Time ``laps`` learning laps four ways, best of ``repeat``; print the figures and where a tick goes.
+
+    Returns:
+        The best figure of each way.
+    """
     car = Car.from_vehicle(load_vehicle(vehicle))
     course = load_course(course)
     t0 = time.perf_counter()
@@ -276,6 +285,7 @@ def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callabl
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the session benchmark (``python -m dil_app.bench_session``); return the exit status."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.bench_session", description=__doc__.splitlines()[0])
     ap.add_argument("--laps", type=int, default=5, help="learning laps a session (default 5)")
     ap.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported")

@@ -248,11 +248,13 @@ class WheelForceFeedback:
     # ------------------------------------------------------------------ state
     @property
     def available(self) -> bool:
+        """Whether a force-feedback effect is open on the wheel."""
         fb = self._fb
         return fb is not None and fb.available
 
     @property
     def level(self) -> int:
+        """The last FF_CONSTANT level written (0 without an open effect)."""
         fb = self._fb
         return fb.level if fb is not None else 0
 
@@ -293,6 +295,10 @@ class WheelForceFeedback:
 
     # ------------------------------------------------------------------ the loop's calls
     def update(self, out_row: np.ndarray) -> None:
+        """Send the steering torque of model output row ``out_row`` to the wheel (100 Hz, from the loop).
+
+        Without an open effect only :attr:`torque` [N m] is updated; (re)opening happens off the loop.
+        """
         fb = None if self._opening() else self._fb
         if fb is None:
             self.torque = steering_torque(out_row, self.car)  # nothing to write to (yet)
@@ -326,6 +332,7 @@ class WheelForceFeedback:
         return self._messages.pop(0) if self._messages else None
 
     def close(self) -> None:
+        """Wait for a pending open, then close the effect."""
         self.wait()
         fb, self._fb = self._fb, None
         if fb is not None:

@@ -27,6 +27,7 @@ def _stats(us: np.ndarray) -> str:
 
 
 def bench_render(preset_name: str, blocks: int = 2000) -> None:
+    """Print the cost of ``EngineSynth.render`` per 10 ms block, plain and with limiter, shift, squeal."""
     from dil_app.audio import EngineSynth
     from dil_app.config.sound_file import load_sound_preset
 
@@ -46,6 +47,7 @@ def bench_render(preset_name: str, blocks: int = 2000) -> None:
 
 
 def bench_device(preset_name: str, seconds: float) -> None:
+    """Call ``EngineSound.update()`` every 2 ms for ``seconds`` [s]; print its cost, underruns and latency."""
     from dil_app.adapters.sound import EngineSound
 
     snd = EngineSound(preset_name, block_ms=10.0)
@@ -83,6 +85,7 @@ def bench_device(preset_name: str, seconds: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the engine-sound benchmark (``python -m dil_app.adapters.sound_bench``); return the exit status."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.adapters.sound_bench", description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="gsxr600")
     ap.add_argument("--seconds", type=float, default=5.0)

@@ -112,6 +112,7 @@ class SoundProcess:
 
     @property
     def underruns(self) -> int:
+        """Blocks the sound device ran out of so far, as the child counted."""
         return int(self._stats[_UNDERRUNS])
 
     @property

@@ -50,6 +50,7 @@ class AxisMap:
     gamma: float = quantity("-", gt=0.1, le=5.0, default=1.0)
 
     def validate(self, file: str, path: str) -> None:
+        """Raise ConfigError if the raw range is empty (``raw_min`` >= ``raw_max``)."""
         if not self.raw_min < self.raw_max:
             raise ConfigError(file, f"{path}.raw_max", f"must be > raw_min ({self.raw_min}), got {self.raw_max}")
 
@@ -65,6 +66,7 @@ class SteeringMap(AxisMap):
     rotation_deg: float = quantity("deg", gt=0.0, le=3600.0, default=900.0, doc="lock-to-lock rotation")
 
     def validate(self, file: str, path: str) -> None:
+        """Raise ConfigError if the raw range is empty or ``mode`` is unknown."""
         super().validate(file, path)
         if self.mode not in STEERING_MODES:
             raise ConfigError(file, f"{path}.mode", f"must be one of {', '.join(STEERING_MODES)}, got {self.mode!r}")
@@ -79,6 +81,7 @@ class ButtonMap:
     direction: str = ""
 
     def validate(self, file: str, path: str) -> None:
+        """Raise ConfigError unless exactly one of ``button`` and ``hat`` (with a known direction) is set."""
         if (self.button is None) == (self.hat is None):
             raise ConfigError(file, path, "give either button: N or hat: H with direction")
         if self.hat is not None and self.direction not in _HAT_DIRECTIONS:
@@ -88,6 +91,8 @@ class ButtonMap:
 
 @dataclass(frozen=True)
 class Buttons:
+    """The button bindings of a preset (None: that action is unbound)."""
+
     shift_up: ButtonMap | None = None
     shift_down: ButtonMap | None = None
     controller_next: ButtonMap | None = None
@@ -97,12 +102,16 @@ class Buttons:
 
 @dataclass(frozen=True)
 class FfbSpec:
+    """Force-feedback settings of a preset: the device's peak torque [N m] and the sign."""
+
     max_torque: float = quantity("N m", gt=0.0, le=50.0, default=2.5, doc="device peak torque")
     invert: bool = False
 
 
 @dataclass(frozen=True)
 class DevicePreset:
+    """A device preset (``presets/*.yaml``): the axis, button and force-feedback bindings of one device."""
+
     name: str
     steering: SteeringMap
     throttle: AxisMap
@@ -121,10 +130,12 @@ class DevicePreset:
         return out
 
     def button_maps(self) -> dict[str, ButtonMap]:
+        """Return the bound buttons by action name."""
         return {a: getattr(self.buttons, a) for a in ACTIONS if getattr(self.buttons, a) is not None}
 
 
 def preset_names() -> list[str]:
+    """Return the names of the shipped device presets, sorted."""
     return sorted(p.stem for p in PRESETS_DIR.glob("*.yaml"))
 
 
@@ -319,10 +330,12 @@ class WheelInput:
     # ------------------------------------------------------------ public
     @property
     def connected(self) -> bool:
+        """Whether a device is open."""
         return self._js is not None
 
     @property
     def preset(self) -> DevicePreset | None:
+        """The preset of the open device (None without one)."""
         return self._preset
 
     def poll(self, t: float | None = None) -> HumanControls:
@@ -334,6 +347,7 @@ class WheelInput:
         return self._controls
 
     def close(self) -> None:
+        """Release the device; the controls read as no device from then on."""
         self._release()
         self._controls = NO_DEVICE
 

@@ -79,6 +79,7 @@ class JoystickEvents:
         return presses
 
     def snapshot(self) -> dict[int, float]:
+        """Return the axes' current values after draining the events."""
         self.drain()
         return dict(self.axes)
 
@@ -94,6 +95,7 @@ class JoystickEvents:
             self.sleep(0.01)
 
     def close(self) -> None:
+        """Close the joystick."""
         if hasattr(self.js, "quit"):
             self.js.quit()
 

@@ -281,7 +281,10 @@ class ControllerMenu:
 
     # ------------------------------------------------------------------ gains
     def gain_value(self, path: str, cal: ControllerCalibration | None = None) -> float:
-        """Return the gain at ``path`` (``section.field`` or ``passive.scale``) in ``cal`` (default: the menu's)."""
+        """Return the gain at ``path`` (``section.field`` or ``passive.scale``) in ``cal``.
+
+        Without ``cal``: the menu's calibration and live passive scale; with it, ``passive.scale`` is 1.
+        """
         if path == "passive.scale":
             return self.passive_scale if cal is None else 1.0
         section, fld = path.split(".")

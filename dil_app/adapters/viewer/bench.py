@@ -37,6 +37,7 @@ def _frames(car, course, n: int):
 
 
 def run(seconds: float = 10.0, hz: float = 60.0, browsers: int = 1, course_name: str = "autocross_2007") -> dict:
+    """Publish ``seconds`` [s] of frames at ``hz`` [1/s] with ``browsers`` clients; return the figures."""
     from dil_app.adapters.viewer import Viewer
     from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
@@ -91,6 +92,7 @@ def run(seconds: float = 10.0, hz: float = 60.0, browsers: int = 1, course_name:
 
 
 def main(argv=None) -> int:
+    """Run the viewer benchmark with no browser and with ``--browsers``; print the figures; return 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--hz", type=float, default=60.0)

@@ -19,6 +19,8 @@ from dil_app.adapters.viewer.scene import CarGeometry, CarPose, rot_zyx
 
 @dataclass(frozen=True)
 class CameraView:
+    """Where a camera stands and looks."""
+
     position: np.ndarray  # (3,) [m] world
     look_at: np.ndarray  # (3,) [m] world
     up: np.ndarray  # (3,) world
@@ -79,6 +81,10 @@ class HeadingFilter:
         self._t: float | None = None
 
     def update(self, t: float, yaw: float) -> float:
+        """Filter the yaw angle ``yaw`` [rad] at simulation time ``t`` [s]; return the filtered yaw [rad].
+
+        Starts over at ``yaw`` on the first call, when time goes back or after a gap of more than 1 s.
+        """
         if self.value is None or self._t is None or t < self._t or t - self._t > 1.0:
             self.value, self._t = yaw, t
             return yaw

@@ -30,6 +30,7 @@ class DashScale:
 
     @classmethod
     def from_car(cls, car) -> "DashScale":
+        """Return the instruments' full scales for ``car`` (rev limit, steering travel: its vehicle file)."""
         vp = car.vehicle.params
         lim = float(vp.engine.rev_limit)
         return cls(rev_limit=lim, rev_max=1000.0 * math.ceil(lim / 1000.0 + 1.0),

@@ -41,10 +41,12 @@ class CommandQueue:
         self._items: list[UiCommand] = []
 
     def put(self, cmd: UiCommand) -> None:
+        """Queue ``cmd``."""
         with self._lock:
             self._items.append(cmd)
 
     def drain(self) -> list[UiCommand]:
+        """Return the queued commands in order and empty the queue."""
         with self._lock:
             items, self._items = self._items, []
         return items
@@ -86,6 +88,7 @@ class HeldControls:
         self._active = False
 
     def press(self, control: str, now: float, source: str = "button") -> None:
+        """Hold ``control`` from time ``now`` [s]: a button press, or a key press (``source="key"``)."""
         if control not in self._holds:
             raise DilError(f"viewer: unknown driving control '{control}' (one of {', '.join(CONTROLS)})")
         with self._lock:
@@ -106,11 +109,13 @@ class HeldControls:
                 self._holds["left"].until = -math.inf
 
     def release(self, control: str) -> None:
+        """Let go of ``control``."""
         with self._lock:
             self._holds[control].until = -math.inf
             self._holds[control].repeating = False
 
     def held(self, control: str, now: float) -> bool:
+        """Return whether ``control`` is held at time ``now`` [s]."""
         with self._lock:
             return self._holds[control].until >= now
 
@@ -162,6 +167,7 @@ class GainSpec:
 
     @property
     def step(self) -> float:
+        """The slider step: a power of ten of about 1/200 of the range."""
         span = self.hi - self.lo
         return float(10.0 ** math.floor(math.log10(span / 200.0))) if span > 0 else 0.01
 

@@ -32,6 +32,8 @@ def _ecu(name: str, factor: float = 1.0) -> Callable[[LiveFrame], float]:
 
 @dataclass(frozen=True)
 class Series:
+    """One line of a live plot: its label, colour and how to read its value from a frame."""
+
     label: str
     colour: str
     value: Callable[[LiveFrame], float]
@@ -40,6 +42,8 @@ class Series:
 
 @dataclass(frozen=True)
 class PlotSpec:
+    """One live plot of the viewer: its key, title and lines."""
+
     key: str
     title: str
     series: tuple[Series, ...]
@@ -75,6 +79,7 @@ class PlotBuffer:
         self._last_t = -math.inf
 
     def clear(self) -> None:
+        """Drop every sample."""
         self._t[:] = np.nan
         self._v[:] = np.nan
         self._n = 0

@@ -31,6 +31,8 @@ START_TIMEOUT = 90.0  # [s] a cold child imports numpy, viser and the course (es
 
 
 class ViewerProcess:
+    """The viewer run in a child process, with the :class:`~dil_app.adapters.viewer.Viewer` interface."""
+
     def __init__(self, course, car, *, host: str = "127.0.0.1", port: int = 8080,
                  controllers: list[str] | None = None, gains: dict | None = None,
                  start_timeout: float = START_TIMEOUT) -> None:
@@ -75,6 +77,7 @@ class ViewerProcess:
 
     # ------------------------------------------------------------------ the loop's calls
     def publish(self, frame) -> None:
+        """Queue ``frame`` for the child; drop (and count) it when the queue is full."""
         if self._closed:
             return
         try:
@@ -84,6 +87,7 @@ class ViewerProcess:
             self.dropped += 1
 
     def commands(self) -> list:
+        """Return the browser commands the child sent since the last call."""
         self._drain()
         out, self._cmds = self._cmds, []
         return out
@@ -101,20 +105,25 @@ class ViewerProcess:
                 self._clients = int(payload)
 
     def set_ghost(self, t, x, y, yaw) -> None:
+        """Show the best lap (time into the lap [s], position [m], yaw [rad]) as a line and a ghost car."""
         self._call("set_ghost", t, x, y, yaw)
 
     def ask_rating(self, stint_label: str) -> None:
+        """Ask the browser to rate stint ``stint_label``."""
         self._call("ask_rating", stint_label)
 
     def set_controllers(self, names: list[str], current: str) -> None:
+        """Set the controller menu's ``names`` and the ``current`` one."""
         self._call("set_controllers", list(names), current)
 
     @property
     def clients(self) -> int:
+        """The number of browsers connected, as the child last reported."""
         self._drain()  # the child reports the count with the commands (which stay queued)
         return self._clients
 
     def close(self) -> None:
+        """Ask the child to close and wait for it (terminate it if it does not exit); idempotent."""
         if self._closed:
             return
         self._closed = True

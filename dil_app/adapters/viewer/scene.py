@@ -115,6 +115,8 @@ def course_samples(course, ds: float = 1.0) -> dict[str, np.ndarray]:
 
 @dataclass(frozen=True)
 class CourseGeometry:
+    """The course's meshes and geometry for the 3-D scene."""
+
     road: Mesh  # |d| <= road_width / 2
     margins: Mesh  # road_width / 2 < |d| <= road_width / 2 + margin_width, both sides
     edge_lines: Mesh  # white lines along both road edges
@@ -240,6 +242,7 @@ class CarGeometry:
 
     @classmethod
     def from_car(cls, car) -> "CarGeometry":
+        """Return the car's geometry from its packed parameters (hardpoints, ride heights, wheel size)."""
         P = car.P
         hp = np.column_stack([P[L.P_HPX:L.P_HPX + 4], P[L.P_HPY:L.P_HPY + 4]])
         return cls(hardpoints=hp.copy(), h0=np.array(P[L.P_H0:L.P_H0 + 4]), z0=float(P[L.P_Z0]),
@@ -248,10 +251,12 @@ class CarGeometry:
 
     @property
     def front_x(self) -> float:
+        """[m] x of the front wheels' hardpoints relative to the CG."""
         return float(self.hardpoints[0, 0])
 
     @property
     def rear_x(self) -> float:
+        """[m] x of the rear wheels' hardpoints relative to the CG."""
         return float(self.hardpoints[2, 0])
 
     @property

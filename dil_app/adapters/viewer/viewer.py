@@ -594,6 +594,7 @@ class Viewer:
         self._show_gains(current if current in self._gain_specs else "")
 
     def close(self) -> None:
+        """Stop the viser server; idempotent."""
         if self._closed:
             return
         self._closed = True
