@@ -44,6 +44,7 @@ def synthetic(n: int = THESIS_SAMPLES, seed: int = 0) -> tuple[np.ndarray, np.nd
 
 
 def tiled(X: np.ndarray, y: np.ndarray, n: int = THESIS_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``X``, ``y`` tiled to ``n`` samples (whole copies, then the first rows again)."""
     idx = np.resize(np.arange(len(y)), n)
     return X[idx], y[idx]
 
@@ -86,6 +87,7 @@ def loop_us(net_path: Path) -> tuple[float, int, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the slip-network benchmark (``python -m dil_app.training.bench``); return the exit status."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.training.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DEFAULT_DATA), help="training data .npz (default the shipped one)")
     ap.add_argument("--synthetic", action="store_true", help="use 72 000 synthetic samples instead")

@@ -100,6 +100,7 @@ class DataSet:
         return len(self.y)
 
     def run_lengths(self) -> dict[str, int]:
+        """Return the number of samples of each run, by run name."""
         counts = np.bincount(self.run, minlength=len(self.runs))
         return {name: int(n) for name, n in zip(self.runs, counts)}
 

@@ -82,21 +82,26 @@ class TrainResult:
 
     @property
     def epochs(self) -> int:
+        """The epochs trained."""
         return self.history[-1][0] if self.history else 0
 
     @property
     def mse(self) -> float:
+        """The final training MSE [(rad/s)^2] (nan before the first epoch)."""
         return self.history[-1][1] if self.history else math.nan
 
     @property
     def seconds(self) -> float:
+        """The training's wall time [s]."""
         return self.history[-1][2] if self.history else 0.0
 
     @property
     def topology(self) -> tuple[int, ...]:
+        """The layer sizes, inputs first: (7, 20, 20, 1) for the thesis's network."""
         return (len(self.inputs), *(w.shape[0] for w in self.weights))
 
     def network(self, meta: dict | None = None) -> SlipNet:
+        """Return the trained network as the ECU's :class:`SlipNet` (``meta``: its record of the training)."""
         return SlipNet(self.weights, self.x_mean, self.x_scale, self.y_scale, self.inputs, meta or {})
 
     def torch_predict(self, X: np.ndarray) -> np.ndarray:
@@ -238,6 +243,7 @@ def train_network(X: np.ndarray, y: np.ndarray, hidden: Sequence[int] = (20, 20)
 
 
 def file_sha256(path: str | Path) -> str:
+    """Return the SHA-256 hex digest of the file at ``path``."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -288,6 +294,8 @@ def plot_training_curve(history: Sequence[tuple[int, float, float]], png: str | 
 
 @dataclass
 class Arrays:
+    """A training-data file's arrays: inputs, targets, each sample's run index, run names, metadata, path."""
+
     X: np.ndarray
     y: np.ndarray
     run: np.ndarray
@@ -357,6 +365,8 @@ STUDY_NETS: tuple[tuple[str, tuple[int, ...], tuple[str, ...]], ...] = (
 
 @dataclass
 class StudyRow:
+    """One network of the network study: its training, errors, ECU cost and evaluation time."""
+
     label: str
     result: TrainResult
     train_mse: float
@@ -417,6 +427,7 @@ def net_study(Xtr: np.ndarray, ytr: np.ndarray, Xte: np.ndarray, yte: np.ndarray
 
 
 def format_study(rows: Sequence[StudyRow], goal: float = 1e-3) -> list[str]:
+    """Return the network study as text lines, one row per network (``goal``: the MSE goal [(rad/s)^2])."""
     head = (f"{'network':15s} {'topology':>12s} {'epochs':>6s} {'train MSE':>10s} {'held-out MSE':>12s} "
             f"{'max|err|':>8s} {'to ' + format(goal, 'g'):>12s} {'mults':>5s} {'adds':>5s} {'act':>4s} "
             f"{'bytes':>6s} {'us/eval':>7s}")
