@@ -639,7 +639,7 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
 
 @dataclass
 class Fit:
-    """A least-squares line of metric ``y`` against parameter ``x``: slope, its standard error, r."""
+    """A least-squares line of metric ``y`` against parameter ``x`` (``r``: the correlation coefficient)."""
 
     x: str
     y: str

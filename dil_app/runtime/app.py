@@ -442,7 +442,7 @@ class RateMeter:
             self.marks.popleft()
 
     def rate(self, k: int, dt: float) -> float:
-        """Return the events per second [1/s] over the last ``window`` steps before step ``k``.
+        """Return the events per second [1/s] over the last ``window`` steps up to step ``k``.
 
         Args:
             k: The current model step.
