@@ -95,6 +95,7 @@ class TimeRef:
     offset: float = 0.0
 
     def resolve(self, events: Mapping[str, float]) -> float:
+        """Return the time [s] in a run with event times ``events`` (nan if the event did not occur)."""
         if self.event is None:
             return self.offset
         t = events.get(self.event)
@@ -121,6 +122,8 @@ def parse_time(value: Any, file: str, path: str) -> TimeRef:
 
 @dataclass(frozen=True)
 class Metric:
+    """What a claim measures: a statistic of a signal over a window of the run."""
+
     stat: str
     signal: str = ""
     start: TimeRef | None = None  # None: the start of the run
@@ -128,6 +131,7 @@ class Metric:
     unit: str = ""
 
     def describe(self) -> str:
+        """Return the metric as text, e.g. ``peak(beta) over [exit, exit + 3 s]``."""
         w = ""
         if self.start or self.end:
             w = f" over [{self.start or 'start'}, {self.end or 'end'}]"
@@ -136,6 +140,8 @@ class Metric:
 
 @dataclass(frozen=True)
 class Claim:
+    """One thesis claim (an entry of ``tracks/claims.yaml``): the run, configurations, metric and relation."""
+
     id: str
     section: str  # thesis section and page
     quote: str  # the thesis's words
@@ -152,6 +158,7 @@ class Claim:
 
     @property
     def is_session(self) -> bool:
+        """Whether the claim is about a session (not a maneuver)."""
         return self.run in SESSIONS
 
     def run_names(self) -> list[str]:
@@ -161,6 +168,8 @@ class Claim:
 
 @dataclass(frozen=True)
 class SignalInfo:
+    """A trace signal's unit and what it is."""
+
     unit: str
     doc: str
 
@@ -205,17 +214,17 @@ def _stat(fn: Callable[[np.ndarray, np.ndarray], float]) -> Callable[[Trace, Met
 
 
 def _peak(t, y):
-    """largest |signal| in the window"""
+    """Largest |signal| in the window"""
     return np.max(y)
 
 
 def _mean(t, y):
-    """mean |signal| over the window"""
+    """Mean |signal| over the window"""
     return np.mean(y)
 
 
 def _end(t, y):
-    """mean |signal| over the last 0.25 s of the window"""
+    """Mean |signal| over the last 0.25 s of the window"""
     return np.mean(y[t >= t[-1] - 0.25])
 
 
@@ -225,7 +234,7 @@ def _time_to_peak(t, y):
 
 
 def _drop_after_peak(t, y):
-    """largest |signal| less the smallest |signal| after it, in the window (how far it falls back)"""
+    """Largest |signal| less the smallest |signal| after it, in the window (how far it falls back)"""
     k = int(np.argmax(y))
     return y[k] - np.min(y[k:])
 
@@ -250,7 +259,7 @@ def _overshoot(t, y):
 
 
 def _oscillation(t, y):
-    """how far |signal| swings back and forth after its peak: its total variation from the peak to
+    """How far |signal| swings back and forth after its peak: its total variation from the peak to
     the window's end less the net change (0 for a monotone rise-and-sag, > 0 when it oscillates)"""
     k = int(np.argmax(y))
     tail = y[k:]
@@ -334,6 +343,8 @@ Values = dict[str, float]  # config -> value, for one side
 
 @dataclass(frozen=True)
 class Verdict:
+    """Whether a relation holds (None: cannot be judged) and what was found."""
+
     holds: bool | None  # None: cannot be judged (a value is missing)
     detail: str
 
@@ -401,6 +412,7 @@ RELATIONS: dict[str, tuple[Callable[[Values, Sequence[str], dict], Verdict], tup
 
 
 def relation_kind(spec: Mapping[str, Any]) -> str | None:
+    """Return the kind of relation ``spec`` states (a key of :data:`RELATIONS`), or None."""
     return next((k for k in RELATIONS if k in spec), None)
 
 
@@ -550,6 +562,8 @@ def load_claims(path: str | Path | None = None) -> list[Claim]:
 
 @dataclass
 class Score:
+    """A claim's values and verdicts on each side."""
+
     claim: Claim
     values: dict[str, Values]  # side -> config -> value
     verdicts: dict[str, Verdict]  # side -> verdict
@@ -567,6 +581,7 @@ class Score:
 
     @property
     def word(self) -> str:
+        """The verdict in a word: ``holds``, ``FAILS`` or ``not run``."""
         return {True: "holds", False: "FAILS", None: "not run"}[self.holds]
 
 
@@ -597,6 +612,7 @@ def score(claim: Claim, runs: Runs) -> Score:
 
 
 def score_all(claims: Sequence[Claim], runs: Runs) -> list[Score]:
+    """Score every claim of ``claims`` on ``runs``."""
     return [score(c, runs) for c in claims]
 
 

@@ -115,6 +115,8 @@ def course_samples(course, ds: float = 1.0) -> dict[str, np.ndarray]:
 
 @dataclass(frozen=True)
 class CourseGeometry:
+    """The course's meshes and geometry for the 3-D scene."""
+
     road: Mesh  # |d| <= road_width / 2
     margins: Mesh  # road_width / 2 < |d| <= road_width / 2 + margin_width, both sides
     edge_lines: Mesh  # white lines along both road edges
@@ -240,6 +242,7 @@ class CarGeometry:
 
     @classmethod
     def from_car(cls, car) -> "CarGeometry":
+        """Return the car's geometry from its packed parameters (hardpoints, ride heights, wheel size)."""
         P = car.P
         hp = np.column_stack([P[L.P_HPX:L.P_HPX + 4], P[L.P_HPY:L.P_HPY + 4]])
         return cls(hardpoints=hp.copy(), h0=np.array(P[L.P_H0:L.P_H0 + 4]), z0=float(P[L.P_Z0]),
@@ -248,10 +251,12 @@ class CarGeometry:
 
     @property
     def front_x(self) -> float:
+        """[m] x of the front wheels' hardpoints relative to the CG."""
         return float(self.hardpoints[0, 0])
 
     @property
     def rear_x(self) -> float:
+        """[m] x of the rear wheels' hardpoints relative to the CG."""
         return float(self.hardpoints[2, 0])
 
     @property
@@ -261,7 +266,7 @@ class CarGeometry:
 
 
 def quat_zyx(yaw: float, pitch: float = 0.0, roll: float = 0.0) -> np.ndarray:
-    """wxyz of R = Rz(yaw) Ry(pitch) Rx(roll), the model's body orientation (ISO 8855 Euler)."""
+    """Return the wxyz quaternion of R = Rz(yaw) Ry(pitch) Rx(roll) [rad] (ISO 8855 Euler)."""
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)

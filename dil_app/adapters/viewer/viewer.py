@@ -129,7 +129,7 @@ def _set_camera(camera, position, look_at, up) -> None:
 
 @contextlib.contextmanager
 def _quiet():
-    """viser prints a banner and a 'server stopped' line; the app prints the URL itself."""
+    """Silence viser, which prints a banner and a 'server stopped' line; the app prints the URL itself."""
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         yield
@@ -594,6 +594,7 @@ class Viewer:
         self._show_gains(current if current in self._gain_specs else "")
 
     def close(self) -> None:
+        """Stop the viser server; idempotent."""
         if self._closed:
             return
         self._closed = True
