@@ -168,7 +168,7 @@ def test_memory_bounded_and_flush_cadence(tmp_path, car, course):
 
 WRITER = r"""
 import sys, time, math
-sys.path.insert(0, {tests!r})
+sys.path[:0] = [{here!r}, {tests!r}]
 import numpy as np
 from test_recording import drive_rows
 from dil_app.config.vehicle_file import load_vehicle
@@ -198,7 +198,7 @@ time.sleep(600)
 
 def test_killed_writer_keeps_completed_laps_and_recovers_partial(tmp_path, car):
     folder = tmp_path / "run"
-    code = WRITER.format(tests=str(HERE), folder=str(folder))
+    code = WRITER.format(here=str(Path(__file__).resolve().parent), tests=str(HERE), folder=str(folder))
     env = {**os.environ, "PYTHONPATH": str(HERE.parent)}
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env, cwd=str(HERE.parent))
