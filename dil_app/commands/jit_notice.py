@@ -6,7 +6,9 @@ machine, or the first after an update, pays for it: about a minute on two idle c
 car, the ECU and the block loop, several minutes under load. Without a word that first run
 looks hung. :func:`install` registers a listener for numba's ``numba:compile`` event, which
 numba fires only on a cache miss (a cache load is silent), and prints one header line, then
-one line per kernel compiled with its time, on stderr.
+one line per kernel compiled with its time, on stderr when stderr is a terminal (a progress
+report, like a download's: a pipe, a log or a test's captured stderr keeps only the run's own
+lines, so "one line for bad input" stays one line); ``DIL_COMPILE_NOTICE=1`` asks for it anyway.
 """
 
 from __future__ import annotations
@@ -28,14 +30,32 @@ def _name(dispatcher: object) -> str:
     return f"{mod.removeprefix('dil_app.')}.{getattr(fn, '__qualname__', '?')}"
 
 
-def install(out: TextIO | None = None) -> None:
-    """Print to ``out`` (stderr) what numba compiles from now on in this process (once per process)."""
+def _isatty(stream: object) -> bool:
+    """Whether ``stream`` is a terminal (False for anything without a working ``isatty``)."""
+    try:
+        return bool(stream.isatty())  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def install(out: TextIO | None = None) -> object | None:
+    """Print to ``out`` (default: the stderr of the moment) what numba compiles from now on.
+
+    Once per process; returns the listener registered (None when one already was). A notice
+    never breaks a compile: a closed or failing stream only silences it.
+    """
     global _installed
     if _installed:
-        return
+        return None
+    if out is None and not (_isatty(sys.stderr) or os.environ.get("DIL_COMPILE_NOTICE") == "1"):
+        return None
     from numba.core import event
 
-    stream = out if out is not None else sys.stderr
+    def say(text: str) -> None:
+        try:
+            print(text, file=out if out is not None else sys.stderr, flush=True)
+        except (OSError, ValueError):  # a closed stream (a test's captured stderr): say nothing
+            pass
 
     class Notice(event.Listener):
         """Counts nested compiles; reports each outermost one when it ends."""
@@ -49,8 +69,8 @@ def install(out: TextIO | None = None) -> None:
             if self.depth == 0:
                 if not self.said:
                     where = os.environ.get("NUMBA_CACHE_DIR", "numba's cache")
-                    print(f"compiling the simulator's kernels for this machine, once ({EXPECTED}; "
-                          f"kept in {where})", file=stream, flush=True)
+                    say(f"compiling the simulator's kernels for this machine, once ({EXPECTED}; "
+                        f"kept in {where})")
                     self.said = True
                 self.t0 = time.perf_counter()
             self.depth += 1
@@ -59,7 +79,9 @@ def install(out: TextIO | None = None) -> None:
             self.depth -= 1
             if self.depth == 0:
                 name = _name((ev.data or {}).get("dispatcher"))
-                print(f"  compiled {name} in {time.perf_counter() - self.t0:.1f} s", file=stream, flush=True)
+                say(f"  compiled {name} in {time.perf_counter() - self.t0:.1f} s")
 
-    event.register("numba:compile", Notice())
+    listener = Notice()
+    event.register("numba:compile", listener)
     _installed = True
+    return listener
