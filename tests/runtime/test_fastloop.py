@@ -339,6 +339,7 @@ def _assert_same_ecu(ref, got):
         assert np.array_equal(a[6], b[6]) and a[7] == b[7] and a[8] == b[8]  # ecu.signal_row(), last
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller,estimator", [("svc", "net"), ("svc", "oracle"), ("ytdc", "oracle")])
 def test_an_ecu_learning_session_is_bit_for_bit(car, autocross, controller, estimator):
     ref = _ecu_session(car, autocross, 2, False, controller, estimator)
