@@ -122,6 +122,12 @@ class LiveDriver(Driver):
         """The autopilot's racing line (a reset to the track puts the car on it)."""
         return self.autopilot.line_offset(s)
 
+    def note_off_road(self) -> None:
+        """A wheel off or a cone hit: the autopilot learns from it while it drives (a person's
+        excursions are not the autopilot's to learn from)."""
+        if self.mode == "autopilot":
+            self.autopilot.note_off_road()
+
     def lap_done(self, finished: bool) -> None:
         """The autopilot learns from a lap it drove whole."""
         if self.learn_lap:

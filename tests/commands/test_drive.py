@@ -114,6 +114,23 @@ def test_nobody_at_the_controls_means_the_autopilot_drives_and_a_person_takes_ov
     assert driver.mode == "autopilot"
 
 
+def test_the_autopilot_learns_from_its_own_excursions_in_dil_drive_not_a_persons(car, accel):
+    wheel = FakeWheel(replace(PLUGGED, active=False, throttle=0.0))
+    loop, driver = _live(car, accel, wheel, idle_s=1.0)
+    _run(loop, 1.0)
+    pilot = driver.autopilot
+    assert driver.mode == "autopilot" and not pilot.obs.off_road.any()
+    loop.driver.note_off_road()  # what the loop calls when a wheel leaves the road or a cone is hit
+    b = min(int(pilot.s / pilot.params.bin_length), pilot.nbins - 1)
+    assert pilot.obs.off_road[b] and pilot.obs.off_road.sum() == 1
+    wheel.hc = replace(PLUGGED, throttle=0.3)  # a person drives: their excursions are theirs
+    _run(loop, 0.5)
+    assert driver.mode == "wheel"
+    pilot.obs.off_road[:] = False
+    loop.driver.note_off_road()
+    assert not pilot.obs.off_road.any()
+
+
 def test_keyboard_driving_and_live_commands_through_the_app(car, accel):
     loop, driver = _live(car, accel)  # no wheel: keys or autopilot
     menu = ControllerMenu(car)
