@@ -25,7 +25,7 @@ slot or block, by::
     python -m dil_app.ecu.kernel_layout --write     # after editing a layout
     python -m dil_app.ecu.kernel_layout --check     # exit 1 when kernel_indices.py is stale
 
-(the generator of :mod:`dil_app.vehicle.layout`). ``--write`` also rewrites the import block
+(:mod:`dil_app.vehicle.index_generator`, shared with the car). ``--write`` also rewrites the import block
 below, so ``K.K_IMU_PERIOD`` (``kernel_layout as K``) keeps working; numba folds these plain
 module-level ints into the compiled tick as constants. Importing this module checks that
 kernel_indices.py matches the layouts.
@@ -35,14 +35,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dil_app.vehicle.layout import (
-    Layout,
-    check_current,
-    generator_main,
-    import_block,
-    render_indices,
-    stale_files,
-)
+from dil_app.vehicle.index_generator import IndexGenerator
+from dil_app.vehicle.layout import Layout
 
 # isort: off
 # BEGIN generated imports (python -m dil_app.ecu.kernel_layout --write)
@@ -351,9 +345,12 @@ LAYOUTS = (CONST, STATE, SIGNAL)
 
 
 # ----------------------------------------------------------------------------- the generator
-INDICES = Path(__file__).resolve().with_name("kernel_indices.py")
-_COMMAND = "dil_app.ecu.kernel_layout"
-_HEADER = """\"\"\"Index constants of the compiled ECU tick's arrays: GENERATED, do not edit.
+GENERATOR = IndexGenerator(
+    command="dil_app.ecu.kernel_layout",
+    source=Path(__file__).resolve(),
+    indices=Path(__file__).resolve().with_name("kernel_indices.py"),
+    indices_module="dil_app.ecu.kernel_indices",
+    header="""\"\"\"Index constants of the compiled ECU tick's arrays: GENERATED, do not edit.
 
 Written by ``python -m dil_app.ecu.kernel_layout --write`` from the layouts in
 dil_app/ecu/kernel_layout.py (edit the name, unit and meaning there). One line per
@@ -363,34 +360,13 @@ range and what its slots are (matrices are row-major). Code reads them as
 \"\"\"
 
 # fmt: off
-"""
-
-
-def render() -> str:
-    """The text of kernel_indices.py for the layouts as they are."""
-    return render_indices(_HEADER, LAYOUTS)
-
-
-def _import_block() -> str:
-    """The ``from dil_app.ecu.kernel_indices import (...)`` block of this module."""
-    return import_block("dil_app.ecu.kernel_indices", "K", LAYOUTS)
-
-
-def stale() -> list[str]:
-    """The generated files that differ from what the layouts give (empty: all current)."""
-    return stale_files(INDICES, render(), Path(__file__).resolve(), _COMMAND, _import_block())
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``python -m dil_app.ecu.kernel_layout [--write | --check]`` (see ``generator_main``).
-
-    Returns:
-        The process exit code: 1 from ``--check`` when a generated file is stale, else 0.
-    """
-    return generator_main(argv, _COMMAND, INDICES, Path(__file__).resolve(), render, stale, _import_block)
-
+""",
+    layouts=LAYOUTS,
+    exported=LAYOUTS,
+    alias="K",
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(GENERATOR.main())
 else:
-    check_current(__name__, LAYOUTS, INDICES, _COMMAND)
+    GENERATOR.check_current()

@@ -1,4 +1,4 @@
-"""Index layouts of the flat arrays the compiled model works on, and their generator.
+"""Index layouts of the flat arrays the compiled model works on (their generator: index_generator).
 
 The model keeps float64 arrays: the parameters ``P`` (packed once from
 :class:`~dil_app.vehicle.params.VehicleParams`), the state ``S``, one row of
@@ -22,10 +22,9 @@ Corner order everywhere: 0 FL, 1 FR, 2 RL, 3 RR.
 
 from __future__ import annotations
 
-import sys
-import textwrap
 from pathlib import Path
 
+from dil_app.vehicle.index_generator import IndexGenerator
 from dil_app.vehicle.tire_params import TIR_FIELDS
 
 # isort: off
@@ -515,123 +514,13 @@ def output_columns() -> list[tuple[str, str]]:
     return cols
 
 
-# ----------------------------------------------------------------------------- the generator
-# Generic: dil_app.ecu.kernel_layout writes its kernel_indices.py with the same functions.
-
-def _comment(layout: Layout, name: str) -> str:
-    text = f"[{layout.units[name]}] {layout.meanings[name]}"
-    if name in layout.blocks:
-        start, n = layout.blocks[name]
-        parts = layout.parts.get(name)
-        text += f" ({start}..{start + n - 1}: {' '.join(parts) if parts else f'{n} slots'})"
-    return text
-
-
-def _line(lhs: str, width: int, comment: str) -> str:
-    """``lhs  # comment``, the comment wrapped onto ``#`` lines under it past 110 columns."""
-    indent = " " * width + "  # "
-    span = comment.rfind(" (")  # keep a block's "(start..end: ...)" on one line
-    if comment.endswith(")") and ".." in comment[span:]:
-        comment = comment[:span] + comment[span:].replace(" ", "\0")
-    parts = textwrap.wrap(comment, 110 - len(indent) - 2, break_on_hyphens=False)
-    return (f"{lhs:<{width}}  # " + ("\n" + indent + "  ").join(parts) + "\n").replace("\0", " ")
-
-
-def render_indices(header: str, layouts) -> str:
-    """The text of a generated index module: ``header``, then one commented line per slot or
-    block of each layout and its ``PREFIX_SIZE``."""
-    names = [k for layout in layouts for k in layout.constants()]
-    if len(set(names)) != len(names):
-        raise ValueError(f"two layouts define {sorted({k for k in names if names.count(k) > 1})}")
-    lines = [header]
-    for layout in layouts:
-        lines.append(f"\n# {'-' * 6} {layout.prefix}_: {layout.title}\n")
-        width = max(len(f"{layout.prefix}_{n} = {i}") for n, i in layout.index.items())
-        for name, i in layout.index.items():
-            lines.append(_line(f"{layout.prefix}_{name} = {i}", width, _comment(layout, name)))
-        lines.append(f"{layout.prefix}_SIZE = {layout.size}\n")
-    return "".join(lines)
-
-
-def import_block(module: str, alias: str, layouts) -> str:
-    """The ``from <module> import (...)`` block re-exporting every constant of ``layouts``."""
-    names = sorted(k for layout in layouts for k in layout.constants())
-    rows, row = [], "   "
-    for name in names:
-        if len(row) + len(name) + 2 > 110:
-            rows.append(row.rstrip())
-            row = "   "
-        row += f" {name},"
-    rows.append(row.rstrip())
-    first = f"from {module} import (  # noqa: F401  (re-exported: code reads them as {alias}.<NAME>)"
-    return first + "\n" + "\n".join(rows) + "\n)\n"
-
-
-def _markers(command: str) -> tuple[str, str]:
-    return (f"# isort: off\n# BEGIN generated imports (python -m {command} --write)\n",
-            "# END generated imports\n# isort: on\n")
-
-
-def with_import_block(source: str, command: str, block: str) -> str:
-    """``source`` with the text between its generated-imports markers replaced by ``block``."""
-    begin, end = _markers(command)
-    head, rest = source.split(begin, 1)
-    _old, tail = rest.split(end, 1)
-    return head + begin + block + end + tail
-
-
-def stale_files(indices: Path, text: str, source: Path, command: str, block: str) -> list[str]:
-    """The generated files that differ from what the layouts give: the index module (``text``)
-    and the layout module's import block (``block``); empty: all current."""
-    out = []
-    if not indices.exists() or indices.read_text() != text:
-        out.append(str(indices))
-    if source.read_text() != with_import_block(source.read_text(), command, block):
-        out.append(str(source))
-    return out
-
-
-def check_current(module_name: str, layouts, indices: Path, command: str) -> None:
-    """Every constant the layout module re-exports equals its layout's index (a stale index
-    module would put every quantity in the wrong slot without an error)."""
-    me = sys.modules[module_name]
-    for layout in layouts:
-        for name, i in layout.constants().items():
-            if getattr(me, name, None) != i:
-                raise ImportError(f"{indices} is stale ({name} is {getattr(me, name, None)},"
-                                  f" the layout says {i}): run python -m {command} --write")
-
-
-def generator_main(argv: list[str] | None, command: str, indices: Path, source: Path, render, stale,
-                   block) -> int:
-    """``python -m <command> [--write | --check]``: print, write or check the generated files
-    (``render()`` the index module's text, ``stale()`` the stale files, ``block()`` the import block)."""
-    import argparse
-
-    ap = argparse.ArgumentParser(prog=f"python -m {command}",
-                                 description=f"Write {indices.name} from the layouts.")
-    g = ap.add_mutually_exclusive_group()
-    g.add_argument("--write", action="store_true", help=f"write {indices.name} and this module's import block")
-    g.add_argument("--check", action="store_true", help="exit 1 if either is not what the layouts give")
-    args = ap.parse_args(argv)
-    if args.check:
-        bad = stale()
-        for path in bad:
-            print(f"stale: {path} (python -m {command} --write)", file=sys.stderr)
-        return 1 if bad else 0
-    if args.write:
-        indices.write_text(render())
-        source.write_text(with_import_block(source.read_text(), command, block()))
-        print(f"wrote {indices} and the import block of {source}")
-        return 0
-    sys.stdout.write(render())
-    return 0
-
-
 # ----------------------------------------------------------------------------- this module's
-INDICES = Path(__file__).resolve().with_name("indices.py")
-_COMMAND = "dil_app.vehicle.layout"
-_HEADER = '''"""Index constants of the model's flat arrays: GENERATED, do not edit.
+GENERATOR = IndexGenerator(
+    command="dil_app.vehicle.layout",
+    source=Path(__file__).resolve(),
+    indices=Path(__file__).resolve().with_name("indices.py"),
+    indices_module="dil_app.vehicle.indices",
+    header='''"""Index constants of the model's flat arrays: GENERATED, do not edit.
 
 Written by ``python -m dil_app.vehicle.layout --write`` from the layouts in
 dil_app/vehicle/layout.py (edit the name, unit and meaning there). One line per
@@ -642,34 +531,13 @@ the compiled model as constants.
 """
 
 # fmt: off
-'''
-
-
-def render() -> str:
-    """The text of indices.py for the layouts as they are."""
-    return render_indices(_HEADER, LAYOUTS)
-
-
-def _import_block() -> str:
-    """The ``from dil_app.vehicle.indices import (...)`` block of this module."""
-    return import_block("dil_app.vehicle.indices", "L", EXPORTED)
-
-
-def stale() -> list[str]:
-    """The generated files that differ from what the layouts give (empty: all current)."""
-    return stale_files(INDICES, render(), Path(__file__).resolve(), _COMMAND, _import_block())
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``python -m dil_app.vehicle.layout [--write | --check]`` (see :func:`generator_main`).
-
-    Returns:
-        The process exit code: 1 from ``--check`` when a generated file is stale, else 0.
-    """
-    return generator_main(argv, _COMMAND, INDICES, Path(__file__).resolve(), render, stale, _import_block)
-
+''',
+    layouts=LAYOUTS,
+    exported=EXPORTED,
+    alias="L",
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(GENERATOR.main())
 else:
-    check_current(__name__, EXPORTED, INDICES, _COMMAND)
+    GENERATOR.check_current()

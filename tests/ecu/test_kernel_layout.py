@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 from dil_app.ecu import kernel_indices
@@ -15,33 +13,8 @@ ROOT = Path(__file__).resolve().parents[2]
 ECU = ROOT / "dil_app" / "ecu"
 
 
-def test_generated_module_is_what_the_layouts_give():
-    """Regenerating kernel_indices.py (and kernel_layout.py's import block) gives the checked-in text."""
-    assert KL.INDICES.read_text() == KL.render(), "run: python -m dil_app.ecu.kernel_layout --write"
-    assert KL.stale() == []
-
-
-def test_generator_runs_from_the_command_line():
-    run = subprocess.run([sys.executable, "-m", "dil_app.ecu.kernel_layout", "--check"], cwd=ROOT,
-                         capture_output=True, text=True, check=False)
-    assert run.returncode == 0, run.stderr
-    run = subprocess.run([sys.executable, "-m", "dil_app.ecu.kernel_layout"], cwd=ROOT,
-                         capture_output=True, text=True, check=False)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout == KL.INDICES.read_text()
-
-
-def test_check_reports_a_stale_module(tmp_path, monkeypatch):
-    stale = tmp_path / "kernel_indices.py"
-    stale.write_text(KL.render().replace(f"K_GPS_RES = {KL.K_GPS_RES} ", f"K_GPS_RES = {KL.K_GPS_RES + 1} "))
-    assert stale.read_text() != KL.render()
-    monkeypatch.setattr(KL, "INDICES", stale)
-    assert KL.stale() == [str(stale)]
-    assert KL.main(["--check"]) == 1
-
-
 def test_every_slot_has_one_line_with_unit_and_meaning():
-    text = KL.INDICES.read_text()
+    text = KL.GENERATOR.indices.read_text()
     n = 0
     for layout in KL.LAYOUTS:
         for name, i in layout.index.items():

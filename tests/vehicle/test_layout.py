@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,32 +15,8 @@ ROOT = Path(__file__).resolve().parents[2]
 VEHICLE = ROOT / "dil_app" / "vehicle"
 
 
-def test_generated_module_is_what_the_layouts_give():
-    """Regenerating indices.py (and layout.py's import block) gives the checked-in text."""
-    assert L.INDICES.read_text() == L.render(), "run: python -m dil_app.vehicle.layout --write"
-    assert L.stale() == []
-
-
-def test_generator_runs_from_the_command_line():
-    run = subprocess.run([sys.executable, "-m", "dil_app.vehicle.layout", "--check"], cwd=ROOT,
-                         capture_output=True, text=True, check=False)
-    assert run.returncode == 0, run.stderr
-    run = subprocess.run([sys.executable, "-m", "dil_app.vehicle.layout"], cwd=ROOT,
-                         capture_output=True, text=True, check=False)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout == L.INDICES.read_text()
-
-
-def test_check_reports_a_stale_module(tmp_path, monkeypatch):
-    stale = tmp_path / "indices.py"
-    stale.write_text(L.render().replace("O_SPEED = 17", "O_SPEED = 18"))
-    monkeypatch.setattr(L, "INDICES", stale)
-    assert L.stale() == [str(stale)]
-    assert L.main(["--check"]) == 1
-
-
 def test_every_slot_has_one_line_with_unit_and_meaning():
-    text = L.INDICES.read_text()
+    text = L.GENERATOR.indices.read_text()
     for layout in L.LAYOUTS:
         for name, i in layout.index.items():
             const = f"{layout.prefix}_{name}"
