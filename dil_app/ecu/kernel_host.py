@@ -40,6 +40,42 @@ _FAULT_BITS = tuple(FAULT_NAMES)  # 1, 2, 4, ... in latch order
 _F64 = np.dtype(np.float64)
 
 
+# ---- the state's plain slots: (part, attribute, slot, type as the Python object holds it). load()
+# copies each attribute into its slot, store() back; the structured state (frames, ring buffers,
+# latches, the delay queue) is moved by hand below. Parts: s sensors, gs its gear sensor, link the
+# CAN link, est the estimator, flt the fault monitor, sh the output shaping.
+_SCALARS = (
+    ("s", "next_imu", K.F_IMU_NEXT, float), ("s", "next_gps", K.F_GPS_NEXT, float),
+    ("s", "gps_speed", K.F_GPS_SPEED, float), ("s", "drum", K.F_DRUM, int),
+    ("s", "neutral_since", K.F_NEUTRAL_SINCE, float),
+    ("gs", "filtered", K.F_GS_FILTERED, float), ("gs", "gear", K.F_GS_GEAR, int),
+    ("gs", "count", K.F_GS_COUNT, int), ("gs", "last_t", K.F_GS_LAST_T, float),
+    ("link", "_c_imu", K.F_CAN_C_IMU, int), ("link", "_c_cmd", K.F_CAN_C_CMD, int),
+    ("link", "_c_fb", K.F_CAN_C_FB, int), ("link", "_yaw_rate", K.F_CAN_YAW, float),
+    ("link", "_ay", K.F_CAN_AY, float), ("link", "_ax", K.F_CAN_AX, float),
+    ("link", "_st_rate", K.F_CAN_ST_RATE, int), ("link", "_st_ax", K.F_CAN_ST_AX, int),
+    ("link", "_t_rate", K.F_CAN_T_RATE, float), ("link", "_t_ax", K.F_CAN_T_AX, float),
+    ("link", "_t_fb", K.F_CAN_T_FB, float), ("link", "_stiffness", K.F_CAN_STIFF, float),
+    ("link", "_st_fb", K.F_CAN_ST_FB, int),
+    ("est", "v_fix", K.F_EST_V_FIX, float), ("est", "v_int", K.F_EST_V_INT, float),
+    ("est", "ay_sign", K.F_EST_AY_SIGN, float), ("est", "yaw_acc_raw", K.F_EST_YAW_ACC_RAW, float),
+    ("est", "yaw_acc", K.F_EST_YAW_ACC, float),
+    ("flt", "_stuck_count", K.F_FLT_STUCK_COUNT, int), ("flt", "faults", K.F_FLT_FAULTS, int),
+    ("sh", "_k", K.F_SH_K, int), ("sh", "_t", K.F_SH_T, float), ("sh", "_raw", K.F_SH_RAW, float),
+    ("sh", "_rl", K.F_SH_RL, float), ("sh", "_sat", K.F_SH_SAT, float), ("sh", "_lag", K.F_SH_LAG, float),
+)
+# the estimator's memories that start as None: (flag slot, the attribute that is None until the
+# first sample, ((slot, attribute) held while the flag is 1, None otherwise))
+_OPTIONAL = (
+    (K.F_EST_HAVE_AX, "ax_prev", ((K.F_EST_AX_PREV, "ax_prev"), (K.F_EST_T_IMU_PREV, "t_imu_prev"))),
+    (K.F_EST_HAVE_R, "t_r_prev", ((K.F_EST_R_PREV, "r_prev"), (K.F_EST_T_R_PREV, "t_r_prev"))),
+    (K.F_EST_HAVE_T, "t_prev", ((K.F_EST_T_PREV, "t_prev"),)),
+)
+# each toothed wheel's state (the four wheels, then the engine), at slot + wheel index
+_WHEEL = ((K.F_TW_ANGLE, "angle"), (K.F_TW_T, "t"), (K.F_TW_W, "w"), (K.F_TW_LAST, "last_edge"),
+          (K.F_TW_PREV, "prev_edge"))
+
+
 class NotCompiled(Exception):
     """Why an ECU runs on the Python path (the message says what the kernel does not run)."""
 
@@ -296,66 +332,38 @@ class EcuKernel:
         return True
 
     # ---- state: Python objects <-> arrays
+    def _objects(self) -> dict:
+        """The parts the plain slots (_SCALARS) belong to, by their short names."""
+        s, est, flt, _, sh, link, _ = self.parts
+        return {"s": s, "gs": s.gear_sensor, "link": link, "est": est, "flt": flt, "sh": sh}
+
     def load(self, ecu) -> None:
         """The arrays from the Python objects' state (the compiled path takes over)."""
         s, est, flt, ctl, sh, link, _ = self.parts
         S = self.S
         S[:] = 0.0
+        objs = self._objects()
+        for part, attr, slot, _ in _SCALARS:
+            S[slot] = getattr(objs[part], attr)
+        for have, key, slots in _OPTIONAL:
+            if getattr(est, key) is not None:
+                S[have] = 1.0
+                for slot, attr in slots:
+                    S[slot] = getattr(est, attr)
         for j, wh in enumerate([*s.wheels, s.engine]):
-            S[K.F_TW_ANGLE + j] = wh.angle
-            S[K.F_TW_T + j] = wh.t
-            S[K.F_TW_W + j] = wh.w
-            S[K.F_TW_LAST + j] = wh.last_edge
-            S[K.F_TW_PREV + j] = wh.prev_edge
-        S[K.F_IMU_NEXT] = s.next_imu
+            for slot, attr in _WHEEL:
+                S[slot + j] = getattr(wh, attr)
         if s.imu_frame is not None:
             S[K.F_IMU_HAVE] = 1.0
             S[K.F_IMU_T] = s.imu_frame[0]
             S[K.F_IMU_VAL:K.F_IMU_VAL + 3] = s.imu_frame[1:]
-        S[K.F_GPS_NEXT] = s.next_gps
-        S[K.F_GPS_SPEED] = s.gps_speed
-        S[K.F_DRUM] = s.drum
-        S[K.F_NEUTRAL_SINCE] = s.neutral_since
         gs = s.gear_sensor
-        S[K.F_GS_FILTERED] = gs.filtered
-        S[K.F_GS_GEAR] = gs.gear
         S[K.F_GS_CANDIDATE] = -1 if gs.candidate is None else gs.candidate
-        S[K.F_GS_COUNT] = gs.count
-        S[K.F_GS_LAST_T] = gs.last_t
         # CAN link (plain: every mailbox is read in the tick it was written)
         if any(m is not None for m in link._mb):
             raise RuntimeError("the CAN link has an unread frame; the compiled path takes over between ticks")
-        S[K.F_CAN_C_IMU] = link._c_imu
-        S[K.F_CAN_C_CMD] = link._c_cmd
-        S[K.F_CAN_C_FB] = link._c_fb
         S[K.F_CAN_LAST_CNT:K.F_CAN_LAST_CNT + 4] = link._last_cnt
-        S[K.F_CAN_YAW] = link._yaw_rate
-        S[K.F_CAN_AY] = link._ay
-        S[K.F_CAN_AX] = link._ax
-        S[K.F_CAN_ST_RATE] = link._st_rate
-        S[K.F_CAN_ST_AX] = link._st_ax
-        S[K.F_CAN_T_RATE] = link._t_rate
-        S[K.F_CAN_T_AX] = link._t_ax
-        S[K.F_CAN_T_FB] = link._t_fb
-        S[K.F_CAN_STIFF] = link._stiffness
-        S[K.F_CAN_ST_FB] = link._st_fb
-        # estimator
-        S[K.F_EST_V_FIX] = est.v_fix
-        S[K.F_EST_V_INT] = est.v_int
-        if est.ax_prev is not None:
-            S[K.F_EST_HAVE_AX] = 1.0
-            S[K.F_EST_AX_PREV] = est.ax_prev
-            S[K.F_EST_T_IMU_PREV] = est.t_imu_prev
-        S[K.F_EST_AY_SIGN] = est.ay_sign
-        if est.t_r_prev is not None:
-            S[K.F_EST_HAVE_R] = 1.0
-            S[K.F_EST_R_PREV] = est.r_prev
-            S[K.F_EST_T_R_PREV] = est.t_r_prev
-        S[K.F_EST_YAW_ACC_RAW] = est.yaw_acc_raw
-        S[K.F_EST_YAW_ACC] = est.yaw_acc
-        if est.t_prev is not None:
-            S[K.F_EST_HAVE_T] = 1.0
-            S[K.F_EST_T_PREV] = est.t_prev
+        # the estimator's yaw-reference delay line
         n = len(est.delay.t)
         S[K.F_DL_N] = n
         S[K.F_DL_T:K.F_DL_T + n] = est.delay.t
@@ -370,20 +378,12 @@ class EcuKernel:
         if flt._stuck_ref is not None:
             S[K.F_FLT_HAVE_REF] = 1.0
             S[K.F_FLT_REF:K.F_FLT_REF + 3] = flt._stuck_ref
-        S[K.F_FLT_STUCK_COUNT] = flt._stuck_count
-        S[K.F_FLT_FAULTS] = flt.faults
         S[K.F_FLT_ANALOG_BAD] = sum(1 << CHANNELS.index(c) for c in flt.analog_bad if c in CHANNELS)
         # controller terms
         sig = ctl._sig
         for i, key in enumerate(self.terms):
             S[K.F_CTL_TERM + i] = sig.get(key, 0.0)
-        # output shaping and its delay
-        S[K.F_SH_K] = sh._k
-        S[K.F_SH_T] = sh._t
-        S[K.F_SH_RAW] = sh._raw
-        S[K.F_SH_RL] = sh._rl
-        S[K.F_SH_SAT] = sh._sat
-        S[K.F_SH_LAG] = sh._lag
+        # output shaping's transport delay
         S[K.F_SH_DROPPED] = 1.0 if sh.delay._dropped else 0.0
         q = sh.delay._q
         S[K.F_TD_N] = len(q)
@@ -411,51 +411,21 @@ class EcuKernel:
         the kernel stays loaded, its noise drawn afresh from where the Generator now is."""
         s, est, flt, ctl, sh, link, _ = self.parts
         S = self.S
+        objs = self._objects()
+        for part, attr, slot, typ in _SCALARS:
+            setattr(objs[part], attr, typ(S[slot]))
+        for have, _, slots in _OPTIONAL:
+            held = S[have] != 0.0
+            for slot, attr in slots:
+                setattr(est, attr, float(S[slot]) if held else None)
         for j, wh in enumerate([*s.wheels, s.engine]):
-            wh.angle = float(S[K.F_TW_ANGLE + j])
-            wh.t = float(S[K.F_TW_T + j])
-            wh.w = float(S[K.F_TW_W + j])
-            wh.last_edge = float(S[K.F_TW_LAST + j])
-            wh.prev_edge = float(S[K.F_TW_PREV + j])
-        s.next_imu = float(S[K.F_IMU_NEXT])
+            for slot, attr in _WHEEL:
+                setattr(wh, attr, float(S[slot + j]))
         s.imu_frame = (float(S[K.F_IMU_T]), *(float(x) for x in S[K.F_IMU_VAL:K.F_IMU_VAL + 3])) \
             if S[K.F_IMU_HAVE] else None
-        s.next_gps = float(S[K.F_GPS_NEXT])
-        s.gps_speed = float(S[K.F_GPS_SPEED])
-        s.drum = int(S[K.F_DRUM])
-        s.neutral_since = float(S[K.F_NEUTRAL_SINCE])
         gs = s.gear_sensor
-        gs.filtered = float(S[K.F_GS_FILTERED])
-        gs.gear = int(S[K.F_GS_GEAR])
         gs.candidate = None if S[K.F_GS_CANDIDATE] < 0 else int(S[K.F_GS_CANDIDATE])
-        gs.count = int(S[K.F_GS_COUNT])
-        gs.last_t = float(S[K.F_GS_LAST_T])
-        link._c_imu = int(S[K.F_CAN_C_IMU])
-        link._c_cmd = int(S[K.F_CAN_C_CMD])
-        link._c_fb = int(S[K.F_CAN_C_FB])
         link._last_cnt = [int(x) for x in S[K.F_CAN_LAST_CNT:K.F_CAN_LAST_CNT + 4]]
-        link._yaw_rate = float(S[K.F_CAN_YAW])
-        link._ay = float(S[K.F_CAN_AY])
-        link._ax = float(S[K.F_CAN_AX])
-        link._st_rate = int(S[K.F_CAN_ST_RATE])
-        link._st_ax = int(S[K.F_CAN_ST_AX])
-        link._t_rate = float(S[K.F_CAN_T_RATE])
-        link._t_ax = float(S[K.F_CAN_T_AX])
-        link._t_fb = float(S[K.F_CAN_T_FB])
-        link._stiffness = float(S[K.F_CAN_STIFF])
-        link._st_fb = int(S[K.F_CAN_ST_FB])
-        est.v_fix = float(S[K.F_EST_V_FIX])
-        est.v_int = float(S[K.F_EST_V_INT])
-        have = S[K.F_EST_HAVE_AX] != 0.0
-        est.ax_prev = float(S[K.F_EST_AX_PREV]) if have else None
-        est.t_imu_prev = float(S[K.F_EST_T_IMU_PREV]) if have else None
-        est.ay_sign = float(S[K.F_EST_AY_SIGN])
-        have = S[K.F_EST_HAVE_R] != 0.0
-        est.r_prev = float(S[K.F_EST_R_PREV]) if have else None
-        est.t_r_prev = float(S[K.F_EST_T_R_PREV]) if have else None
-        est.yaw_acc_raw = float(S[K.F_EST_YAW_ACC_RAW])
-        est.yaw_acc = float(S[K.F_EST_YAW_ACC])
-        est.t_prev = float(S[K.F_EST_T_PREV]) if S[K.F_EST_HAVE_T] != 0.0 else None
         depth = int(self.C[K.K_EST_DL_DEPTH])
         start, n = int(S[K.F_DL_START]), int(S[K.F_DL_N])
         idx = [(start + i) % depth for i in range(n)]
@@ -478,18 +448,10 @@ class EcuKernel:
                 counts[name] = c
         flt._analog_bad_ticks = counts
         flt._stuck_ref = tuple(float(x) for x in S[K.F_FLT_REF:K.F_FLT_REF + 3]) if S[K.F_FLT_HAVE_REF] else None
-        flt._stuck_count = int(S[K.F_FLT_STUCK_COUNT])
-        flt.faults = int(S[K.F_FLT_FAULTS])
         bad = int(S[K.F_FLT_ANALOG_BAD])
         order = [n for n in band_names if n in CHANNELS] + [n for n in CHANNELS if n not in band_names]
         flt.analog_bad = tuple(n for n in order if bad & (1 << CHANNELS.index(n)))
         ctl._sig = {key: float(S[K.F_CTL_TERM + i]) for i, key in enumerate(self.terms)}
-        sh._k = int(S[K.F_SH_K])
-        sh._t = float(S[K.F_SH_T])
-        sh._raw = float(S[K.F_SH_RAW])
-        sh._rl = float(S[K.F_SH_RL])
-        sh._sat = float(S[K.F_SH_SAT])
-        sh._lag = float(S[K.F_SH_LAG])
         sh.delay._dropped = bool(S[K.F_SH_DROPPED])
         keep = int(self.C[K.K_SH_KEEP])
         start, n = int(S[K.F_TD_START]), int(S[K.F_TD_N])

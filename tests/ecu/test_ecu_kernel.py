@@ -362,3 +362,21 @@ def test_a_tick_back_in_time_fails_as_in_python(car):
         ecu.command(float(blocks[2][-1, L.O_TIME]), blocks[2])
         with pytest.raises(ValueError, match="transport delay: tick at t = 0.01 s is earlier"):
             ecu.command(float(blocks[0][-1, L.O_TIME]), blocks[0])
+
+
+def test_the_state_table_names_real_attributes_of_their_type(car):
+    """Each plain slot of the hand-over table is an attribute its part has, of the type stored back,
+    and no two entries share a slot (a typo would move a value into the wrong place silently)."""
+    ecu = load_ecu(car, EcuConfig(controller="svc", estimator="net"))
+    host = EH.select(ecu)
+    objs = host._objects()
+    slots = [slot for _, _, slot, _ in EH._SCALARS]
+    slots += [have for have, _, _ in EH._OPTIONAL] + [s for _, _, held in EH._OPTIONAL for s, _ in held]
+    slots += [slot + j for slot, _ in EH._WHEEL for j in range(KL.TW_N)]
+    assert len(slots) == len(set(slots))
+    for part, attr, _, typ in EH._SCALARS:
+        assert isinstance(getattr(objs[part], attr), typ), (part, attr)
+    for _, key, held in EH._OPTIONAL:
+        assert key in [a for _, a in held]
+        for _, attr in held:
+            assert hasattr(ecu.estimator, attr)
