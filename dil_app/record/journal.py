@@ -13,8 +13,14 @@ Layout (all integers little-endian)::
       tag b"ECU ": rows x len(ecu.SIGNALS) float64, one row per ECU tick
       tag b"END ": rows = length of a JSON lap summary (cols 0), written by end_lap
 
-A record whose bytes are cut short or whose checksum fails ends the readable part: it and
-everything after it are dropped (a write in progress when the process died).
+Every record carries the checksum of its payload, and its tag is a sync marker: a record
+whose checksum fails (a damaged block in the middle of the file) is skipped, and reading
+resumes at the next record whose tag, shape and checksum all hold, found by scanning for the
+tags (a false match needs a payload whose crc32 happens to agree: about 1 in 4e9). So the
+format needs no change to read past a bad block, and journals written before this reader
+read the same way. A record cut short at the end of the file (a write in progress when the
+process died) ends the readable part. :class:`JournalContents` says what was skipped: how
+many damaged regions, their bytes, and the model-rate rows they held (from the time gap).
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from dil_app.vehicle.indices import O_TIME
 
 MAGIC = b"DILJRNL1"
 TAG_VEH = b"VEH "
@@ -80,7 +88,15 @@ class JournalContents:
     veh: np.ndarray  # (n, O_SIZE + U_SIZE)
     ecu: np.ndarray | None  # (m, len(SIGNALS)) or None when no ECU rows were written
     summary: dict | None  # the END record (a lap that was finished), else None
-    problem: str  # "" if the journal ended cleanly, else what cut it short
+    problem: str  # "" if the journal was read whole, else what was skipped or cut it short
+    skipped_blocks: int = 0  # damaged regions in the middle read past (each at least one record)
+    skipped_rows: int = 0  # model-rate (VEH) rows lost in them, from the time gap around each
+    lost_bytes: int = 0  # bytes not converted: the damaged regions and a cut-short tail
+
+    @property
+    def whole(self) -> bool:
+        """True when every byte of the journal was read into a record (nothing skipped or cut short)."""
+        return self.lost_bytes == 0
 
 
 class JournalError(Exception):
@@ -108,33 +124,93 @@ def read_journal(path: str | Path) -> JournalContents:
         raise JournalError("journal header checksum mismatch")
     header = json.loads(blob.decode("utf-8"))
     pos += n + 4
+    shapes = {TAG_VEH: header.get("veh_cols"), TAG_ECU: header.get("ecu_cols"), TAG_END: 0}
     veh: list[np.ndarray] = []
     ecu: list[np.ndarray] = []
     summary = None
-    problem = ""
+    problems: list[str] = []
+    gaps: list[int] = []  # index into veh (blocks read before it) of each damaged region
+    lost = 0
     while pos < len(data):
-        if len(data) - pos < _REC.size:
-            problem = f"last record cut short at byte {pos}"
-            break
-        tag, rows, cols, crc = _REC.unpack_from(data, pos)
-        start = pos + _REC.size
-        size = rows if tag == TAG_END else rows * cols * 8
-        payload = data[start:start + size]
-        if tag not in (TAG_VEH, TAG_ECU, TAG_END):
-            problem = f"unknown record at byte {pos}"
-            break
-        if len(payload) < size:
-            problem = f"last record cut short at byte {pos}"
-            break
-        if zlib.crc32(payload) != crc:
-            problem = f"record checksum mismatch at byte {pos}"
-            break
+        rec = _record_at(data, pos, shapes)
+        if isinstance(rec, str):  # not a good record here: resume at the next one, if any
+            nxt = _next_record(data, pos + 1, shapes)
+            if nxt is None:
+                problems.append(rec)
+                lost += len(data) - pos
+                break
+            gaps.append(len(veh))
+            lost += nxt - pos
+            pos = nxt
+            continue
+        tag, rows, cols, payload, end = rec
         if tag == TAG_END:
             summary = json.loads(payload.decode("utf-8"))
         else:
             (veh if tag == TAG_VEH else ecu).append(np.frombuffer(payload, "<f8").reshape(rows, cols))
-        pos = start + size
+        pos = end
+    skipped_rows = sum(_gap_rows(veh, k) for k in set(gaps))
+    if gaps:
+        problems.insert(0, f"{len(gaps)} damaged block{'s' if len(gaps) > 1 else ''} skipped "
+                           f"(~{skipped_rows} rows)")
     nveh = int(header.get("veh_cols", 0))
     V = np.concatenate(veh).astype(float, copy=False) if veh else np.zeros((0, nveh))
     E = np.concatenate(ecu).astype(float, copy=False) if ecu else None
-    return JournalContents(header=header, veh=V, ecu=E, summary=summary, problem=problem)
+    return JournalContents(header=header, veh=V, ecu=E, summary=summary, problem="; ".join(problems),
+                           skipped_blocks=len(gaps), skipped_rows=skipped_rows, lost_bytes=lost)
+
+
+def _record_at(data: bytes, pos: int, shapes: dict[bytes, object]
+               ) -> tuple[bytes, int, int, bytes, int] | str:
+    """The record starting at ``pos`` (tag, rows, cols, payload, end), or why there is none.
+
+    A good record has a known tag, the column count the header gives for it (0 for END) and a
+    payload of the stated size whose crc32 matches.
+    """
+    if len(data) - pos < _REC.size:
+        return f"last record cut short at byte {pos}"
+    tag, rows, cols, crc = _REC.unpack_from(data, pos)
+    if tag not in shapes:
+        return f"unreadable bytes from byte {pos} (no record tag)"
+    want = shapes[tag]
+    if want is not None and cols != int(want):  # type: ignore[call-overload]
+        return f"damaged record header at byte {pos}"
+    start = pos + _REC.size
+    size = rows if tag == TAG_END else rows * cols * 8
+    if len(data) - start < size:
+        return f"last record cut short at byte {pos}"
+    payload = data[start:start + size]
+    if zlib.crc32(payload) != crc:
+        return f"record checksum mismatch at byte {pos}"
+    return tag, rows, cols, payload, start + size
+
+
+def _next_record(data: bytes, pos: int, shapes: dict[bytes, object]) -> int | None:
+    """The first byte at or after ``pos`` where a good record starts (see :func:`_record_at`), else None."""
+    found = {tag: data.find(tag, pos) for tag in shapes}
+    while True:
+        live = [i for i in found.values() if i >= 0]
+        if not live:
+            return None
+        i = min(live)
+        if not isinstance(_record_at(data, i, shapes), str):
+            return i
+        for tag, j in found.items():
+            if j == i:
+                found[tag] = data.find(tag, i + 1)
+
+
+def _gap_rows(veh: list[np.ndarray], k: int) -> int:
+    """Model-rate rows missing between vehicle block ``k - 1`` and block ``k`` (0 at either end).
+
+    A vehicle row's time is column ``O_TIME``; the model's step is read from the rows themselves.
+    """
+    if k == 0 or k >= len(veh):
+        return 0
+    before, after = veh[k - 1], veh[k]
+    times = np.concatenate([before[-2:, O_TIME], after[:2, O_TIME]])
+    steps = np.diff(times)
+    dt = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.0
+    if not dt > 0:
+        return 0
+    return max(0, int(round((after[0, O_TIME] - before[-1, O_TIME]) / dt)) - 1)

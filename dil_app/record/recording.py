@@ -549,34 +549,107 @@ def recover_folder(folder: str | Path) -> list[tuple[Path, str]]:
     """Turn every crash journal in ``folder`` into a lap file; [(lap path or journal, what happened)].
 
     A journal whose lap had ended (its END record is there) becomes that lap as it finished;
-    one cut short becomes an aborted, invalid lap up to its last complete block. A journal
-    with nothing readable is left where it is and reported.
+    one cut short becomes an aborted, invalid lap up to its last complete block. A damaged
+    block in the middle is read past (:func:`dil_app.record.journal.read_journal`). The lap
+    is written to ``lap_NN.mf4.tmp``, read back and compared with what was recovered (rows,
+    samples, ECU rows and summary) before it is renamed into place; only then is the journal
+    removed, and only when every byte of it was converted: one with skipped or cut-short
+    bytes is kept as ``lap_NN.partial.bad``. A journal that cannot be converted, whose lap
+    does not verify, or whose ``lap_NN.mf4`` already exists with other data is left where it
+    is (the first element is then the journal itself) and nothing is overwritten.
     """
-    from dil_app.record.journal import JournalError, read_journal
-
     folder = Path(folder)
     if not folder.is_dir():
         raise RecordingError(folder, "not a folder")
-    done = []
-    for j in sorted(folder.glob(f"*{PARTIAL_SUFFIX}")):
-        try:
-            c = read_journal(j)
-        except JournalError as e:
-            done.append((j, f"left as is: {e}"))
-            continue
-        if not len(c.veh):
-            done.append((j, "left as is: no complete data block"))
-            continue
-        meta = c.header.get("meta", {})
-        summary = c.summary if c.summary is not None else partial_summary(c.header, c.veh, c.problem)
-        final = j.with_suffix(".mf4")
-        tmp = final.with_name(final.name + ".tmp")
+    return [_recover_journal(folder, j) for j in sorted(folder.glob(f"*{PARTIAL_SUFFIX}"))]
+
+
+def _recover_journal(folder: Path, j: Path) -> tuple[Path, str]:
+    """One journal of :func:`recover_folder`: (the lap file, what it holds) or (the journal, why it was left)."""
+    from dil_app.record.journal import JournalError, read_journal
+
+    try:
+        c = read_journal(j)
+    except JournalError as e:
+        return j, f"left as is: {e}"
+    want = L.O_SIZE + L.U_SIZE
+    if int(c.header.get("veh_cols", -1)) != want:
+        return j, f"left as is: journal has {c.header.get('veh_cols')} vehicle columns, this dil-app {want}"
+    if not len(c.veh):
+        return j, "left as is: no complete data block" + (f" ({c.problem})" if c.problem else "")
+    meta = c.header.get("meta", {})
+    if c.summary is not None:
+        summary = dict(c.summary)
+        if not c.whole:
+            summary.update(recovered=True, journal_problem=c.problem)
+    else:
+        summary = partial_summary(c.header, c.veh, c.problem)
+    summary.setdefault("t_start", float(c.veh[0, L.O_TIME]))
+    summary.setdefault("t_end", float(c.veh[-1, L.O_TIME]))
+    final = j.with_suffix(".mf4")
+    if final.exists():  # converted before the crash, or another lap of that number: never overwritten
+        if c.whole and not _differs(final, c.veh, c.ecu, None):
+            j.unlink()
+            fsync_dir(folder)
+            return final, f"{len(c.veh)} rows, already converted: journal removed"
+        return j, f"left as is: {final.name} exists and holds other data (move one of them elsewhere)"
+    tmp = final.with_name(final.name + ".tmp")
+    try:
         write_lap_mdf(tmp, meta, summary, c.veh, c.ecu)
-        os.replace(tmp, final)
-        fsync_dir(folder)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        return j, f"left as is: cannot write {tmp.name}: {e.strerror or e}"
+    problem = _differs(tmp, c.veh, c.ecu, summary)
+    if problem:
+        tmp.unlink(missing_ok=True)
+        return j, f"left as is: the recovered lap did not verify ({problem})"
+    os.replace(tmp, final)
+    fsync_dir(folder)
+    update_session(folder, meta if not (folder / SESSION_FILE).exists() else None,
+                   lap_entry(summary.get("number", 0), final.name, summary))
+    what = "completed lap" if c.summary is not None else (
+        f"aborted lap up to t = {float(c.veh[-1, L.O_TIME]):.3f} s")
+    line = f"{len(c.veh)} rows, {what}" + (f"; {c.problem}" if c.problem else "")
+    if c.whole:
         j.unlink()
-        update_session(folder, meta if not (folder / SESSION_FILE).exists() else None,
-                       lap_entry(summary.get("number", 0), final.name, summary))
-        what = "completed lap" if c.summary is not None else summary["reason"]
-        done.append((final, f"{len(c.veh)} rows, {what}"))
-    return done
+    else:
+        bad = _free_name(j.with_name(j.name + ".bad"))
+        os.replace(j, bad)
+        line += f"; journal kept as {bad.name} ({c.lost_bytes} bytes not converted)"
+    fsync_dir(folder)
+    return final, line
+
+
+def _differs(path: Path, veh: np.ndarray, ecu: np.ndarray | None, summary: dict | None) -> str:
+    """Why the lap file ``path`` does not hold exactly ``veh``, ``ecu`` (and ``summary``), or "" if it does."""
+    try:
+        lap = read_lap(path)
+    except RecordingError as e:
+        return e.problem
+    if len(lap.t) != len(veh):
+        return f"{len(lap.t)} of {len(veh)} rows read back"
+    rows = np.hstack([lap.outputs(), lap.inputs()])
+    if not np.array_equal(rows, veh, equal_nan=True):
+        return "the samples read back differ"
+    e = lap.ecu_rows()
+    n_ecu = 0 if ecu is None else len(ecu)
+    if (0 if e is None else len(e)) != n_ecu:
+        return f"{0 if e is None else len(e)} of {n_ecu} ECU rows read back"
+    if n_ecu and not np.array_equal(e, ecu, equal_nan=True):
+        return "the ECU rows read back differ"
+    if summary is not None:
+        def canon(d: dict) -> str:
+            return json.dumps(json.loads(json.dumps(d, allow_nan=True, default=str)), sort_keys=True)
+
+        if canon(lap.summary) != canon(summary):
+            return "the lap summary read back differs"
+    return ""
+
+
+def _free_name(path: Path) -> Path:
+    """``path``, or ``path-2``, ``path-3``, ... whichever does not exist yet."""
+    k, p = 2, path
+    while p.exists():
+        p = path.with_name(f"{path.name}-{k}")
+        k += 1
+    return p
