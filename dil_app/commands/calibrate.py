@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from dil_app.adapters import wheel as W
+from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.errors import DilError
 
 MOVED = 0.3  # [-] raw change that counts as "this is the axis you moved" (of the -1..1 range)
@@ -200,6 +201,7 @@ def write_preset(preset: W.DevicePreset, out: Path, device_name: str) -> W.Devic
 
 def run(args: argparse.Namespace) -> int:
     """Walk the user through the device's axes and buttons and write the preset ``--out``."""
+    check_output(args.out, force=args.force)  # before the walk-through, not after it
     src = JoystickEvents(args.device)
     try:
         preset = run_calibration(src, print, input, button_timeout=args.button_timeout)
@@ -216,7 +218,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil calibrate``."""
     parser.description = ("Reads live joystick events (pygame, no window) while you turn the wheel, "
                           "press each pedal and button; writes a device preset YAML.")
-    parser.add_argument("--out", default="my_wheel.yaml", help="preset file to write (default my_wheel.yaml)")
+    parser.add_argument("--out", default="my_wheel.yaml",
+                        help="preset file to write (default my_wheel.yaml; an existing one needs --force)")
+    add_force_option(parser)
     parser.add_argument("--device", type=int, default=0, help="joystick index (default 0)")
     parser.add_argument("--button-timeout", type=float, default=10.0,
                         help="[s] wait for each button before skipping")

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -16,6 +17,7 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.config.course_file import load_course
 
     paths = list(args.laps)
+    check_output_folder(args.out, files=("index.html",), inputs=[*paths, args.ref, args.track], force=args.force)
     ref_path = Path(args.ref) if args.ref else None
     if ref_path is not None and ref_path not in [Path(p) for p in C.expand(paths)]:
         paths.insert(0, str(ref_path))
@@ -62,4 +64,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="course the laps were driven on (default: from the recordings; CSV laps: "
                              "autocross_2007)")
     parser.add_argument("--ds", type=float, default=1.0, help="distance grid step [m] (default 1)")
-    parser.add_argument("--out", default="runs/compare", help="report folder (default runs/compare)")
+    parser.add_argument("--out", default="runs/compare",
+                        help="report folder (default runs/compare; replacing a report there needs --force)")
+    add_force_option(parser)

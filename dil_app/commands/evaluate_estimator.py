@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 from dil_app.commands.options import add_vehicle_option
+from dil_app.commands.outputs import add_force_option, check_output_folder, vehicle_inputs
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,7 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="controller driving the runs (default ytdc, as the data)")
     parser.add_argument("--laps", type=int, default=3, help="autopilot laps before the held-out corner (default 3)")
     parser.add_argument("--out", default="runs/estimator",
-                        help="folder for the PNG plots (default runs/estimator)")
+                        help="folder for the PNG plots (default runs/estimator; replacing them needs --force)")
+    add_force_option(parser)
     parser.add_argument("--no-svc", action="store_true", help="skip the SVC net-vs-oracle comparison")
 
 
@@ -37,7 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     car = Car.from_vehicle(vehicle)
-    out = Path(args.out)
+    out = check_output_folder(args.out, files=(*(f"{n}.png" for n in TRAINING_MANEUVERS), "autocross_corner.png"),
+                              inputs=(args.net, *vehicle_inputs(vehicle)), force=args.force)
     net = args.net
 
     def ecu(controller: str, estimator: str = "net") -> Ecu:

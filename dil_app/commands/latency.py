@@ -22,6 +22,7 @@ import json
 import os
 from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.errors import DilError
 
 
@@ -31,7 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "late steps the same way: the machine's own scheduling latency.")
     parser.add_argument("--duration", type=float, default=30.0, help="seconds to measure (default 30)")
     parser.add_argument("--block-ms", type=float, default=2.0, help="block length [ms] (default 2, as dil drive)")
-    parser.add_argument("--json", default=None, metavar="FILE", help="also write the figures to this JSON file")
+    parser.add_argument("--json", default=None, metavar="FILE",
+                        help="also write the figures to this JSON file (an existing one needs --force)")
+    add_force_option(parser)
 
 
 def measure(pacer, seconds: float, block_steps: int) -> dict:
@@ -83,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
         raise DilError("--duration: must be > 0 s")
     if not 1.0 <= args.block_ms <= 100.0 or abs(args.block_ms - round(args.block_ms)) > 1e-9:
         raise DilError(f"--block-ms: a whole number of 1 ms steps within 1..100, got {args.block_ms:g}")
+    if args.json:
+        check_output(args.json, force=args.force, what="--json")
     print(f"dil latency: {args.duration:g} s of empty {args.block_ms:g} ms blocks, paced as dil drive paces them",
           flush=True)
     r = measure(Pacer(0.001), args.duration, int(round(args.block_ms)))

@@ -12,6 +12,7 @@ from dil_app.commands.options import (
     coupling_source,
     record_folder,
 )
+from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
 from dil_app.commands.recorded_run import RecordedRun
 from dil_app.errors import DilError
 
@@ -22,7 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_vehicle_option(parser)
     parser.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] (default 0)")
     parser.add_argument("--out", default=None,
-                        help="write the run's 100 Hz time series (and ECU signals) to this CSV")
+                        help="write the run's 100 Hz time series (and ECU signals) to this CSV "
+                             "(an existing one needs --force)")
+    add_force_option(parser)
     parser.add_argument("--balance", nargs="?", const="peak", default=None, metavar="T0:T1",
                         help="print the car's balance: each wheel's load, forces, grip used and slip, and the yaw "
                              "moments by source, over T0:T1 [s] (default: where |ay| is within 10 %% of its peak)")
@@ -59,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
     window = _balance_window(args.balance)
     vehicle = load_vehicle(args.vehicle)
     maneuver = load_maneuver(args.maneuver)
+    if args.out:
+        check_output(args.out, inputs=(*vehicle_inputs(vehicle), args.maneuver, args.net, args.can), force=args.force)
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "maneuver", car, name=maneuver.name)
     source, _what = coupling_source(args, car, folder)

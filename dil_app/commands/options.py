@@ -57,7 +57,10 @@ def record_folder(args: argparse.Namespace, kind: str, car: Car, course: Course 
     """
     if getattr(args, "no_record", False) or not getattr(args, "record", None):
         return None
+    from dil_app.commands.outputs import check_output_folder
     from dil_app.record.recorder import run_folder
+
+    check_output_folder(args.record, files=(), what="--record")  # a new run folder, never in a shipped one
 
     return run_folder(args.record, kind, car, course, name)
 
@@ -96,10 +99,16 @@ def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = No
 
     Raises:
         DilError: ``--can-log`` without a file and no recording folder, or an unusable ECU option.
+        OutputError: ``--can-log FILE`` names an input, a shipped file or an existing file (a CAN log
+            is a recording: never replaced).
     """
+    from dil_app.commands.outputs import check_output
     from dil_app.runtime.coupling_builder import build_coupling_source
 
     can_log = args.can_log
+    if args.controller and can_log not in (None, "beside"):
+        check_output(can_log, inputs=(args.can, args.net, car.vehicle.path), what="--can-log",
+                     force=getattr(args, "force", False))
     if args.controller and can_log == "beside":
         if folder is None:
             raise DilError("--can-log without a file logs beside the recording: drop --no-record or name a file")

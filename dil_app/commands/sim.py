@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from dil_app.commands.options import add_record_options, add_vehicle_option, record_folder
+from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
 from dil_app.commands.recorded_run import RecordedRun
 
 DEFAULT_INPUTS = Path(__file__).resolve().parents[2] / "tracks" / "inputs" / "demo.yaml"
@@ -17,7 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_vehicle_option(parser)
     parser.add_argument("--inputs", default=str(DEFAULT_INPUTS),
                         help="scripted driver inputs YAML (default: the demo)")
-    parser.add_argument("--out", default="runs/sim.csv", help="CSV output file (default: runs/sim.csv)")
+    parser.add_argument("--out", default="runs/sim.csv",
+                        help="CSV output file (default: runs/sim.csv; an existing one needs --force)")
+    add_force_option(parser)
     add_record_options(parser)
 
 
@@ -33,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)  # validated before anything runs
     script = load_inputs(args.inputs)
+    check_output(args.out, inputs=(*vehicle_inputs(vehicle), args.inputs), force=args.force)
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "sim", car, name=Path(args.inputs).stem)
     with RecordedRun(folder, lambda: sim_metadata(car, args.inputs)) as rec:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -21,6 +22,8 @@ def run(args: argparse.Namespace) -> int:
     """The thesis's study: maneuvers of 4.3 and autocross learning for each configuration, one HTML report."""
     from dil_app.analysis import study as S
 
+    check_output_folder(args.out, files=("index.html",) if args.from_results else ("index.html", "results.pkl"),
+                        inputs=(args.from_results,), force=args.force)
     if args.from_results:  # rebuild the report of an earlier study
         res = S.load_results(args.from_results)
         print(S.format_tables(res))
@@ -54,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil study``."""
-    parser.add_argument("--out", default="runs/study", help="report folder (default runs/study)")
+    parser.add_argument("--out", default="runs/study",
+                        help="report folder (default runs/study; replacing a report there needs --force)")
+    add_force_option(parser)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
     parser.add_argument("--quick", action="store_true",
                         help="a small study: left side only, 5-lap sessions (or --laps)")

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.errors import DilError
 
 
@@ -17,8 +17,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cluster", default=None, metavar="tcp://HOST:PORT",
                         help="send the runs to this Dask distributed scheduler instead of the local pool")
     parser.add_argument("--out", default=None,
-                        help="results CSV (default: the file's out:, runs/sweeps/<name>.csv)")
-    parser.add_argument("--plot", default=None, help="scatter plot PNG (default: the table's name with .png)")
+                        help="results CSV (default: the file's out:, runs/sweeps/<name>.csv); an existing table of "
+                             "the same sweep is resumed (appended to), never replaced")
+    parser.add_argument("--plot", default=None,
+                        help="scatter plot PNG (default: the table's name with .png, redrawn with the table; an "
+                             "existing --plot file needs --force)")
+    add_force_option(parser)
     parser.add_argument("--no-plot", action="store_true", help="no plot")
 
 
@@ -31,7 +35,11 @@ def run(args: argparse.Namespace) -> int:
         sweep = sweep.with_samples(args.samples)
     if args.workers is not None and args.workers < 1:
         raise DilError(f"--workers: must be at least 1, got {args.workers}")
-    out = Path(args.out or sweep.out)
+    ins = (sweep.file, sweep.vehicle, sweep.course)
+    out = check_output(args.out or sweep.out, inputs=ins, resume=True)  # its own table: resumed by design
+    if not args.no_plot:  # the default plot belongs to the table; one named with --plot is the user's file
+        check_output(args.plot or out.with_suffix(".png"), inputs=ins, others=(out,), what="--plot",
+                     force=args.force, resume=args.plot is None)
     result = SW.run_sweep(sweep, out, workers=args.workers, cluster=args.cluster)
     print(f"{result.ran} runs in {result.wall:.1f} s wall"
           + (f" ({60 * result.ran / result.wall:.2f} runs/min)" if result.ran and result.wall > 0 else "")

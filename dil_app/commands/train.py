@@ -1,7 +1,9 @@
 """``dil train``: the slip-angle-velocity network (thesis 3.6.6.2) trained and written for the ECU.
 
 Training is an optional extra (torch); :func:`need_torch` turns its absence into one line.
-:func:`net_paths` gives the shipped car's default data and network files (``dil net-study`` too).
+:func:`net_paths` gives the default data and network files (``dil net-study`` too): the
+shipped car's data in, a new network under ``runs/training/`` out. The shipped network
+(``vehicles/fs_racecar_slip_net.npz``) is replaced only with ``--ship --force``.
 """
 
 from __future__ import annotations
@@ -10,7 +12,11 @@ import argparse
 from pathlib import Path
 from types import ModuleType
 
+from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.errors import DilError
+
+TRAINING_RUNS = Path("runs") / "training"  # where a trained network goes unless told (relative to the cwd)
+NET_NAME = "fs_racecar_slip_net.npz"  # the shipped car's network, in vehicles/ when shipped
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", default=None,
                         help="training data .npz (default vehicles/training/fs_racecar_slip_data.npz)")
     parser.add_argument("--out", default=None,
-                        help="network file to write (default vehicles/fs_racecar_slip_net.npz)")
+                        help=f"network file to write (default {TRAINING_RUNS / NET_NAME}; an existing one needs "
+                             "--force)")
+    parser.add_argument("--ship", action="store_true",
+                        help=f"write the shipped network vehicles/{NET_NAME} instead (with --force: it exists); "
+                             "--plot may then go to vehicles/training/ too")
+    add_force_option(parser)
     parser.add_argument("--hidden", default="20,20", help="hidden layer sizes (default 20,20)")
     parser.add_argument("--drop-input", action="append", default=None, metavar="NAME",
                         help="leave an input out of the network, e.g. ax (repeatable)")
@@ -62,12 +73,14 @@ def _train_inputs(drop: list[str] | None) -> tuple[str, ...]:
     return inputs
 
 
-def net_paths(data: str | None, out: str | None) -> tuple[str, str]:
-    """Default data and network files of the shipped car, shown relative to the working directory.
+def net_paths(data: str | None, out: str | None, ship: bool = False) -> tuple[str, str]:
+    """Default data and network files, shown relative to the working directory.
 
     Args:
         data: The training data file asked for, or None for the shipped car's.
-        out: The network file asked for, or None for the shipped car's.
+        out: The network file asked for, or None: a new file under ``runs/training/``, or with
+            ``ship`` the shipped car's network in ``vehicles/``.
+        ship: Write the shipped network (``--ship``).
     """
     from dil_app.config.vehicle_file import VEHICLES_DIR
 
@@ -77,8 +90,8 @@ def net_paths(data: str | None, out: str | None) -> tuple[str, str]:
         except ValueError:
             return str(p)
 
-    return (data or show(VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"),
-            out or show(VEHICLES_DIR / "fs_racecar_slip_net.npz"))
+    default_out = show(VEHICLES_DIR / NET_NAME) if ship else str(TRAINING_RUNS / NET_NAME)
+    return (data or show(VEHICLES_DIR / "training" / "fs_racecar_slip_data.npz"), out or default_out)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,7 +118,13 @@ def run(args: argparse.Namespace) -> int:
     if not hidden or min(hidden) < 1:
         raise DilError(f"--hidden {args.hidden!r}: expected positive sizes like 20,20")
     inputs = _train_inputs(args.drop_input)
-    args.data, args.out = net_paths(args.data, args.out)
+    if args.ship and args.out:
+        raise DilError("--ship writes the shipped network; give --ship or --out, not both")
+    args.data, args.out = net_paths(args.data, args.out, args.ship)
+    check_output(args.out, inputs=(args.data,), force=args.force, ship=args.ship)  # before training, not after
+    if args.plot:
+        check_output(args.plot, inputs=(args.data,), others=(args.out,), force=args.force, what="--plot",
+                     ship=args.ship)
     data = load_arrays(args.data)
     X, y = data.X, data.y
     out = Path(args.out)
@@ -131,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
     result = train_network(X, y, hidden=hidden, inputs=inputs, goal=args.goal, max_epochs=args.epochs,
                            time_cap=args.time_cap, seed=args.seed,
                            ranges="data" if args.ranges == "data" else None, progress=progress)
-    command = " ".join(["dil train", f"--data {args.data}", f"--out {args.out}", f"--hidden {args.hidden}",
+    command = " ".join(["dil train", f"--data {args.data}", "--ship" if args.ship else f"--out {args.out}",
+                        f"--hidden {args.hidden}",
                         *[f"--drop-input {d}" for d in args.drop_input or []], f"--goal {args.goal:g}",
                         f"--epochs {args.epochs}", f"--time-cap {args.time_cap:g}", f"--seed {args.seed}",
                         *([f"--ranges {args.ranges}"] if args.ranges != "c31" else [])])

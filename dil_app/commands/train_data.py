@@ -7,6 +7,8 @@ import time
 from pathlib import Path
 
 from dil_app.commands.options import add_vehicle_option
+from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
+from dil_app.commands.train import TRAINING_RUNS
 from dil_app.errors import DilError
 
 
@@ -23,7 +25,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--laps-only", action="store_true",
                         help="only the --laps files, no maneuvers (a held-out set for dil net-study)")
     parser.add_argument("--out", default=None,
-                        help="output .npz (default vehicles/training/<vehicle>_slip_data.npz)")
+                        help=f"output .npz (default {TRAINING_RUNS}/<vehicle>_slip_data.npz; an existing one needs "
+                             "--force)")
+    parser.add_argument("--ship", action="store_true",
+                        help="write the shipped data set vehicles/training/<vehicle>_slip_data.npz instead "
+                             "(with --force: it exists)")
+    add_force_option(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,11 +40,15 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     stem = Path(vehicle.path).stem
-    out = Path(args.out) if args.out else VEHICLES_DIR / "training" / f"{stem}_slip_data.npz"
+    if args.ship and args.out:
+        raise DilError("--ship writes the shipped data set; give --ship or --out, not both")
+    name = f"{stem}_slip_data.npz"
+    out = Path(args.out) if args.out else (VEHICLES_DIR / "training" if args.ship else TRAINING_RUNS) / name
+    check_output(out, inputs=(*vehicle_inputs(vehicle), *(args.laps or ())), force=args.force, ship=args.ship)
     command = " ".join(["dil train-data", f"--vehicle {args.vehicle or 'fs_racecar'}",
                         f"--controller {args.controller}", f"--seed {args.seed}",
                         *([f"--laps {' '.join(args.laps)}"] if args.laps else []),
-                        *([f"--out {args.out}"] if args.out else [])])
+                        *([f"--out {args.out}"] if args.out else []), *(["--ship"] if args.ship else [])])
     print(f"train-data: {vehicle.params.name} ({vehicle.path}), ECU controller {args.controller}, "
           f"seed {args.seed}" + (f", {len(args.laps)} lap files" if args.laps else ""), flush=True)
     t0 = time.perf_counter()

@@ -9,6 +9,7 @@ from typing import Any
 
 import yaml
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -43,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
             raise DilError(f"--only: unknown claim {sorted(unknown)[0]!r} (ids are in {args.claims or C.DEFAULT_CLAIMS})")
         claims = [c for c in claims if c.id in want]
     out = Path(args.out)
+    if not args.authority:  # the scorecard, or the tornado's files: checked before anything runs
+        check_output_folder(out, files=("tornado.txt", "tornado.json", "index.html") if args.tornado is not None
+                            else ("scorecard.json",), inputs=(args.claims, args.tornado or None), force=args.force)
     if args.authority:
         overrides = tuple(_setting(s) for s in args.set or ())
         h, rows = V.authority(overrides=overrides)
@@ -124,4 +128,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="instead of the claims: each maneuver at fixed Haldex commands 0-5000 MBengt, to show "
                              "over which commands the coupling changes the car at all")
     parser.add_argument("--progress", action="store_true", help="a line per finished run (default: the first and last)")
-    parser.add_argument("--out", default="runs/validate", help="folder for scorecard.json / tornado files")
+    parser.add_argument("--out", default="runs/validate",
+                        help="folder for scorecard.json / tornado files (replacing them needs --force)")
+    add_force_option(parser)
