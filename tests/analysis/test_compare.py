@@ -227,7 +227,11 @@ def test_cli_compare_goes_on_with_the_laps_it_can_read(lap_files, tmp_path, caps
     assert "lap_01" in cap.out and "lap_02 (ref)" in cap.out  # the faster lap is the reference
     assert f"skipped {f['trunc']}: truncated" in cap.err and f"skipped {f['foreign']}" in cap.err
     assert (out / "index.html").exists()
-    rc = main(["compare", str(f["trunc"]), str(f["foreign"]), "--track", str(yaml), "--out", str(out)])
+    report = (out / "index.html").read_bytes()
+    rc = main(["compare", str(f["good1"]), "--track", str(yaml), "--out", str(out)])  # a report is there
+    cap = capsys.readouterr()
+    assert rc == 2 and "index.html exists; add --force" in cap.err and (out / "index.html").read_bytes() == report
+    rc = main(["compare", str(f["trunc"]), str(f["foreign"]), "--track", str(yaml), "--out", str(out), "--force"])
     cap = capsys.readouterr()
     assert rc == 2 and "no lap could be read" in cap.err and "Traceback" not in cap.err
 

@@ -106,7 +106,10 @@ def test_small_study_report_contains_every_plot_it_lists(tmp_path, capsys):
     again = tmp_path / "again"
     assert main(["study", "--from-results", str(out / "results.pkl"), "--out", str(again)]) == 0
     assert sorted(p.name for p in again.glob("*.png")) == on_disk
-    assert main(["study", "--from-results", str(out / "index.html"), "--out", str(again)]) == 2
+    assert main(["study", "--from-results", str(out / "results.pkl"), "--out", str(again)]) == 2  # a report there
+    assert "index.html exists; add --force" in capsys.readouterr().err
+    assert main(["study", "--from-results", str(out / "index.html"), "--out", str(again), "--force"]) == 2
+    assert "not a study results file" in capsys.readouterr().err  # refused for what it is
 
 
 def test_repeated_sessions_nudge_the_autopilot_and_table_the_spread(capsys):
