@@ -17,7 +17,6 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.config.course_file import load_course
 
     paths = list(args.laps)
-    check_output_folder(args.out, files=("index.html",), inputs=[*paths, args.ref, args.track], force=args.force)
     ref_path = Path(args.ref) if args.ref else None
     if ref_path is not None and ref_path not in [Path(p) for p in C.expand(paths)]:
         paths.insert(0, str(ref_path))
@@ -32,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"skipped {p}: {why}", file=sys.stderr)
     if not laps:
         raise DilError("compare: no lap could be read" + (f" ({len(skipped)} skipped)" if skipped else ""))
+    check_output_folder(args.out, files=("index.html",), inputs=[*paths, args.track], force=args.force)
     ref = None  # the fastest lap is the reference
     if ref_path is not None:
         hits = [i for i, lap in enumerate(laps) if Path(lap.path) == ref_path]

@@ -38,14 +38,14 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     car = Car.from_vehicle(vehicle)
-    out = check_output_folder(args.out, files=(*(f"{n}.png" for n in TRAINING_MANEUVERS), "autocross_corner.png"),
-                              inputs=(args.net, *vehicle_inputs(vehicle)), force=args.force)
     net = args.net
 
     def ecu(controller: str, estimator: str = "net") -> Ecu:
         return load_ecu(car, EcuConfig(controller=controller, estimator=estimator, net_path=net))
 
     ecu(args.controller)  # a missing or broken network file stops here, before any run
+    out = check_output_folder(args.out, files=(*(f"{n}.png" for n in TRAINING_MANEUVERS), "autocross_corner.png"),
+                              inputs=(args.net, *vehicle_inputs(vehicle)), force=args.force)
     rows = []
     t0 = time.perf_counter()
     print(f"network {net or 'vehicles/<car>_slip_net.npz'} in the ECU; driving with {args.controller}")

@@ -38,8 +38,8 @@ def run(args: argparse.Namespace) -> int:
     """Export a recorded lap as CSV (MoTeC i2 layout, or --plain for one header row)."""
     from dil_app.record.recording import export_csv, read_lap
 
+    lap = read_lap(args.lap)  # a bad lap says so first
     check_output(args.csv, inputs=(args.lap,), force=args.force, what="--csv")
-    lap = read_lap(args.lap)
     out = export_csv(lap, Path(args.csv), args.rate, style="plain" if args.plain else "motec")
     rate = f"{args.rate:g} Hz" if args.rate else "the model rate"
     print(f"{lap.path} ({lap_line(lap.meta)}) -> {out} at {rate}")

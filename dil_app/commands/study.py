@@ -22,10 +22,9 @@ def run(args: argparse.Namespace) -> int:
     """The thesis's study: maneuvers of 4.3 and autocross learning for each configuration, one HTML report."""
     from dil_app.analysis import study as S
 
-    check_output_folder(args.out, files=("index.html",) if args.from_results else ("index.html", "results.pkl"),
-                        inputs=(args.from_results,), force=args.force)
     if args.from_results:  # rebuild the report of an earlier study
         res = S.load_results(args.from_results)
+        check_output_folder(args.out, files=("index.html",), inputs=(args.from_results,), force=args.force)
         print(S.format_tables(res))
         print(f"\nreport -> {S.write_report(res, args.out)} (from {args.from_results}; "
               f"study wall time {res.wall:.1f} s on {res.workers} workers)")
@@ -44,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
         plan = S.plan_from(plan, maneuvers=())
     if not plan.jobs():
         raise DilError("study: nothing to run (no maneuvers and no sessions selected)")
+    check_output_folder(args.out, files=("index.html", "results.pkl"), force=args.force)  # before the runs
     res = S.run_study(plan, workers=args.workers)
     print()
     print(S.format_tables(res))

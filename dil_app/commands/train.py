@@ -121,11 +121,11 @@ def run(args: argparse.Namespace) -> int:
     if args.ship and args.out:
         raise DilError("--ship writes the shipped network; give --ship or --out, not both")
     args.data, args.out = net_paths(args.data, args.out, args.ship)
-    check_output(args.out, inputs=(args.data,), force=args.force, ship=args.ship)  # before training, not after
+    data = load_arrays(args.data)  # bad data says so first; then the outputs, before training
+    check_output(args.out, inputs=(args.data,), force=args.force, ship=args.ship)
     if args.plot:
         check_output(args.plot, inputs=(args.data,), others=(args.out,), force=args.force, what="--plot",
                      ship=args.ship)
-    data = load_arrays(args.data)
     X, y = data.X, data.y
     out = Path(args.out)
     topo = "-".join(str(n) for n in (len(inputs), *hidden, 1))

@@ -44,9 +44,6 @@ def run(args: argparse.Namespace) -> int:
             raise DilError(f"--only: unknown claim {sorted(unknown)[0]!r} (ids are in {args.claims or C.DEFAULT_CLAIMS})")
         claims = [c for c in claims if c.id in want]
     out = Path(args.out)
-    if not args.authority:  # the scorecard, or the tornado's files: checked before anything runs
-        check_output_folder(out, files=("tornado.txt", "tornado.json", "index.html") if args.tornado is not None
-                            else ("scorecard.json",), inputs=(args.claims, args.tornado or None), force=args.force)
     if args.authority:
         overrides = tuple(_setting(s) for s in args.set or ())
         h, rows = V.authority(overrides=overrides)
@@ -56,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.tornado is not None:
         guesses = V.load_sensitivity(args.tornado or None)
+        check_output_folder(out, files=("tornado.txt", "tornado.json", "index.html"),  # before anything runs
+                            inputs=(args.claims, args.tornado or None), force=args.force)
         base, rows = V.tornado([c for c in claims if not c.is_session], guesses, workers=args.workers)
         print()
         print(C.format_scorecard(base))
@@ -83,6 +82,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.repeat is not None and not args.sessions:
         raise DilError("--repeat: repeats the learning sessions; add --sessions")
+    # a bad --set says so first; then the scorecard's place, both before anything runs
+    V.check_overrides(V.plan_for(claims, args.sessions, args.laps, overrides, args.repeat or 1).validate())
+    check_output_folder(out, files=("scorecard.json",), inputs=(args.claims,), force=args.force)
     scores, res = V.run_validation(claims, sessions=args.sessions, laps=args.laps, workers=args.workers,
                                    overrides=overrides, repeats=args.repeat or 1, say=say)
     print()
