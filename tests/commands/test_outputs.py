@@ -134,6 +134,7 @@ def test_export_never_overwrites_the_lap_or_its_session(lap, capsys):
 def test_train_writes_a_new_network_by_default_and_ships_only_when_told(tmp_path, capsys, monkeypatch):
     from dil_app.commands.train import net_paths
 
+    pytest.importorskip("torch")  # dil train says it needs torch before anything else
     monkeypatch.chdir(tmp_path)
     data, out = net_paths(None, None)
     assert Path(data).resolve() == DATA.resolve() and out == str(Path("runs") / "training" / NET.name)
