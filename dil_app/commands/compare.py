@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -30,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"skipped {p}: {why}", file=sys.stderr)
     if not laps:
         raise DilError("compare: no lap could be read" + (f" ({len(skipped)} skipped)" if skipped else ""))
+    check_output_folder(args.out, files=("index.html",), inputs=[*paths, args.track], force=args.force)
     ref = None  # the fastest lap is the reference
     if ref_path is not None:
         hits = [i for i, lap in enumerate(laps) if Path(lap.path) == ref_path]
@@ -62,4 +64,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="course the laps were driven on (default: from the recordings; CSV laps: "
                              "autocross_2007)")
     parser.add_argument("--ds", type=float, default=1.0, help="distance grid step [m] (default 1)")
-    parser.add_argument("--out", default="runs/compare", help="report folder (default runs/compare)")
+    parser.add_argument("--out", default="runs/compare",
+                        help="report folder (default runs/compare; replacing a report there needs --force)")
+    add_force_option(parser)

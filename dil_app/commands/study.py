@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -23,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.from_results:  # rebuild the report of an earlier study
         res = S.load_results(args.from_results)
+        check_output_folder(args.out, files=("index.html",), inputs=(args.from_results,), force=args.force)
         print(S.format_tables(res))
         print(f"\nreport -> {S.write_report(res, args.out)} (from {args.from_results}; "
               f"study wall time {res.wall:.1f} s on {res.workers} workers)")
@@ -41,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
         plan = S.plan_from(plan, maneuvers=())
     if not plan.jobs():
         raise DilError("study: nothing to run (no maneuvers and no sessions selected)")
+    check_output_folder(args.out, files=("index.html", "results.pkl"), force=args.force)  # before the runs
     res = S.run_study(plan, workers=args.workers)
     print()
     print(S.format_tables(res))
@@ -54,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil study``."""
-    parser.add_argument("--out", default="runs/study", help="report folder (default runs/study)")
+    parser.add_argument("--out", default="runs/study",
+                        help="report folder (default runs/study; replacing a report there needs --force)")
+    add_force_option(parser)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
     parser.add_argument("--quick", action="store_true",
                         help="a small study: left side only, 5-lap sessions (or --laps)")

@@ -9,6 +9,7 @@ from typing import Any
 
 import yaml
 
+from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
@@ -52,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.tornado is not None:
         guesses = V.load_sensitivity(args.tornado or None)
+        check_output_folder(out, files=("tornado.txt", "tornado.json", "index.html"),  # before anything runs
+                            inputs=(args.claims, args.tornado or None), force=args.force)
         base, rows = V.tornado([c for c in claims if not c.is_session], guesses, workers=args.workers)
         print()
         print(C.format_scorecard(base))
@@ -79,6 +82,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.repeat is not None and not args.sessions:
         raise DilError("--repeat: repeats the learning sessions; add --sessions")
+    # a bad --set says so first; then the scorecard's place, both before anything runs
+    V.check_overrides(V.plan_for(claims, args.sessions, args.laps, overrides, args.repeat or 1).validate())
+    check_output_folder(out, files=("scorecard.json",), inputs=(args.claims,), force=args.force)
     scores, res = V.run_validation(claims, sessions=args.sessions, laps=args.laps, workers=args.workers,
                                    overrides=overrides, repeats=args.repeat or 1, say=say)
     print()
@@ -124,4 +130,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="instead of the claims: each maneuver at fixed Haldex commands 0-5000 MBengt, to show "
                              "over which commands the coupling changes the car at all")
     parser.add_argument("--progress", action="store_true", help="a line per finished run (default: the first and last)")
-    parser.add_argument("--out", default="runs/validate", help="folder for scorecard.json / tornado files")
+    parser.add_argument("--out", default="runs/validate",
+                        help="folder for scorecard.json / tornado files (replacing them needs --force)")
+    add_force_option(parser)
