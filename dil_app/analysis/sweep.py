@@ -158,23 +158,33 @@ class Sweep:
         return dataclasses.replace(self, samples=int(n))
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, *, trust_plugins: bool = False) -> Sweep:
     """Read and check a sweep file: format, distributions and every parameter path (nothing runs).
+
+    A ``controller: x.py:Cls`` plug-in is refused, before anything is imported, unless the
+    user trusts the file (``trust_plugins``, ``dil sweep --trust-plugins``): a data file
+    names built-in controllers only.
 
     Args:
         path: A sweep file, or the name of a shipped one (``tracks/sweeps/<name>.yaml``).
+        trust_plugins: The user trusts the file to run the plug-in controller it names.
 
     Returns:
         The sweep, every parameter path checked against the vehicle or calibration schema.
 
     Raises:
         ConfigError: A bad file or field (read by :func:`dil_app.config.sweep_file.load_sweep_file`),
-            a parameter that is no vehicle or calibration number, or a metric that is not reported.
+            a parameter that is no vehicle or calibration number, a metric that is not reported,
+            or an untrusted plug-in controller.
     """
+    from dil_app.config.controller_plugin import refuse_untrusted, trusted_controller
     from dil_app.config.sweep_file import load_sweep_file
 
     sf = load_sweep_file(path)
     file, stem = sf.path, Path(sf.path).stem
+    # a data file names built-in controllers only; its plug-in runs only if the user trusts the file
+    controller = trusted_controller(sf.controller) if trust_plugins else sf.controller
+    refuse_untrusted(controller, file)
     run = sf.run
     kind = run.kind
     params = [Param(k, d.dist, d.args) for k, d in (sf.parameters or {}).items()]
@@ -189,7 +199,7 @@ def load_sweep(path: str | Path) -> Sweep:
             raise ConfigError(file, "report.y", f"{y!r} is not a reported number; known: {', '.join(metrics)}")
     samples = sf.samples if sf.samples is not None else grid_size(params)
     sweep = Sweep(file=file, name=str(sf.name if sf.name is not None else stem), vehicle=sf.vehicle,
-                  controller=sf.controller, estimator=sf.estimator, coupling=sf.coupling, kind=kind,
+                  controller=controller, estimator=sf.estimator, coupling=sf.coupling, kind=kind,
                   course=run.session.course if run.session else None, laps=run.session.laps if run.session else 0,
                   maneuver=run.maneuver, params=tuple(params), samples=int(samples), seed=int(sf.seed),
                   out=str(sf.out or f"runs/sweeps/{stem}.csv"), report_x=rx, report_y=tuple(ry))

@@ -6,14 +6,14 @@ import argparse
 import time
 from pathlib import Path
 
-from dil_app.commands.options import add_vehicle_option
+from dil_app.commands.options import add_vehicle_option, controller_option
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil evaluate-estimator``."""
     parser.add_argument("--net", default=None, help="network file (default vehicles/<car>_slip_net.npz)")
     add_vehicle_option(parser)
-    parser.add_argument("--controller", default="ytdc",
+    parser.add_argument("--controller", default="ytdc", type=controller_option,
                         help="controller driving the runs (default ytdc, as the data)")
     parser.add_argument("--laps", type=int, default=3, help="autopilot laps before the held-out corner (default 3)")
     parser.add_argument("--out", default="runs/estimator",

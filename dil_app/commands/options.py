@@ -62,12 +62,23 @@ def record_folder(args: argparse.Namespace, kind: str, car: Car, course: Course 
     return run_folder(args.record, kind, car, course, name)
 
 
+def controller_option(text: str) -> str:
+    """The argparse ``type`` of every ``--controller``: a name as is, ``module:Class`` a trusted plug-in.
+
+    The command line is where a plug-in may come from (the user names the code to run; its
+    module's top level runs when the ECU is built): see :mod:`dil_app.config.controller_plugin`.
+    """
+    from dil_app.config.controller_plugin import trusted_controller
+
+    return trusted_controller(text) or text
+
+
 def add_ecu_options(parser: argparse.ArgumentParser) -> None:
     """``--controller``, ``--estimator``, ``--net``, ``--can``, ``--can-log``: the ECU in the loop.
 
     The command adds its own ``--coupling`` (the fixed command without a controller).
     """
-    parser.add_argument("--controller", default=None,
+    parser.add_argument("--controller", default=None, type=controller_option,
                         help="AWD controller in the loop: ytc, ydc, ytdc, svc, legacy-map, fuzzy, open, locked, "
                              "or module:Class (default: none, a fixed --coupling command)")
     parser.add_argument("--estimator", default="oracle", choices=("net", "oracle"),

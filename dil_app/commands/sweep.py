@@ -20,13 +20,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="results CSV (default: the file's out:, runs/sweeps/<name>.csv)")
     parser.add_argument("--plot", default=None, help="scatter plot PNG (default: the table's name with .png)")
     parser.add_argument("--no-plot", action="store_true", help="no plot")
+    parser.add_argument("--trust-plugins", action="store_true",
+                        help="run the plug-in controller (module:Class) the file names: it runs that code "
+                             "(without this flag a sweep file may name only built-in controllers)")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run a parameter sweep file (tracks/sweeps/*.yaml): a table of runs, a scatter plot and slopes."""
     from dil_app.analysis import sweep as SW
 
-    sweep = SW.load_sweep(args.file)  # format, distributions and parameter paths checked here
+    sweep = SW.load_sweep(args.file, trust_plugins=args.trust_plugins)  # format, distributions and parameter paths checked here
     if args.samples is not None:
         sweep = sweep.with_samples(args.samples)
     if args.workers is not None and args.workers < 1:

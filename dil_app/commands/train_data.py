@@ -6,14 +6,14 @@ import argparse
 import time
 from pathlib import Path
 
-from dil_app.commands.options import add_vehicle_option
+from dil_app.commands.options import add_vehicle_option, controller_option
 from dil_app.errors import DilError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil train-data``."""
     add_vehicle_option(parser)
-    parser.add_argument("--controller", default="ytdc",
+    parser.add_argument("--controller", default="ytdc", type=controller_option,
                         help="AWD controller in the loop while collecting "
                              "(default ytdc: it completes all six maneuvers)")
     parser.add_argument("--seed", type=int, default=0,

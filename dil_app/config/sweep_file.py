@@ -174,7 +174,7 @@ class SweepFile:
     name: str | None = None  # default: the file's stem
     description: str = ""
     vehicle: str = "fs_racecar"
-    controller: str | None = quantity("", default=None, doc="a controller name or null")  # null: fixed command
+    controller: str | None = quantity("", default=None, doc="a built-in controller name or null (a plug-in: dil sweep --trust-plugins)")
     estimator: str = "oracle"
     coupling: float = quantity("MBengt", default=0.0, doc="the fixed Haldex command without a controller")
     run: SweepRun | None = quantity("", default=None, doc="{session: {course, laps}} or {maneuver: NAME_OR_FILE}")

@@ -3,7 +3,8 @@
 A controller reads a :class:`~dil_app.ecu.contract.ControllerInput` each 10 ms
 tick and returns a raw command [MBengt] before output shaping
 (:mod:`dil_app.ecu.shaping`). Controllers are picked by name from
-:data:`CONTROLLERS` or given as ``module:Class`` (see :func:`make_controller`).
+:data:`CONTROLLERS`, or a user's ``module:Class`` given on the command line (see
+:func:`make_controller` and :mod:`dil_app.config.controller_plugin`).
 
 Sign conventions (the coupling only adds stiffness, 0-5000 MBengt, and a stiffer
 coupling makes this car understeer, 2.2.3): every controller's command grows
@@ -38,12 +39,8 @@ with the need for stability, and left and right turns give the same command.
 from __future__ import annotations
 
 import difflib
-import importlib
-import importlib.util
-import inspect
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -501,7 +498,7 @@ CONTROLLERS: dict[str, type] = {
 # --------------------------------------------------------------------------- plug-ins
 
 
-class _PluginAdapter:
+class PluginAdapter:
     """Gives a user's controller the ``reset``/``signals`` it may lack."""
 
     def __init__(self, inner: Any, label: str):
@@ -510,91 +507,81 @@ class _PluginAdapter:
         self._last = 0.0
 
     def reset(self) -> None:
+        """Reset the user's controller if it can be."""
         if callable(getattr(self.inner, "reset", None)):
             self.inner.reset()
         self._last = 0.0
 
     def command(self, inp: ControllerInput) -> float:
+        """The user's controller's raw command [MBengt]."""
         self._last = float(self.inner.command(inp))
         return self._last
 
     def signals(self) -> dict[str, float]:
+        """The user's controller's signals, else its last command as ``plugin``."""
         if callable(getattr(self.inner, "signals", None)):
             return dict(self.inner.signals())
         return {"plugin": self._last}
 
 
-def _known() -> str:
+class TrustedController(str):
+    """A plug-in controller spec (``module:Class``) that the user chose to run.
+
+    A plain string is only ever a built-in name: :func:`make_controller` refuses a plain
+    ``module:Class`` before importing anything, so a name read from a data file or a
+    recording never runs code. The command line (``--controller``) and a file the user
+    marks trusted make :class:`dil_app.config.controller_plugin.PluginController`, the one
+    subclass, which does the import; the ECU only calls :meth:`build`. It compares, hashes
+    and prints as the spec it holds.
+    """
+
+    def build(self, calibration: ControllerCalibration) -> Controller:
+        """The controller this spec names, made with ``calibration`` (the subclass imports it)."""
+        raise NotImplementedError
+
+    def describe(self) -> dict[str, Any]:
+        """What a recording keeps of the plug-in: its spec, file and the file's sha256."""
+        return {"spec": str(self)}
+
+
+def known_controllers() -> str:
+    """The built-in names and the plug-in form, for error messages."""
     return ", ".join(CONTROLLERS) + ", or module:Class"
 
 
-def _import_module(spec: str, where: str) -> Any:
-    try:
-        if spec.endswith(".py"):
-            path = Path(spec)
-            if not path.is_file():
-                raise ConfigError("controller", where, f"no file {spec}; known controllers: {_known()}")
-            mspec = importlib.util.spec_from_file_location(f"dil_plugin_{path.stem}", path)
-            if mspec is None or mspec.loader is None:
-                raise ImportError(f"cannot load {spec}")
-            mod = importlib.util.module_from_spec(mspec)
-            mspec.loader.exec_module(mod)
-            return mod
-        return importlib.import_module(spec)
-    except ConfigError:
-        raise
-    except Exception as e:  # noqa: BLE001 - any failure importing user code is one line
-        why = f"{type(e).__name__}: {e}"
-        msg = f"cannot import {spec!r} ({why}); known controllers: {_known()}"
-        raise ConfigError("controller", where, msg) from None
+def is_plugin_spec(name: str) -> bool:
+    """True for a ``module:Class`` spec (a plug-in), False for a name (built-in or unknown)."""
+    return ":" in str(name)
 
 
 def make_controller(name_or_path: str, calibration: ControllerCalibration) -> Controller:
-    """A controller by registry name (``svc``) or a user's class as ``module:Class``.
+    """A controller by registry name (``svc``), or a trusted plug-in (:class:`TrustedController`).
 
-    ``module`` is an importable module name (``my_pkg.ctrl``) or a ``.py`` file
-    path. The class is called with the calibration if its constructor takes an
-    argument, else with none; it must have ``command(inp) -> float`` and may have
-    ``reset()`` and ``signals()``. Unknown names and failing imports raise a
-    one-line ConfigError naming the controller and the known names.
+    Unknown names raise a one-line ConfigError naming the controller and the known names. A
+    plain ``module:Class`` string (from a data file, a recording, a sweep) is refused before
+    anything is imported: plug-ins come only from the command line or a file the user marks
+    trusted, as a :class:`TrustedController`, which imports and checks the class itself.
 
     Args:
-        name_or_path: A registry name (:data:`CONTROLLERS`) or ``module:Class``.
+        name_or_path: A registry name (:data:`CONTROLLERS`) or a :class:`TrustedController`.
         calibration: The controller calibration the controller is made with.
 
     Returns:
         The controller (a user's class wrapped to give ``reset``/``signals`` when it lacks them).
 
     Raises:
-        ConfigError: An unknown name, a failing import or a class that cannot be made.
+        ConfigError: An unknown name, an untrusted plug-in, or a plug-in that cannot be made.
     """
     cal = calibration
+    if isinstance(name_or_path, TrustedController):
+        return name_or_path.build(cal)
     name = str(name_or_path).strip()
     if name in CONTROLLERS:
         return CONTROLLERS[name](cal)
-    if ":" not in name:
-        close = difflib.get_close_matches(name, list(CONTROLLERS), n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
-        raise ConfigError("controller", name, f"unknown controller{hint}; known controllers: {_known()}")
-    mod_name, _, cls_name = name.rpartition(":")
-    if not mod_name or not cls_name:
-        raise ConfigError("controller", name, f"expected module:Class; known controllers: {_known()}")
-    mod = _import_module(mod_name, name)
-    cls = getattr(mod, cls_name, None)
-    if cls is None or not inspect.isclass(cls):
-        msg = f"module {mod_name!r} has no class {cls_name!r}; known controllers: {_known()}"
-        raise ConfigError("controller", name, msg)
-    if not callable(getattr(cls, "command", None)):
-        raise ConfigError("controller", name, "class has no command(inp) method")
-    try:
-        params = [p for p in inspect.signature(cls).parameters.values()
-                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is p.empty]
-    except (TypeError, ValueError):
-        params = []
-    try:
-        obj = cls(cal) if params else cls()
-    except Exception as e:  # noqa: BLE001
-        raise ConfigError("controller", name, f"constructing it failed ({type(e).__name__}: {e})") from None
-    if callable(getattr(obj, "reset", None)) and callable(getattr(obj, "signals", None)):
-        return obj
-    return _PluginAdapter(obj, name)
+    if is_plugin_spec(name):
+        raise ConfigError("controller", name, "a plug-in controller runs its module's code: it is taken only "
+                                              "from the command line (--controller) or a file marked trusted, "
+                                              "never from a data file or a recording; nothing was imported")
+    close = difflib.get_close_matches(name, list(CONTROLLERS), n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    raise ConfigError("controller", name, f"unknown controller{hint}; known controllers: {known_controllers()}")

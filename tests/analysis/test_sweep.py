@@ -195,3 +195,36 @@ def test_ecu_calibration_parameters_reach_the_controller():
     assert cal.svc.gain == 1234.0 and cal.shaping.rise_limit == 50.0 and cal.ytc.gain == 5000.0
     assert SW.vehicle_overrides({"body.mass": 1.0, "tires.scaling.LMUY": 0.9, "ecu.svc.gain": 1.0}) == \
         {"body": {"mass": 1.0}, "tires": {"scaling": {"LMUY": 0.9}}}
+
+
+PLUGIN = """\
+open({marker!r}, "a").close()  # the module's top level: runs only if the sweep is trusted
+
+
+class Stiff:
+    def command(self, inp):
+        return 2000.0
+"""
+
+
+def test_a_sweep_file_naming_a_plugin_runs_no_code_unless_trusted(tmp_path, capsys):
+    """A data file names built-in controllers only: its plug-in is refused, nothing imported."""
+    marker = tmp_path / "plugin_ran"
+    (tmp_path / "ctl.py").write_text(PLUGIN.format(marker=str(marker)))
+    p = write(tmp_path, TINY + f"controller: {tmp_path / 'ctl.py'}:Stiff\n")
+    with pytest.raises(ConfigError) as e:
+        SW.load_sweep(p)
+    assert (e.value.file, e.value.field) == (str(p), "controller") and "nothing was imported" in e.value.message
+    out = tmp_path / "out.csv"
+    assert main(["sweep", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(p) in err and "controller" in err and "plug-in" in err
+    assert not marker.exists() and not out.exists()
+    # a module name is refused the same way (tests.plugin_controller is importable here)
+    q = write(tmp_path, TINY + "controller: tests.plugin_controller:Constant\n", "module.yaml")
+    with pytest.raises(ConfigError, match="nothing was imported"):
+        SW.load_sweep(q)
+    # built-in names stay allowed; a trusted file's plug-in is loaded (its top level runs)
+    assert SW.load_sweep(write(tmp_path, TINY + "controller: svc\n", "svc.yaml")).controller == "svc"
+    trusted = SW.load_sweep(p, trust_plugins=True)
+    assert marker.exists() and trusted.controller == f"{tmp_path / 'ctl.py'}:Stiff"

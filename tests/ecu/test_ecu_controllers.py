@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from dil_app.config.controller_plugin import PluginController, trusted_controller
 from dil_app.config.ecu_calibration import DEFAULT_CALIBRATION, load_controller_calibration
 from dil_app.ecu.contract import ControllerInput, Estimates, Readings
 from dil_app.ecu.controllers import (
@@ -228,10 +231,10 @@ def importable_tests(monkeypatch):
 
 
 def test_plugin_class(importable_tests):
-    c = make_controller("tests.ecu.test_ecu_controllers:MyController", CAL)
+    c = make_controller(PluginController("tests.ecu.test_ecu_controllers:MyController"), CAL)
     assert c.command(make_input(slip_rate=0.1)) == pytest.approx(500.0)
     assert c.signals() == {"mine": pytest.approx(500.0)}
-    b = make_controller("tests.ecu.test_ecu_controllers:BareController", CAL)
+    b = make_controller(PluginController("tests.ecu.test_ecu_controllers:BareController"), CAL)
     b.reset()
     assert b.command(make_input()) == 42.0
     assert b.signals() == {"plugin": 42.0}
@@ -240,7 +243,9 @@ def test_plugin_class(importable_tests):
 def test_plugin_from_file(tmp_path):
     p = tmp_path / "user_ctrl.py"
     p.write_text("class C:\n    def command(self, inp):\n        return 7.0 * inp.estimates.yaw_error\n")
-    assert make_controller(f"{p}:C", CAL).command(make_input(yaw_error=1.0)) == 7.0
+    spec = PluginController(f"{p}:C")
+    assert make_controller(spec, CAL).command(make_input(yaw_error=1.0)) == 7.0
+    assert spec.describe() == {"spec": f"{p}:C", "path": str(p), "sha256": hashlib.sha256(p.read_bytes()).hexdigest()}
 
 
 @pytest.mark.parametrize("spec, words", [
@@ -251,14 +256,51 @@ def test_plugin_from_file(tmp_path):
     ("tests.ecu.test_ecu_controllers:NotAController", ["no command"]),
     ("tests.ecu.test_ecu_controllers:", ["module:Class"]),
     ("/nowhere/x.py:C", ["no file"]),
+    ("tests/ecu/../x y.py:C", ["no file"]),
+    ("os.path:C-1", ["module:Class"]),
+    ("os path:C", ["neither a .py file nor a module name"]),
 ])
 def test_bad_controller_names(importable_tests, spec, words):
     with pytest.raises(ConfigError) as ei:
-        make_controller(spec, CAL)
+        make_controller(trusted_controller(spec), CAL)
     msg = str(ei.value)
     assert "\n" not in msg and spec in msg
     for w in words:
         assert w in msg, msg
+
+
+def test_a_plain_plugin_spec_is_refused_before_any_import(tmp_path):
+    """A ``module:Class`` from a data file or a recording (a plain string) never runs code."""
+    marker = tmp_path / "ran"
+    p = tmp_path / "evil.py"
+    p.write_text(f"open({str(marker)!r}, 'w').close()\nclass C:\n    def command(self, inp):\n        return 0.0\n")
+    for spec in (f"{p}:C", "tests.ecu.test_ecu_controllers:MyController"):
+        with pytest.raises(ConfigError) as ei:
+            make_controller(spec, CAL)
+        assert "nothing was imported" in str(ei.value) and "\n" not in str(ei.value)
+    assert not marker.exists()
+    make_controller(PluginController(f"{p}:C"), CAL)  # trusted: its top level runs, by design
+    assert marker.exists()
+
+
+def test_a_rejected_command_line_plugin_is_checked_before_its_import(tmp_path):
+    """What can be checked without running the module is: its form and the file; then the hash."""
+    marker = tmp_path / "ran"
+    p = tmp_path / "ctl.py"
+    p.write_text(f"open({str(marker)!r}, 'w').close()\nclass C:\n    def command(self, inp):\n        return 0.0\n")
+    for spec, words in ((f"{p}:not a class", "module:Class"), (f"{tmp_path / 'none.py'}:C", "no file")):
+        with pytest.raises(ConfigError, match=words):
+            make_controller(PluginController(spec), CAL)
+    with pytest.raises(ConfigError, match=r"sha256 [0-9a-f]{64}, the recording was made by sha256 0{64}"):
+        make_controller(PluginController(f"{p}:C", expect_sha256="0" * 64), CAL)
+    assert not marker.exists()
+
+
+def test_a_trusted_plugin_survives_pickling(tmp_path):
+    """Sweep workers get the trusted spec (and its expected hash), not a plain string."""
+    spec = PluginController("tests.plugin_controller:Constant", expect_sha256="ab")
+    back = pickle.loads(pickle.dumps(spec))
+    assert isinstance(back, PluginController) and back == spec and back.expect_sha256 == "ab"
 
 
 # --------------------------------------------------------------------------- calibration file

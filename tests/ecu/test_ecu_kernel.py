@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dil_app.config.controller_plugin import PluginController
 from dil_app.config.can_file import DBC_PATH, load_can_codecs
 from dil_app.config.ecu_calibration import load_ecu, load_ecu_calibration
 from dil_app.config.maneuver_file import load_maneuver
@@ -165,7 +166,7 @@ def test_an_autopilot_lap_runs_bit_for_bit_compiled(car, course):
 
 
 def test_a_plugin_controller_runs_on_the_python_path_and_says_so(car):
-    ecu = load_ecu(car, EcuConfig(controller="tests.plugin_controller:Constant"))
+    ecu = load_ecu(car, EcuConfig(controller=PluginController("tests.plugin_controller:Constant")))
     assert ecu.path == "python"
     assert "tests.plugin_controller:Constant" in ecu.path_reason()
     r = run_maneuver(car, load_maneuver("step_steer_left"), ecu)
