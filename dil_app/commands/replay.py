@@ -7,6 +7,7 @@ import math
 import time
 
 from dil_app.commands.lap_text import fmt_time, lap_line
+from dil_app.commands.options import controller_option
 from dil_app.errors import DilError
 
 
@@ -14,8 +15,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``dil replay``."""
     parser.add_argument("lap", help="a lap file (lap_NN.mf4) or crash journal (lap_NN.partial)")
     parser.add_argument("--vehicle", default=None, help="vehicle file or shipped name (default: the recorded one)")
-    parser.add_argument("--controller", default=None,
+    parser.add_argument("--controller", default=None, type=controller_option,
                         help="replay through the ECU with this controller (ytc ydc ytdc svc ..., module:Class)")
+    parser.add_argument("--trust-plugin", action="store_true",
+                        help="rebuild the plug-in controller the recording names (it runs that file's code; "
+                             "its source must have the recorded sha256)")
+    parser.add_argument("--force", action="store_true",
+                        help="replay with the recorded plug-in even if its source differs from the recorded sha256")
     parser.add_argument("--estimator", default=None, choices=("net", "oracle"),
                         help="slip estimator of the replay's ECU (default: the recorded one)")
     parser.add_argument("--coupling", type=float, default=None, metavar="MBENGT",
@@ -51,15 +57,20 @@ def run(args: argparse.Namespace) -> int:
     rc = meta.get("coupling") or {}
     if args.controller and args.coupling is not None:
         raise DilError("--controller and --coupling: give one")
+    controller = args.controller
     if args.coupling is not None:
         source, closed = FixedCoupling(args.coupling), True
     elif args.controller or args.estimator or args.closed_loop or not same_vehicle:
-        source = recorded_coupling(lap, car, controller=args.controller, estimator=args.estimator)
+        controller = _plugin_to_rebuild(lap, rc, args)
+        source = recorded_coupling(lap, car, controller=controller, estimator=args.estimator)
         closed = source is not None
+        note = _plugin_note(rc, getattr(getattr(source, "config", None), "controller", None))
+        if note:
+            notes.append(note)
     else:
         source, closed = None, False
-    same_source = (args.coupling is None and (args.controller in (None, rc.get("controller")))
-                   and (args.estimator in (None, rc.get("estimator"))))
+    same_source = (args.coupling is None and (controller in (None, rc.get("controller")))
+                   and (args.estimator in (None, rc.get("estimator"))) and not any("plug-in" in n for n in notes))
     if closed and rc.get("type") == "ecu" and same_source:
         for name, info in (rc.get("calibration_files") or {}).items():
             now = file_info((info or {}).get("path"))
@@ -141,3 +152,50 @@ def run(args: argparse.Namespace) -> int:
         print("  NOT identical although vehicle, inputs and coupling source are the recorded ones")
         return 1
     return 0
+
+
+def _same_plugin(given: str, recorded: str) -> bool:
+    """Whether the plug-in given names the recorded one (the same spec, or the same file and class)."""
+    if given == recorded:
+        return True
+    (gm, _, gc), (rm, _, rcls) = given.rpartition(":"), recorded.rpartition(":")
+    if gc != rcls or not (gm.endswith(".py") and rm.endswith(".py")):
+        return False
+    from pathlib import Path
+
+    return Path(gm).resolve() == Path(rm).resolve()
+
+
+def _plugin_to_rebuild(lap, rc: dict, args: argparse.Namespace):
+    """The controller a closed-loop replay rebuilds: a recording never runs code by itself.
+
+    A lap made by a plug-in controller is rebuilt only when the user gives that plug-in on the
+    command line (``--controller``) or trusts the recorded one (``--trust-plugin``), and its
+    source file has the sha256 the recording keeps (``--force``: whatever it has now, noted).
+    """
+    from dil_app.config.controller_plugin import PluginController
+    from dil_app.ecu.controllers import is_plugin_spec
+    from dil_app.record.recording import RecordingError
+
+    recorded = rc.get("controller") if rc.get("type") == "ecu" else None
+    given = args.controller
+    if not recorded or not is_plugin_spec(recorded) or (given is not None and not _same_plugin(given, recorded)):
+        return given  # a built-in recording, or another controller the user chose
+    sha = (rc.get("plugin") or {}).get("sha256")
+    if given is None and not args.trust_plugin:
+        raise RecordingError(lap.path, f"made by the plug-in controller {recorded} (sha256 {sha}): a recording "
+                                       f"never runs code; give --controller {recorded} or --trust-plugin to "
+                                       f"rebuild it, or replay without --closed-loop/--estimator/--vehicle")
+    if sha is None and not args.force:
+        raise RecordingError(lap.path, f"the recording keeps no sha256 of its plug-in controller {recorded}: "
+                                       f"its source cannot be checked (--force runs it anyway)")
+    return PluginController(given or recorded, expect_sha256=None if args.force else sha)
+
+
+def _plugin_note(rc: dict, built) -> str | None:
+    """A note when the plug-in rebuilt is not the source the recording names (``--force``)."""
+    sha = (rc.get("plugin") or {}).get("sha256")
+    now = getattr(built, "sha256", None)
+    if rc.get("plugin") and now is not None and now != sha and _same_plugin(str(built), str(rc.get("controller"))):
+        return f"plug-in {built} differs from the recorded one (sha256 {now[:12]} vs {str(sha)[:12]})"
+    return None

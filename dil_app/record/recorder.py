@@ -59,6 +59,7 @@ import numpy as np
 from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
 from dil_app.config.provenance import file_info
+from dil_app.ecu.controllers import TrustedController
 from dil_app.vehicle import layout as L
 
 if TYPE_CHECKING:
@@ -97,11 +98,15 @@ def _coupling_meta(coupling: CouplingSource | None) -> tuple[dict, dict | None, 
 
     From the source's own :meth:`~dil_app.vehicle.coupling_source.CouplingSource.describe`;
     its ``estimator_weights`` go to the metadata's top level, its ``seed`` is the run's default.
+    A plug-in controller adds ``plugin``: ``{"spec", "path", "sha256"}`` of its source file.
     """
     if coupling is None:
         return {"type": "inputs", "note": "the Haldex command column of the driver inputs"}, None, None
     desc = dict(coupling.describe())
     weights = desc.pop("estimator_weights", None)
+    ctl = desc.get("controller")
+    if isinstance(ctl, TrustedController):  # a plug-in made the run: which one, by its source's sha256
+        desc["controller"], desc["plugin"] = str(ctl), ctl.describe()
     return desc, weights, desc.get("seed")
 
 

@@ -183,3 +183,69 @@ def test_cli_replay_export_info_recover(autocross_lap, tmp_path):
         r = _dil(*args)
         assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
     assert math.isfinite(lap.t[-1])
+
+
+PLUGIN = """\
+with open({marker!r}, "a") as f:  # the module's top level: counts each time it runs
+    f.write("ran\\n")
+
+
+class Steady:
+    def command(self, inp):
+        return 1500.0 + 100.0 * abs(inp.estimates.yaw_error)
+"""
+
+
+def test_a_plugin_recording_replays_only_with_the_plugin_given_and_its_hash(tmp_path, car, capsys):
+    """A recording names its plug-in and the sha256 of its source; replay never runs it by itself."""
+    import hashlib
+
+    from dil_app.cli import main
+    from dil_app.config.controller_plugin import PluginController
+    from dil_app.config.maneuver_file import load_maneuver
+    from dil_app.driver.maneuver_driver import run_maneuver
+    from dil_app.runtime.headless import maneuver_metadata
+
+    marker, ctl = tmp_path / "ran.txt", tmp_path / "ctl.py"
+    ctl.write_text(PLUGIN.format(marker=str(marker)))
+    runs = lambda: marker.read_text().count("ran") if marker.exists() else 0  # noqa: E731
+    spec = f"{ctl}:Steady"
+    m = load_maneuver("step_steer_left")
+    ecu = load_ecu(car, EcuConfig(controller=PluginController(spec), seed=2))
+    rec = Recorder(tmp_path / "run", maneuver_metadata(car, m, ecu))
+    run_maneuver(car, m, ecu, recorder=rec)
+    rec.close()
+    path = str(tmp_path / "run" / "lap_01.mf4")
+    lap = read_lap(path)
+    sha = hashlib.sha256(ctl.read_bytes()).hexdigest()
+    assert lap.meta["coupling"]["controller"] == spec
+    assert lap.meta["coupling"]["plugin"] == {"spec": spec, "path": str(ctl), "sha256": sha}
+    assert runs() == 1
+    capsys.readouterr()
+
+    def dil(*args: str) -> tuple[int, str, str]:
+        code = main(["replay", path, *args])
+        r = capsys.readouterr()
+        return code, r.out, r.err.strip()
+
+    code, _, err = dil("--closed-loop")  # the recording alone: refused, nothing imported
+    assert code == 2 and err.count("\n") == 0 and path in err and spec in err and sha in err, err
+    assert runs() == 1
+    with pytest.raises(Exception, match="nothing was imported"):
+        recorded_coupling(lap, car)  # the runtime's own rebuild refuses a plain spec as well
+    assert runs() == 1
+    code, out, _ = dil()  # open loop needs no controller
+    assert code == 0 and "bit for bit" in out
+    for args in (("--closed-loop", "--trust-plugin"), ("--controller", spec)):
+        code, out, err = dil(*args)
+        assert code == 0 and "bit for bit" in out, out + err
+    assert runs() == 3
+    ctl.write_text(ctl.read_text() + "# edited\n")  # not the plug-in that made the lap
+    new = hashlib.sha256(ctl.read_bytes()).hexdigest()
+    for args in (("--closed-loop", "--trust-plugin"), ("--controller", spec)):
+        code, _, err = dil(*args)
+        assert code == 2 and err.count("\n") == 0 and sha in err and new in err and "--force" in err, err
+    assert runs() == 3  # the hash is checked before the file runs
+    code, out, _ = dil("--closed-loop", "--trust-plugin", "--force")
+    assert code == 0 and f"plug-in {spec} differs from the recorded one (sha256 {new[:12]} vs {sha[:12]})" in out
+    assert runs() == 4
