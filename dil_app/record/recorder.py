@@ -58,6 +58,7 @@ import numpy as np
 
 from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
+from dil_app.record.names import inside, safe_name
 from dil_app.config.provenance import file_info
 from dil_app.ecu.controllers import TrustedController
 from dil_app.vehicle import layout as L
@@ -149,18 +150,23 @@ def run_metadata(*, car, course=None, coupling: CouplingSource | None = None, dr
 
 
 def run_folder(base: str | Path, kind: str, car, course=None, name: str | None = None) -> Path:
-    """A new folder ``<base>/<kind>_<vehicle>_<course or name>_<UTC time>`` (suffix -2, -3 if taken)."""
+    """A new folder ``<base>/<kind>_<vehicle>_<course or name>_<UTC time>`` (suffix -2, -3 if taken).
+
+    Each part is a :func:`~dil_app.record.names.safe_name` (a maneuver's ``name: x/../..``
+    from its file cannot put the folder elsewhere), and the folder is checked to be under
+    ``base`` (RecordingError otherwise).
+    """
     stem = Path(car.vehicle.path).name.removesuffix(".yaml")
     where = name or (Path(course.path).stem if course is not None and course.path else
-                     (course.name.replace(" ", "_") if course is not None else ""))
+                     (course.name if course is not None else ""))
     stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    label = "_".join(x for x in (kind, stem, where, stamp) if x)
+    label = "_".join(safe_name(x) for x in (kind, stem, where, stamp) if x)
     folder = Path(base) / label
     k = 2
     while folder.exists():
         folder = Path(base) / f"{label}-{k}"
         k += 1
-    return folder
+    return inside(base, folder)
 
 
 def can_log_path(folder: str | Path) -> Path:
