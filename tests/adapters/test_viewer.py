@@ -347,3 +347,142 @@ def test_plot_buffer_keeps_the_last_window():
     b.append(0.0, [0, 0])  # time went back: a new session
     t, v = b.window()
     assert len(t) == 1
+
+
+# --------------------------------------------------------------------------- who may drive
+
+
+def test_client_access_policy():
+    from dil_app.adapters.viewer.access import ClientAccess, is_loopback, is_loopback_host, token_in, viewer_url
+
+    assert all(is_loopback(a) for a in ("127.0.0.1", "127.5.0.1", "::1", "::ffff:127.0.0.1", "localhost"))
+    assert not any(is_loopback(a) for a in ("192.0.2.10", "0.0.0.0", "::", "::ffff:192.0.2.1", "", None, "x"))
+    assert is_loopback_host("127.0.0.1") and is_loopback_host("localhost") and not is_loopback_host("0.0.0.0")
+    assert token_in("/?token=abc") == "abc" and token_in("/") is None and token_in(None) is None
+    url = viewer_url("192.0.2.10", 8080, "T0k-_")
+    assert url == "http://192.0.2.10:8080/?websocket=ws://192.0.2.10:8080/?token=T0k-_"
+    assert viewer_url("127.0.0.1", 8080, None) == "http://127.0.0.1:8080"
+    a = ClientAccess("secret")
+    assert a.admit(1, "127.0.0.1", "/") and a.allowed(1)  # this machine: no token needed
+    assert not a.admit(2, "192.0.2.10", "/") and not a.allowed(2)
+    assert not a.admit(3, "192.0.2.10", "/?token=wrong") and a.admit(4, "192.0.2.10", "/?token=secret")
+    assert a.admit(5, None, "/?token=secret") and not a.admit(10, None, "/")  # unknown peer: only the token counts
+    assert not ClientAccess(None).admit(6, "192.0.2.10", "/?token=secret")  # loopback bind: none from outside
+    assert not a.allowed(99) and not a.known(99)  # never admitted: no control
+    a.forget(4)
+    assert not a.known(4)
+
+
+@pytest.fixture()
+def net_viewer(course, car, capsys):
+    v = Viewer(course, car, host="0.0.0.0", port=0, controllers=["open", "ytdc"],
+               gains={"ytdc": {"ytc_gain": 5000.0}})
+    yield v
+    v.close()
+
+
+def test_a_network_viewer_warns_and_a_client_without_the_token_cannot_drive(net_viewer, capsys):
+    from dil_app.adapters.viewer.access import token_in
+
+    v = net_viewer
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"viewer on 0.0.0.0:{v.port} accepts driving input from the network; "
+                   "clients need the token in the URL"]
+    assert v.token and len(v.token) >= 20
+    assert token_in(v.url.partition("?websocket=")[2]) == v.token and f":{v.port}/" in v.url
+    v.access.admit(7, "192.0.2.10", "/")  # another machine, no token (the address faked at the boundary)
+    v.access.admit(8, "192.0.2.11", f"/?token={v.token}")  # another machine with the token
+    v.access.admit(9, "127.0.0.1", "/")  # this machine
+    for cid in (7,):
+        v.gui_event("Throttle", "hold", client_id=cid)
+        v.gui_event("Reset car", client_id=cid)
+        v.gui_event("key E", "trigger", client_id=cid)
+        v.gui_event("controller", "update", "ytdc", client_id=cid)
+        v.gui_event("ytdc gains/ytc_gain", "update", 7000.0, client_id=cid)
+    assert v.commands() == []  # no KeyDrive either: the throttle was never pressed
+    v.gui_event("key E", "trigger", client_id=8)
+    v.gui_event("Reset car", client_id=9)
+    assert v.commands() == [Shift(+1), Reset(False)]
+
+
+def test_a_loopback_viewer_needs_no_token(viewer, capsys):
+    assert viewer.token is None and "?" not in viewer.url and capsys.readouterr().err == ""
+    viewer.gui_event("Reset car")
+    assert viewer.commands() == [Reset(False)]
+
+
+def _connect(v, path="/"):
+    """A raw websocket client speaking viser's protocol (no browser); its id once the viewer admitted it."""
+    import time as _time
+
+    import viser
+    from websockets.sync.client import connect
+
+    before = set(v._views)
+    from viser._messages import ViewerCameraMessage
+
+    ws = connect(f"ws://127.0.0.1:{v.port}{path}", subprotocols=[f"viser-v{viser.__version__}"],
+                 open_timeout=30, max_size=None)
+    # viser counts a client as connected at its first camera report, as a browser sends at once
+    _send(ws, ViewerCameraMessage(wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 10.0), fov=1.0, near=0.05,
+                                  far=1500.0, image_height=480, image_width=640, look_at=(0.0, 0.0, 0.0),
+                                  up_direction=(0.0, 0.0, 1.0)))
+    end = _time.monotonic() + 30
+    while _time.monotonic() < end:
+        new = set(v._views) - before
+        if new and v.access.known(next(iter(new))):
+            return ws, next(iter(new))
+        _time.sleep(0.02)
+    raise AssertionError("the viewer saw no client")
+
+
+def _send(ws, message) -> None:
+    import msgspec
+
+    ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+
+
+def _wait(cond, timeout=30.0) -> bool:
+    import time as _time
+
+    end = _time.monotonic() + timeout
+    while _time.monotonic() < end:
+        if cond():
+            return True
+        _time.sleep(0.02)
+    return False
+
+
+def test_real_connections_are_admitted_by_address_and_token(net_viewer, monkeypatch):
+    """Over a real websocket: the peer address and the handshake's path reach the policy; a refused
+    client's slider is set back and its events dropped, its own camera key still works."""
+    from viser._messages import CommandTriggerMessage, GuiUpdateMessage
+
+    v = net_viewer
+    seen = {}
+    real_peer = v._peer
+
+    def peer(client):
+        seen[client.client_id] = real_peer(client)
+        addr, path = seen[client.client_id]
+        return ("192.0.2.10" if addr == "127.0.0.1" else addr), path  # this test's clients look remote
+
+    monkeypatch.setattr(v, "_peer", peer)
+    slider = v._controls["ytdc gains/ytc_gain"]
+    ws_no, no = _connect(v)
+    ws_tok, tok = _connect(v, f"/?token={v.token}")
+    try:
+        assert seen[no] == ("127.0.0.1", "/") and seen[tok] == ("127.0.0.1", f"/?token={v.token}")
+        assert not v.access.allowed(no) and v.access.allowed(tok)
+        t0 = slider.update_timestamp
+        _send(ws_no, GuiUpdateMessage(slider._impl.uuid, {"value": 9000.0}))
+        _send(ws_no, CommandTriggerMessage(v._hotkeys["C"]._impl.uuid))  # its own camera: allowed
+        assert _wait(lambda: v._views[no]["mode"] != "chase")
+        assert _wait(lambda: slider.update_timestamp > t0 and slider.value == 5000.0)  # set back
+        assert v.commands() == []
+        _send(ws_tok, GuiUpdateMessage(slider._impl.uuid, {"value": 6000.0}))
+        assert _wait(lambda: slider.value == 6000.0)
+        assert _wait(lambda: SetGain("ytc_gain", 6000.0) in v.commands())
+    finally:
+        ws_no.close()
+        ws_tok.close()

@@ -224,3 +224,32 @@ def _hold_and_hotkey(v, browser):
     assert _wait(lambda: got.extend(v.commands()) or any(
         isinstance(c, KeyDrive) and not c.active for c in got), timeout=30.0), "never handed back"
     ctx.close()
+
+
+@pytest.fixture(scope="module")
+def network_session(chromium):
+    """A viewer bound beyond loopback (``--host 0.0.0.0``): a token in its URL."""
+    yield from _served(lambda course, car: Viewer(course, car, host="0.0.0.0", port=0, controllers=["open", "ytdc"]),
+                       20.0, chromium)
+
+
+def test_a_remote_browser_may_control_only_with_the_token_in_its_url(network_session):
+    """viser's page carries the printed URL's token into its websocket; without it a remote page
+    may not control and is told it only watches (the browser's address faked as remote). That a
+    refused client's events are dropped: test_viewer.py, over a raw websocket."""
+    import socket
+
+    v, browser = network_session
+    real = v._peer
+    v._peer = lambda client: ("192.0.2.10", real(client)[1])  # every page here looks like another machine
+    url = v.url.replace(socket.gethostname(), "127.0.0.1")
+    assert "?websocket=ws://127.0.0.1:" in url and url.endswith(f"?token={v.token}")
+    for page_url, allowed in ((url.partition("/?websocket=")[0], False), (url, True)):
+        ctx, page = _open(browser, page_url)
+        assert _wait(lambda: v.clients == 1), "the browser never connected"
+        cid = max(v._views)
+        assert v.access.known(cid) and v.access.allowed(cid) == allowed
+        if not allowed:
+            page.get_by_text("View only").first.wait_for(timeout=60000)  # [ms] it is told so
+        ctx.close()
+        assert _wait(lambda: v.clients == 0)

@@ -24,6 +24,7 @@ import queue
 import signal
 import time
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from dil_app.errors import DilError
 
@@ -73,7 +74,7 @@ class ViewerProcess:
             self.close()
             raise DilError(str(payload))
         self.url = str(payload)
-        self.port = int(self.url.rsplit(":", 1)[-1].strip("/"))
+        self.port = int(urlsplit(self.url).port or port)  # the URL may carry the token after the port
 
     # ------------------------------------------------------------------ the loop's calls
     def publish(self, frame) -> None:

@@ -5,6 +5,10 @@ and drains :meth:`Viewer.commands` between physics blocks; the viewer never call
 publish() only moves six scene nodes and the followers' cameras; the dashboard text goes out at
 ``gui_hz`` and the plots at ``plot_hz`` (and only when changed), all inside one
 ``server.atomic()`` block. Browser callbacks (viser's threads) only queue commands.
+
+Who may control: a client on this machine, or one that presents the token of the printed URL
+(:mod:`dil_app.adapters.viewer.access`, which says what is and is not protected); bound
+beyond loopback the viewer prints a one-line warning on stderr. Other clients only watch.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import contextlib
 import io
 import math
 import socket
+import sys
 import threading
 import time
 import warnings
@@ -23,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from dil_app.adapters.viewer import scene as sc
+from dil_app.adapters.viewer.access import ClientAccess, is_loopback_host, network_warning, new_token, viewer_url
 from dil_app.adapters.viewer.cameras import CAMERAS, HeadingFilter
 from dil_app.adapters.viewer.dashboard import DashScale, dashboard_html
 from dil_app.adapters.viewer.panel import CommandQueue, HeldControls, blind_names, gain_spec
@@ -145,7 +151,7 @@ class Viewer:
     def __init__(self, course, car, *, host: str = "127.0.0.1", port: int = 8080,
                  controllers: list[str] | None = None, gains: dict[str, dict[str, float]] | None = None,
                  title: str = "dil drive", gui_hz: float = 10.0, plot_hz: float = 5.0,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, token: str | None = None) -> None:
         import viser  # the browser is an adapter: only this module needs viser
 
         check_port(host, port)
@@ -183,8 +189,13 @@ class Viewer:
                 self.server.stop()
             raise DilError(f"viewer: port {port} on {host} is already in use (--port)")
         self.host, self.port = host, bound
-        shown = f"[{host}]" if ":" in host else host
-        self.url = f"http://{shown}:{bound}"
+        # beyond loopback: a loud line, and a token every client not on this machine must present
+        self.token = None if is_loopback_host(host) else (token or new_token())
+        self.access = ClientAccess(self.token)
+        self._accepted: dict[str, object] = {}  # update controls: the value last taken (set back when refused)
+        if self.token is not None:
+            print(network_warning(host, bound), file=sys.stderr, flush=True)
+        self.url = viewer_url(host, bound, self.token)
 
         self._build_scene()
         self._build_gui(title)
@@ -288,21 +299,35 @@ class Viewer:
 
     # ------------------------------------------------------------------ GUI
 
-    def _bind(self, name: str, handle, kind: str, fn: Callable[[GuiInput], object]) -> None:
+    def _bind(self, name: str, handle, kind: str, fn: Callable[[GuiInput], object], control: bool = True) -> None:
         """Call ``fn`` on ``kind`` events of ``handle`` from a browser, and on :meth:`gui_event` ``name``.
 
         ``kind`` is ``click``, ``hold`` (repeated at 20 Hz while held), ``update`` (a new value)
         or ``trigger`` (a hotkey). Events viser sends for values the viewer set itself (no
-        client) are ignored, as are events after :meth:`close`.
+        client) are ignored, as are events after :meth:`close`. A ``control`` (all but the
+        camera key) is taken only from a client that may control (:attr:`access`); from
+        another, its event is dropped and a slider it moved is set back.
         """
         self._handlers[(name, kind)] = fn
         self._controls[name] = handle
+        self._is_control[(name, kind)] = control
+        if kind == "update":
+            self._accepted[name] = getattr(handle, "value", None)
 
         def cb(event):
             client = getattr(event, "client", None)
+            value = getattr(event.target, "value", None)
             if client is None or self._closed:
+                if kind == "update" and client is None:
+                    self._accepted[name] = value  # the viewer's own setting (or a set-back)
                 return None
-            return fn(GuiInput(getattr(event.target, "value", None), client.client_id))
+            if control and not self._may_control(client):
+                if kind == "update" and value != self._accepted.get(name):
+                    handle.value = self._accepted.get(name)  # every browser shows the value in force again
+                return None
+            if kind == "update":
+                self._accepted[name] = value
+            return fn(GuiInput(value, client.client_id))
 
         if kind == "hold":
             handle.on_hold(cb, callback_hz=20.0)
@@ -314,12 +339,15 @@ class Viewer:
 
         The handlers are the ones :meth:`_bind` gave viser; a ``value`` is first set on the
         control as the browser's would be. The port for tests and scripted sessions, so that
-        neither reaches into viser's private API.
+        neither reaches into viser's private API. The id of a connected client that may only
+        watch is refused as its browser would be; any other id is the caller's own.
         """
         fn = self._handlers.get((name, kind))
         if fn is None:
             known = ", ".join(sorted(f"{n} ({k})" for n, k in self._handlers))
             raise DilError(f"viewer: no control '{name}' with {kind} events (known: {known})")
+        if self._is_control[(name, kind)] and self.access.known(client_id) and not self.access.allowed(client_id):
+            return None  # a connected client that may only watch (an id no browser has: the caller's own)
         if value is not None:
             self._controls[name].value = value  # its echo has no client: ignored
         return fn(GuiInput(value, client_id))
@@ -330,6 +358,7 @@ class Viewer:
                             brand_color=sc.COLOURS["body"])
         gui.set_panel_label(title)
         self._handlers: dict[tuple[str, str], Callable[[GuiInput], object]] = {}
+        self._is_control: dict[tuple[str, str], bool] = {}
         self._controls: dict[str, object] = {}
         self._buttons: dict[str, object] = {}
         self._hotkeys: dict[str, object] = {}
@@ -339,6 +368,8 @@ class Viewer:
             self._rating_md = gui.add_markdown("")
             self._rating_sliders = {a: gui.add_slider(a.replace("_", "-"), min=1, max=5, step=1, initial_value=3)
                                     for a in RATING_ASPECTS}
+            for a, sl in self._rating_sliders.items():  # only who may control sets a rating
+                self._bind(f"rate {a}", sl, "update", lambda _e: None)
             submit = self._buttons["Submit rating"] = gui.add_button("Submit rating", color="green")
             self._bind("Submit rating", submit, "click", lambda _e: self._submit_rating())
         self._dash = gui.add_html(dashboard_html(self._blank_frame(), self.scale), order=2)
@@ -403,7 +434,7 @@ class Viewer:
         cmd = self._hotkeys["P"] = gui.add_command("pause / resume", hotkey="P")
         self._bind("key P", cmd, "trigger", lambda _e: self._toggle_pause())
         cmd = self._hotkeys["C"] = gui.add_command("next camera", hotkey="C")
-        self._bind("key C", cmd, "trigger", self._next_camera)
+        self._bind("key C", cmd, "trigger", self._next_camera, control=False)  # each client's own view
 
     def _series(self, p, ecu: bool) -> tuple[dict, ...]:
         return ({"label": "t [s]"},) + tuple(
@@ -432,7 +463,33 @@ class Viewer:
 
     # ------------------------------------------------------------------ clients and cameras
 
+    def _peer(self, client) -> tuple[str | None, str | None]:
+        """(IP address, websocket request path) of a client's connection; (None, None) if unknown.
+
+        viser keeps no public handle on a client's connection: its websocket server's table
+        of live connections is read (private API, viser 1.1). Unknown means not loopback and
+        no token: such a client only watches.
+        """
+        try:
+            conn = self.server._websock_server._live_connections[client.client_id]
+            return str(conn.remote_address[0]), str(conn.request.path)
+        except (AttributeError, KeyError, IndexError, TypeError):
+            return None, None
+
+    def _admit(self, client) -> bool:
+        address, path = self._peer(client)
+        return self.access.admit(client.client_id, address, path)
+
+    def _may_control(self, client) -> bool:
+        if not self.access.known(client.client_id):
+            self._admit(client)
+        return self.access.allowed(client.client_id)
+
     def _on_connect(self, client) -> None:
+        if not self._admit(client):
+            client.add_notification("View only", "This viewer takes driving input only from its own machine or "
+                                    "with the token of the URL it printed; you can watch.",
+                                    with_close_button=True, color="yellow")
         with self._lock:
             view = {"client": client, "mode": "chase", "fov": None}
             self._views[client.client_id] = view
@@ -451,6 +508,7 @@ class Viewer:
     def _on_disconnect(self, client) -> None:
         with self._lock:
             self._views.pop(client.client_id, None)
+        self.access.forget(client.client_id)
 
     def _next_camera(self, event: GuiInput) -> None:
         view = self._views.get(event.client_id)
