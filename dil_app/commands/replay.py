@@ -57,20 +57,20 @@ def run(args: argparse.Namespace) -> int:
     rc = meta.get("coupling") or {}
     if args.controller and args.coupling is not None:
         raise DilError("--controller and --coupling: give one")
-    controller = args.controller
+    controller, plugin_note = args.controller, None
     if args.coupling is not None:
         source, closed = FixedCoupling(args.coupling), True
     elif args.controller or args.estimator or args.closed_loop or not same_vehicle:
         controller = _plugin_to_rebuild(lap, rc, args)
         source = recorded_coupling(lap, car, controller=controller, estimator=args.estimator)
         closed = source is not None
-        note = _plugin_note(rc, getattr(getattr(source, "config", None), "controller", None))
-        if note:
-            notes.append(note)
+        plugin_note = _plugin_note(rc, getattr(getattr(source, "config", None), "controller", None))
+        if plugin_note:
+            notes.append(plugin_note)
     else:
         source, closed = None, False
     same_source = (args.coupling is None and (controller in (None, rc.get("controller")))
-                   and (args.estimator in (None, rc.get("estimator"))) and not any("plug-in" in n for n in notes))
+                   and (args.estimator in (None, rc.get("estimator"))) and plugin_note is None)
     if closed and rc.get("type") == "ecu" and same_source:
         for name, info in (rc.get("calibration_files") or {}).items():
             now = file_info((info or {}).get("path"))

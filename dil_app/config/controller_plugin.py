@@ -9,8 +9,9 @@ string reaching :func:`~dil_app.ecu.controllers.make_controller` is refused befo
 
 A command-line plug-in runs its module's top level by design: the user named the code to
 run. What can be checked before that is checked first (the spec's form, the file's
-existence, and, when a recording's hash is expected, the file's sha256); a class that then
-turns out not to be a controller is refused after the import.
+existence, and, when a recording's hash is expected, a ``.py`` file's sha256; a module
+name's file is known, and checked, only once imported); a class that then turns out not to
+be a controller is refused after the import.
 
 The source file's sha256 is taken from the very bytes executed (a ``.py`` path), or from
 the imported module's file (``module:Class``), and kept for the recording
@@ -96,9 +97,14 @@ class PluginController(TrustedController):
                 raise ConfigError("controller", str(self), f"no file {mod}; known controllers: {known_controllers()}")
             if self.expect_sha256 is not None:
                 self._check_hash(_sha256(p))
-        elif importlib.util.find_spec(mod.partition(".")[0]) is None:
-            raise ConfigError("controller", str(self), f"cannot import {mod!r} (no such module); "
-                                                       f"known controllers: {known_controllers()}")
+        else:
+            try:
+                found = importlib.util.find_spec(mod.partition(".")[0])  # the top package: nothing runs
+            except (ImportError, ValueError):
+                found = None
+            if found is None:
+                raise ConfigError("controller", str(self), f"cannot import {mod!r} (no such module); "
+                                                           f"known controllers: {known_controllers()}")
 
     def _check_hash(self, got: str | None) -> None:
         if self.expect_sha256 is not None and got != self.expect_sha256:
