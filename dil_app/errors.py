@@ -17,7 +17,8 @@ class ConfigError(DilError):
         self.field = field
         self.message = message
         where = f"{self.file}: {field}" if field else self.file
-        super().__init__(f"{where}: {message}")
+        # one line whatever the file held: a key or a file name with a line break in it
+        super().__init__(f"{where}: {message}".replace("\r", "\\r").replace("\n", "\\n"))
 
 
 class SimulationError(DilError):

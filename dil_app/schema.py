@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -33,6 +34,26 @@ from typing import Any
 from dil_app.errors import ConfigError
 
 _MISSING = dataclasses.MISSING
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxtuple = 2, 4, 4, 4
+_REPR.maxstring = _REPR.maxother = SHOWN_CHARS = 60
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` cut to about 60 characters, for error messages that echo a file's value.
+
+    Bounded in time and memory whatever the value (reprlib stops at a few levels and items):
+    a value from an alias bomb, or a 1 MB string, is never expanded.
+
+    Args:
+        value: The value read from a file.
+
+    Returns:
+        Its short representation.
+    """
+    text = _REPR.repr(value)
+    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS - 3] + "..."
 
 
 def quantity(
@@ -80,10 +101,10 @@ def _check_range(value: float, meta: Mapping[str, Any], file: str, path: str) ->
 
 def _as_float(value: Any, file: str, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(file, path, f"must be a number, got {value!r}")
+        raise ConfigError(file, path, f"must be a number, got {shown(value)}")
     v = float(value)
     if not math.isfinite(v):
-        raise ConfigError(file, path, f"must be finite, got {value!r}")
+        raise ConfigError(file, path, f"must be finite, got {shown(value)}")
     return v
 
 
@@ -93,7 +114,7 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
         return tp.from_config(value, file, path)
     if dataclasses.is_dataclass(tp):
         if meta.get("doc") and not isinstance(value, Mapping):
-            raise ConfigError(file, path, f"must be {meta['doc']}, got {value!r}")
+            raise ConfigError(file, path, f"must be {meta['doc']}, got {shown(value)}")
         return build(tp, value, file, path)
     if tp is float:
         v = _as_float(value, file, path)
@@ -101,22 +122,22 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
         return v
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(file, path, f"must be a whole number, got {value!r}")
+            raise ConfigError(file, path, f"must be a whole number, got {shown(value)}")
         _check_range(value, meta, file, path)
         return int(value)
     if tp is str:
         if not isinstance(value, str):
             what = f"text ({meta['doc']})" if meta.get("doc") else "text"
-            raise ConfigError(file, path, f"must be {what}, got {value!r}")
+            raise ConfigError(file, path, f"must be {what}, got {shown(value)}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(file, path, f"must be true or false, got {value!r}")
+            raise ConfigError(file, path, f"must be true or false, got {shown(value)}")
         return value
     if origin is tuple:
         args = typing.get_args(tp)
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(file, path, f"must be a list, got {value!r}")
+            raise ConfigError(file, path, f"must be a list, got {shown(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(args[0], v, meta, file, f"{path}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
@@ -127,7 +148,7 @@ def _convert(tp: Any, value: Any, meta: Mapping[str, Any], file: str, path: str)
         if key_type is not str:
             raise TypeError(f"schema: mapping keys must be str at {path}")  # programming error
         if not isinstance(value, Mapping):
-            raise ConfigError(file, path, f"must be a mapping of {meta.get('doc') or 'names'}, got {value!r}")
+            raise ConfigError(file, path, f"must be a mapping of {meta.get('doc') or 'names'}, got {shown(value)}")
         return MappingProxyType({str(k): _convert(value_type, v, meta, file, _join(path, str(k)))
                                  for k, v in value.items()})
     if origin in (typing.Union, types.UnionType):
@@ -177,15 +198,16 @@ def build(cls: type, data: Any, file: str, path: str = "") -> Any:
             ``file`` and the field.
     """
     if not isinstance(data, Mapping):
-        raise ConfigError(file, path or None, f"must be a mapping of fields, got {data!r}")
+        raise ConfigError(file, path or None, f"must be a mapping of fields, got {shown(data)}")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for key in data:
         if key not in fields:
-            close = difflib.get_close_matches(str(key), list(fields), n=1)
+            name = str(key) if len(str(key)) <= SHOWN_CHARS else str(key)[:SHOWN_CHARS - 3] + "..."
+            close = difflib.get_close_matches(name, list(fields), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             known = ", ".join(fields)
-            raise ConfigError(file, _join(path, str(key)), f"unknown field{hint}; known fields: {known}")
+            raise ConfigError(file, _join(path, name), f"unknown field{hint}; known fields: {known}")
     kwargs = {}
     for name, f in fields.items():
         fpath = _join(path, name)

@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
-from dil_app.schema import build, quantity
+from dil_app.schema import build, quantity, shown
 from dil_app.track.course import SEGMENT_KINDS, Course, Segment
 
 TRACKS_DIR = Path(__file__).resolve().parents[2] / "tracks"
@@ -44,7 +45,7 @@ class _SegmentEntry:
         """The :class:`Segment` of one list entry (the schema builder's tagged-union hook)."""
         if not isinstance(value, dict) or len(value) != 1:
             raise ConfigError(file, path, "must be one of straight: {length}, turn_left: {radius, angle}, "
-                                          f"turn_right: {{radius, angle}}; got {value!r}")
+                                          f"turn_right: {{radius, angle}}; got {shown(value)}")
         (kind, params), = value.items()
         if kind not in SEGMENT_KINDS:
             close = difflib.get_close_matches(str(kind), SEGMENT_KINDS, n=1)
@@ -118,7 +119,7 @@ def resolve_course_path(path_or_name: str | Path) -> Path:
         The path (not checked for existence).
     """
     p = Path(path_or_name)
-    if p.suffix in (".yaml", ".yml") or p.exists():
+    if p.suffix in (".yaml", ".yml") or exists(p):
         return p
     return TRACKS_DIR / f"{p.name}.yaml"
 
@@ -141,7 +142,7 @@ def load_course(path_or_name: str | Path) -> Course:
         ConfigError: No such course, or a bad field, naming the file and the field.
     """
     path = resolve_course_path(path_or_name)
-    if not path.exists() and not Path(path_or_name).suffix:
+    if not exists(path) and not Path(path_or_name).suffix:
         raise ConfigError(str(path_or_name), None,
                           f"no such course; shipped courses: {', '.join(shipped_courses())}")
     file = str(path)

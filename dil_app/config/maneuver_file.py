@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
-from dil_app.schema import build, deep_merge, quantity
+from dil_app.schema import build, deep_merge, quantity, shown
 from dil_app.track.maneuver import (
     Accelerate,
     After,
@@ -54,7 +55,7 @@ class Header:
 
     def validate(self, file: str, path: str) -> None:
         if self.direction not in ("left", "right"):
-            raise ConfigError(file, "direction", f"must be left or right, got {self.direction!r}")
+            raise ConfigError(file, "direction", f"must be left or right, got {shown(self.direction)}")
 
 
 EVENT_KEYS = ("at", "after", "when", "label", "steer", "speed", "throttle", "gear", "end")
@@ -70,7 +71,7 @@ def _unknown(key: Any, known: tuple[str, ...], file: str, path: str, what: str) 
 
 def _parse_event(data: Any, file: str, path: str) -> Event:
     if not isinstance(data, Mapping):
-        raise ConfigError(file, path, f"must be a mapping of a trigger and actions, got {data!r}")
+        raise ConfigError(file, path, f"must be a mapping of a trigger and actions, got {shown(data)}")
     for key in data:
         if key not in EVENT_KEYS:
             raise _unknown(key, EVENT_KEYS, file, f"{path}.{key}", "event key")
@@ -95,7 +96,7 @@ def _parse_event(data: Any, file: str, path: str) -> Event:
         elif isinstance(s, Mapping):
             steer = build(SteerRamp, s, file, p)
         else:
-            raise ConfigError(file, p, f"must be {{to: deg, over: s}} or {{sine: deg, period: s}}, got {s!r}")
+            raise ConfigError(file, p, f"must be {{to: deg, over: s}} or {{sine: deg, period: s}}, got {shown(s)}")
 
     lon = None
     if "speed" in data and "throttle" in data:
@@ -110,7 +111,7 @@ def _parse_event(data: Any, file: str, path: str) -> Event:
         elif isinstance(s, Mapping):
             lon = build(SpeedHold, s, file, p)
         else:
-            raise ConfigError(file, p, f"must be accelerate, coast or {{hold: km/h}}, got {s!r}")
+            raise ConfigError(file, p, f"must be accelerate, coast or {{hold: km/h}}, got {shown(s)}")
     if "throttle" in data:
         lon = _scalar(Throttle, "value", data["throttle"], file, f"{path}.throttle")
 
@@ -118,14 +119,14 @@ def _parse_event(data: Any, file: str, path: str) -> Event:
     if "gear" in data:
         g = data["gear"]
         if isinstance(g, bool) or not isinstance(g, int) or not 0 <= g <= 8:
-            raise ConfigError(file, f"{path}.gear", f"must be a gear 0..8 (0 = the driver's choice), got {g!r}")
+            raise ConfigError(file, f"{path}.gear", f"must be a gear 0..8 (0 = the driver's choice), got {shown(g)}")
         gear = g
     end = data.get("end", False)
     if end is not True and end is not False:
-        raise ConfigError(file, f"{path}.end", f"must be true or false, got {end!r}")
+        raise ConfigError(file, f"{path}.end", f"must be true or false, got {shown(end)}")
     label = data.get("label", "")
     if not isinstance(label, str):
-        raise ConfigError(file, f"{path}.label", f"must be text, got {label!r}")
+        raise ConfigError(file, f"{path}.label", f"must be text, got {shown(label)}")
     return Event(trigger=trigger, label=label, steer=steer, longitudinal=lon, gear=gear, end=end)
 
 
@@ -138,10 +139,18 @@ def _scalar(cls: type, name: str, value: Any, file: str, path: str) -> Any:
 
 
 def _load_chain(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
-    path = path.resolve()
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError):
+        pass  # a name the system refuses (too long, a symlink loop): the read names the reason
     if path in seen:
         raise ConfigError(str(path), "base", "inheritance loop: " + " -> ".join(p.name for p in (*seen, path)))
-    data = read_yaml(path)
+    try:
+        data = read_yaml(path)
+    except ConfigError as e:
+        if not seen:
+            raise
+        raise ConfigError(str(seen[-1]), "base", str(e)) from None  # name the file whose base: it is
     if not isinstance(data, dict):
         raise ConfigError(str(path), None, "must be a mapping (start, events, ...)")
     base = data.pop("base", None)
@@ -184,7 +193,7 @@ def parse_maneuver(data: Any, file: str, name: str = "") -> Maneuver:
     labels = [e.label for e in events if e.label]
     dup = next((lb for lb in labels if labels.count(lb) > 1), None)
     if dup:
-        raise ConfigError(file, "events", f"label {dup!r} is used twice")
+        raise ConfigError(file, "events", f"label {shown(dup)} is used twice")
     for wname in ("response", "deviation"):
         w = getattr(header.analysis, wname)
         if w is None:
@@ -193,7 +202,7 @@ def parse_maneuver(data: Any, file: str, name: str = "") -> Maneuver:
             lb = getattr(w, side)
             if lb not in labels:
                 raise ConfigError(file, f"analysis.{wname}.{side}",
-                                  f"no event labelled {lb!r}; labels: {', '.join(labels) or '(none)'}")
+                                  f"no event labelled {shown(lb)}; labels: {', '.join(labels) or '(none)'}")
         if labels.index(w.end) <= labels.index(w.start):
             raise ConfigError(file, f"analysis.{wname}.end", "must be an event after the start event")
     # absolute times must not go backwards (an earlier `at` would fire at once, silently)
@@ -221,7 +230,7 @@ def load_maneuver(path: str | Path) -> Maneuver:
         ConfigError: A missing file or a bad field, naming the file and the field.
     """
     p = Path(path)
-    if not p.suffix and not p.exists():
+    if not p.suffix and not exists(p):
         p = MANEUVERS_DIR / f"{p.name}.yaml"
     data = _load_chain(p, ())
     return parse_maneuver(data, str(p), p.stem)

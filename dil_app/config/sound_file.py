@@ -12,6 +12,7 @@ import difflib
 from pathlib import Path
 
 from dil_app.audio.preset import SoundPreset
+from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
 from dil_app.schema import build
@@ -38,10 +39,10 @@ def resolve_preset_path(name_or_path: str | Path) -> Path:
         ConfigError: No such shipped preset (with the closest name and the shipped ones).
     """
     p = Path(name_or_path)
-    if p.exists() or p.suffix:
+    if exists(p) or p.suffix:
         return p
     shipped = SOUNDS_DIR / f"{name_or_path}.yaml"
-    if shipped.exists():
+    if exists(shipped):
         return shipped
     names = shipped_presets()
     close = difflib.get_close_matches(str(name_or_path), names, n=1)

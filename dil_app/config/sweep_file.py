@@ -25,9 +25,10 @@ import numpy as np
 from dil_app.config.course_file import resolve_course_path
 from dil_app.config.maneuver_file import MANEUVERS_DIR
 from dil_app.config.vehicle_file import resolve_vehicle_path
+from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
-from dil_app.schema import build, convert, quantity
+from dil_app.schema import build, convert, quantity, shown
 
 SWEEPS_DIR = Path(__file__).resolve().parents[2] / "tracks" / "sweeps"
 DISTRIBUTIONS = ("normal", "uniform", "list", "grid")
@@ -80,7 +81,7 @@ class GridValues:
             m = build(_Linspace, value, file, path)
             return cls(tuple(float(x) for x in np.linspace(m.start, m.stop, m.num)))
         if not isinstance(value, list) or not value:
-            raise ConfigError(file, path, f"must be a non-empty list of numbers, got {value!r}")
+            raise ConfigError(file, path, f"must be a non-empty list of numbers, got {shown(value)}")
         return cls(convert(tuple[float, ...], value, file, path))
 
 
@@ -100,7 +101,7 @@ class Distribution:
         if not isinstance(value, Mapping) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
             raise ConfigError(file, path, "must be one distribution: {normal: {mean, sd}}, "
                                           "{uniform: {low, high}}, {list: [...]} or {grid: [...]}; "
-                                          f"got {value!r}")
+                                          f"got {shown(value)}")
         (dist, a), = value.items()
         sub = f"{path}.{dist}"
         if dist == "normal":
@@ -197,7 +198,7 @@ class SweepFile:
             path: Dotted path of this section (unused: errors name top-level fields).
         """
         if self.estimator not in ESTIMATORS:
-            raise ConfigError(file, "estimator", f"must be net or oracle, got {self.estimator!r}")
+            raise ConfigError(file, "estimator", f"must be net or oracle, got {shown(self.estimator)}")
         if self.run is None:
             raise ConfigError(file, "run", "must be {session: {course, laps}} or {maneuver: NAME_OR_FILE}")
         names = self.parameter_paths
@@ -209,7 +210,7 @@ class SweepFile:
         if self.samples is None and not self.grid:
             raise ConfigError(file, "samples", "missing (the number of runs)")
         if self.report.x is not None and self.report.x not in names:
-            raise ConfigError(file, "report.x", f"{self.report.x!r} is not a swept parameter ({', '.join(names)})")
+            raise ConfigError(file, "report.x", f"{shown(self.report.x)} is not a swept parameter ({', '.join(names)})")
 
     @property
     def parameter_paths(self) -> list[str]:
@@ -220,7 +221,7 @@ class SweepFile:
 def _resolve(value: str, base: Path, resolver: Callable[[str], Path]) -> str:
     """A path relative to the sweep file if it exists there, else the usual name lookup."""
     p = base / value
-    if Path(value).suffix and p.exists():
+    if Path(value).suffix and exists(p):
         return str(p.resolve())
     return str(resolver(value).resolve())
 
@@ -244,7 +245,7 @@ def load_sweep_file(path: str | Path) -> SweepFile:
         ConfigError: A missing file or a bad field, naming the file and the field.
     """
     p = Path(path)
-    if not p.suffix and not p.exists():
+    if not p.suffix and not exists(p):
         p = SWEEPS_DIR / f"{p.name}.yaml"
     file = str(p)
     data = read_yaml(p)

@@ -42,7 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+from dil_app.config.text_file import read_bytes
 from dil_app.errors import ConfigError
+from dil_app.schema import shown
 from dil_app.vehicle.tire_params import (
     KNOWN_UNUSED,
     REQUIRED_FIELDS,
@@ -116,12 +118,12 @@ def _parse(path: Path, text: str) -> tuple[dict[str, float], dict[str, str], lis
             continue
         if "=" not in line:
             if section in _COEFF_SECTIONS:
-                _fail(path, None, f"line {lineno} in [{section}] is not 'NAME = value': {line!r}")
+                _fail(path, None, f"line {lineno} in [{section}] is not 'NAME = value': {shown(line)}")
             continue  # tables ([SHAPE] ...) and free text are ignored
         name, _, value = line.partition("=")
         name = name.strip().upper()
         if not _NAME_RE.match(name):
-            _fail(path, None, f"line {lineno}: bad name {name!r}")
+            _fail(path, None, f"line {lineno}: bad name {shown(name)}")
         try:
             vtext, quoted = _strip_comment(value)
         except ValueError as exc:
@@ -142,7 +144,7 @@ def _parse(path: Path, text: str) -> tuple[dict[str, float], dict[str, str], lis
                 _fail(path, name, f"unknown name in [{section}] (did you mean {close[0]}?)")
         if quoted:
             if is_field:
-                _fail(path, name, f"line {lineno}: expected a number, got the string {vtext!r}")
+                _fail(path, name, f"line {lineno}: expected a number, got the string {shown(vtext)}")
             strings[name] = vtext
             continue
         if not is_field:
@@ -151,14 +153,14 @@ def _parse(path: Path, text: str) -> tuple[dict[str, float], dict[str, str], lis
         try:
             x = _to_float(vtext)
         except ValueError:
-            _fail(path, name, f"line {lineno}: cannot parse number {vtext!r}")
+            _fail(path, name, f"line {lineno}: cannot parse number {shown(vtext)}")
         if name in numbers:
             _fail(path, name, f"line {lineno}: given twice")
         numbers[name] = x
     for key, value in units.items():
         allowed = _SI_UNITS.get(key)
         if allowed is not None and value not in allowed:
-            _fail(path, key, f"[UNITS] must be SI ({'/'.join(sorted(allowed)).lower()}), got {value!r}; "
+            _fail(path, key, f"[UNITS] must be SI ({'/'.join(sorted(allowed)).lower()}), got {shown(value)}; "
                              "convert the file")
     return numbers, strings, unknown
 
@@ -171,7 +173,7 @@ def _check_format(path: Path, strings: dict[str, str]) -> None:
         try:
             fitnum = int(float(fit))
         except ValueError:
-            _fail(path, "FITTYP", f"cannot parse {fit!r}")
+            _fail(path, "FITTYP", f"cannot parse {shown(fit)}")
         if fitnum not in _ACCEPTED_FITTYP:
             _fail(path, "FITTYP", f"FITTYP = {fitnum} is not a PAC2002 / MF-Tyre 5.2 fit "
                                   "(accepted: 6, 21; 61/62 are MF 6.1/6.2)")
@@ -182,7 +184,7 @@ def _check_format(path: Path, strings: dict[str, str]) -> None:
             if fit_ok is None:
                 _fail(path, "PROPERTY_FILE_FORMAT", "'USER' needs FITTYP = 6 or 21")
         elif f not in _ACCEPTED_FORMATS:
-            _fail(path, "PROPERTY_FILE_FORMAT", f"format {fmt!r} is not supported "
+            _fail(path, "PROPERTY_FILE_FORMAT", f"format {shown(fmt)} is not supported "
                                                 "(accepted: 'PAC2002', 'MF_05', or FITTYP = 6/21)")
     if fmt is None and fit_ok is None:
         _fail(path, "PROPERTY_FILE_FORMAT", "missing format header: need PROPERTY_FILE_FORMAT = "
@@ -193,19 +195,20 @@ def _tyreside(path: Path, strings: dict[str, str]) -> str:
     side = strings.get("TYRESIDE", "LEFT").strip().upper()
     side = {"L": "LEFT", "R": "RIGHT"}.get(side, side)
     if side not in ("LEFT", "RIGHT", "SYMMETRIC"):
-        _fail(path, "TYRESIDE", f"expected 'LEFT' or 'RIGHT', got {side!r}")
+        _fail(path, "TYRESIDE", f"expected 'LEFT' or 'RIGHT', got {shown(side)}")
     return side
 
 
 def load_tir(path) -> TireParams:
     """Read a PAC2002 / MF-Tyre 5.2 ``.tir`` file; every problem is a ConfigError."""
     p = Path(path)
+    data = read_bytes(p)  # the guarded open: regular files only, size cap, one-line OSErrors
     try:
-        text = p.read_text(encoding="utf-8", errors="replace")
-    except FileNotFoundError:
-        _fail(p, None, "file not found")
-    except OSError as exc:
-        _fail(p, None, f"cannot read: {exc.strerror or exc}")
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        # vendors' .tir files carry Latin-1 in comments (a degree sign); every byte is Latin-1
+        # and the reader parses only ASCII names and numbers, so nothing is misread
+        text = data.decode("latin-1")
     numbers, strings, unknown = _parse(p, text)
     _check_format(p, strings)
     side = _tyreside(p, strings)

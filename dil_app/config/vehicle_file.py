@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from dil_app.config.tir import load_tir
-from dil_app.config.yaml_file import read_yaml
+from dil_app.config.text_file import exists, read_bytes
+from dil_app.config.yaml_file import read_yaml_bytes
 from dil_app.errors import ConfigError
 from dil_app.schema import build, deep_merge
 from dil_app.vehicle.params import Vehicle, VehicleParams
@@ -18,11 +19,20 @@ DEFAULT_VEHICLE = VEHICLES_DIR / "fs_racecar.yaml"
 
 
 def _load_chain(path: Path, seen: tuple[Path, ...], hasher: Any) -> dict[str, Any]:
-    path = path.resolve()
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError):
+        pass  # a name the system refuses (too long, a symlink loop): the read names the reason
     if path in seen:
         raise ConfigError(str(path), "base", "inheritance loop: " + " -> ".join(p.name for p in (*seen, path)))
-    data = read_yaml(path)
-    hasher.update(path.read_bytes())
+    try:
+        data, raw = read_yaml_bytes(path)
+    except ConfigError as e:
+        if not seen:
+            raise
+        # a file named by a base: say which file points to it, or the user looks in the wrong place
+        raise ConfigError(str(seen[-1]), "base", f"{e}") from None
+    hasher.update(raw)
     if not isinstance(data, dict):
         raise ConfigError(str(path), None, "must be a mapping of sections (body, engine, ...)")
     tires = data.get("tires")
@@ -43,10 +53,10 @@ def resolve_vehicle_path(name: str | Path | None) -> Path:
     if name is None:
         return DEFAULT_VEHICLE
     p = Path(name)
-    if p.exists() or p.suffix:
+    if p.suffix or exists(p):
         return p
     shipped = VEHICLES_DIR / f"{name}.yaml"
-    return shipped if shipped.exists() else p
+    return shipped if exists(shipped) else p
 
 
 def load_vehicle(name: str | Path | None = None, overrides: dict[str, Any] | None = None) -> Vehicle:
@@ -58,8 +68,12 @@ def load_vehicle(name: str | Path | None = None, overrides: dict[str, Any] | Non
         data = deep_merge(data, overrides)
     params = build(VehicleParams, data, str(path))
     tir_path = Path(params.tires.file)
+    try:
+        tir_bytes = read_bytes(tir_path)
+    except ConfigError as e:  # name the vehicle file too: the .tir path is relative to its base
+        raise ConfigError(str(path), "tires.file", str(e)) from None
     tire = load_tir(tir_path)
-    hasher.update(tir_path.read_bytes())
+    hasher.update(tir_bytes)
     scaling = params.tires.scaling.overrides()
     if scaling:
         tire = with_scaling(tire, **scaling)
