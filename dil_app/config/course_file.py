@@ -22,18 +22,26 @@ from dil_app.track.course import SEGMENT_KINDS, Course, Segment
 
 TRACKS_DIR = Path(__file__).resolve().parents[2] / "tracks"
 
+#: Longest course accepted [m]: the Nordschleife is 20.8 km; the course is sampled every few
+#: metres and its cones every ``spacing``, so a length of 1e9 m could not be allocated.
+COURSE_LENGTH_MAX = 1.0e5
+#: Farthest a pose may lie from the origin [m], as the longest course.
+_FAR = COURSE_LENGTH_MAX
+CONE_SPACING_MIN = 0.5  # [m]
+
 
 # --------------------------------------------------------------------------- segments
 
 
 @dataclass(frozen=True)
 class _StraightSpec:
-    length: float = quantity("m", gt=0.0, doc="length of the straight")
+    length: float = quantity("m", gt=0.0, le=COURSE_LENGTH_MAX, doc="length of the straight")
 
 
 @dataclass(frozen=True)
 class _TurnSpec:
-    radius: float = quantity("m", gt=0.0, doc="centreline radius")
+    # a skidpad's 9.125 m .. a fast motorway bend ~2 km; a radius of 1e9 m is not a turn
+    radius: float = quantity("m", gt=0.0, ge=1.0, le=1.0e4, doc="centreline radius")
     angle: float = quantity("deg", gt=0.0, le=3600.0, doc="heading change")
 
 
@@ -64,15 +72,16 @@ class _SegmentEntry:
 
 @dataclass(frozen=True)
 class _Pose:
-    x: float = quantity("m", default=0.0)
-    y: float = quantity("m", default=0.0)
-    heading: float = quantity("rad", default=0.0)
+    x: float = quantity("m", ge=-_FAR, le=_FAR, default=0.0)
+    y: float = quantity("m", ge=-_FAR, le=_FAR, default=0.0)
+    heading: float = quantity("rad", ge=-100.0, le=100.0, default=0.0, doc="+-16 turns; 0 = along +x")
 
 
 @dataclass(frozen=True)
 class _Road:
-    width: float = quantity("m", gt=0.0, doc="road (lane) width")
-    margin_width: float = quantity("m", ge=0.0, default=6.0, doc="margin each side of the road")
+    # an FSAE autocross lane 3-5 m; the open test area is 400 m wide
+    width: float = quantity("m", gt=0.0, le=1000.0, doc="road (lane) width")
+    margin_width: float = quantity("m", ge=0.0, le=1000.0, default=6.0, doc="margin each side of the road")
     # friction: thesis 4.3.0.5 (0.8 on the course, 0.7 on the margins)
     mu_road: float = quantity("-", gt=0.0, le=2.0, default=0.8)
     mu_margin: float = quantity("-", gt=0.0, le=2.0, default=0.7)
@@ -81,15 +90,28 @@ class _Road:
 
 @dataclass(frozen=True)
 class _Cones:
-    spacing: float = quantity("m", ge=0.0, default=5.0, doc="along each road edge; 0 = no cones")
-    offset: float = quantity("m", ge=0.0, default=0.0, doc="outside the road edge")
+    # 3-5 m in the shipped courses; 0 = none; between 0 and CONE_SPACING_MIN a 100 km course
+    # would be a million cones
+    spacing: float = quantity("m", ge=0.0, le=1000.0, default=5.0, doc="along each road edge; 0 = no cones")
+    offset: float = quantity("m", ge=0.0, le=100.0, default=0.0, doc="outside the road edge")
+
+    def validate(self, file: str, path: str) -> None:
+        """Raise :class:`ConfigError` on a cone spacing between 0 (no cones) and 0.5 m.
+
+        Args:
+            file: Course file named in the error.
+            path: Dotted path of this section in the file.
+        """
+        if 0.0 < self.spacing < CONE_SPACING_MIN:
+            raise ConfigError(file, f"{path}.spacing", f"must be 0 (no cones) or >= {CONE_SPACING_MIN} m, "
+                                                       f"got {self.spacing:g}")
 
 
 @dataclass(frozen=True)
 class _Timing:
-    start_line: float = quantity("m", ge=0.0, default=0.0)
-    finish_line: float | None = quantity("m", gt=0.0, default=None, doc="default: end of the course")
-    sectors: tuple[float, ...] = quantity("m", gt=0.0, default=(), doc="split distances")
+    start_line: float = quantity("m", ge=0.0, le=COURSE_LENGTH_MAX, default=0.0)
+    finish_line: float | None = quantity("m", gt=0.0, le=COURSE_LENGTH_MAX, default=None, doc="default: end of the course")
+    sectors: tuple[float, ...] = quantity("m", gt=0.0, le=COURSE_LENGTH_MAX, default=(), doc="split distances")
 
 
 @dataclass(frozen=True)
@@ -102,7 +124,7 @@ class _CourseFile:
     timing: _Timing = field(default_factory=_Timing)
     closed: bool = False
     allow_self_overlap: bool = False  # skidpad: laps drive over each other by design
-    runoff: float = quantity("m", ge=0.0, default=50.0, doc="road continues straight beyond open ends")
+    runoff: float = quantity("m", ge=0.0, le=1.0e4, default=50.0, doc="road continues straight beyond open ends")
     description: str = ""
 
 
@@ -152,6 +174,9 @@ def load_course(path_or_name: str | Path) -> Course:
     if isinstance(data.get("segments"), list) and not data["segments"]:
         raise ConfigError(file, "segments", "a course needs at least one segment")
     cf: _CourseFile = build(_CourseFile, data, file)
+    total = sum(sg.length for sg in cf.segments)
+    if total > COURSE_LENGTH_MAX:
+        raise ConfigError(file, "segments", f"the course is {total:.3g} m long; at most {COURSE_LENGTH_MAX:g} m")
     return Course(
         cf.segments, name=cf.name, path=file, road_width=cf.road.width, margin_width=cf.road.margin_width,
         mu_road=cf.road.mu_road, mu_margin=cf.road.mu_margin, mu_outside=cf.road.mu_outside,

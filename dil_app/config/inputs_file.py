@@ -30,6 +30,8 @@ from dil_app.vehicle import layout as L
 
 Keys = tuple[tuple[float, float], ...]
 
+MAX_DURATION = 3600.0  # [s] longest script: an hour of driving
+
 # channel -> (input column, lower bound, upper bound, scale to model units)
 CHANNELS = {
     "steering_wheel": (L.U_STEER, -720.0, 720.0, math.pi / 180.0),
@@ -44,7 +46,7 @@ CHANNELS = {
 class Start:
     """Start condition: speed [m/s] and gear (0 = neutral)."""
 
-    speed: float = quantity("m/s", ge=0.0, default=0.0)
+    speed: float = quantity("m/s", ge=0.0, le=100.0, default=0.0, doc="FSAE tops out ~40 m/s; 100 m/s is 360 km/h")
     gear: int = quantity("-", ge=0, le=8, default=0)
 
 
@@ -52,10 +54,13 @@ class Start:
 class InputScript:
     """A scripted-inputs file: duration [s], start, road friction, output rate [Hz], keyframes."""
 
-    duration: float = quantity("s", gt=0.0)
+    # the model's inputs are one row a step: 3600 s at 1 kHz is 3.6 million rows (~300 MB);
+    # 1e9 s could not be allocated
+    duration: float = quantity("s", gt=0.0, le=MAX_DURATION)
     start: Start = field(default_factory=Start)
     road_mu: float = quantity("-", gt=0.0, le=2.0, default=0.8)
-    output_rate: float = quantity("Hz", gt=0.0, le=1000.0, default=100.0)
+    # must divide the model rate (1 kHz); below 0.1 Hz a row is more than 10 s apart
+    output_rate: float = quantity("Hz", gt=0.0, ge=0.1, le=1000.0, default=100.0)
     steering_wheel: Keys = quantity("s, deg", default=((0.0, 0.0),))
     throttle: Keys = quantity("s, -", default=((0.0, 0.0),))
     brake: Keys = quantity("s, -", default=((0.0, 0.0),))
@@ -82,8 +87,8 @@ class InputScript:
                 raise ConfigError(file, name, "times must not decrease")
             lo, hi = (CHANNELS[name][1:3] if name in CHANNELS else (0.0, 8.0))
             for i, (t, val) in enumerate(keys):
-                if t < 0:
-                    raise ConfigError(file, f"{name}[{i}]", f"time must be >= 0, got {t}")
+                if not 0 <= t <= MAX_DURATION:
+                    raise ConfigError(file, f"{name}[{i}]", f"time must be within 0..{MAX_DURATION:g} s, got {t:g}")
                 if not lo <= val <= hi:
                     raise ConfigError(file, f"{name}[{i}]", f"value must be within {lo}..{hi}, got {val}")
                 if name == "gear" and val != int(val):

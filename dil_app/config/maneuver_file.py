@@ -48,8 +48,9 @@ class Header:
     description: str = ""
     direction: str = "left"
     start: Start = field(default_factory=Start)
-    road_mu: float = quantity("-", gt=0.0, le=2.0, default=0.8)
-    area_half_size: float = quantity("m", gt=0.0, le=1e5, default=200.0)
+    road_mu: float = quantity("-", gt=0.0, le=2.0, default=0.8, doc="0.8 thesis 4.3.0.5; dry asphalt ~1, a slick on a rig <2")
+    area_half_size: float = quantity("m", gt=0.0, le=1e5, default=200.0, doc="the shipped test areas are 200-600 m")
+    # a run is one row a step: an hour at 1 kHz is 3.6 million rows; 1e300 s could not be allocated
     max_time: float = quantity("s", gt=0.0, le=3600.0, default=120.0)
     analysis: Analysis = field(default_factory=Analysis)
 

@@ -35,6 +35,10 @@ DISTRIBUTIONS = ("normal", "uniform", "list", "grid")
 ESTIMATORS = ("net", "oracle")
 
 _UNIT = ""  # the swept parameter's own unit (its vehicle or calibration field's)
+# A swept value is checked against its own field's range when a run is built from it; here
+# only against nonsense that no field takes (1e300), so that sampling stays finite.
+_VALUE = 1.0e9
+MAX_RUNS = 1_000_000  # [runs] the shipped study is 600; a million runs is weeks of CPU
 
 
 # ----------------------------------------------------------------------------- distributions
@@ -42,8 +46,8 @@ _UNIT = ""  # the swept parameter's own unit (its vehicle or calibration field's
 
 @dataclass(frozen=True)
 class _Normal:
-    mean: float = quantity(_UNIT)
-    sd: float = quantity(_UNIT, doc="standard deviation")
+    mean: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    sd: float = quantity(_UNIT, le=_VALUE, doc="standard deviation")
 
     def validate(self, file: str, path: str) -> None:
         if self.sd < 0:
@@ -52,8 +56,8 @@ class _Normal:
 
 @dataclass(frozen=True)
 class _Uniform:
-    low: float = quantity(_UNIT)
-    high: float = quantity(_UNIT)
+    low: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    high: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
 
     def validate(self, file: str, path: str) -> None:
         if self.high < self.low:
@@ -63,9 +67,9 @@ class _Uniform:
 
 @dataclass(frozen=True)
 class _Linspace:
-    start: float = quantity(_UNIT)
-    stop: float = quantity(_UNIT)
-    num: int = quantity("values", ge=1)
+    start: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    stop: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    num: int = quantity("values", ge=1, le=MAX_RUNS)
 
 
 @dataclass(frozen=True)
@@ -82,7 +86,9 @@ class GridValues:
             return cls(tuple(float(x) for x in np.linspace(m.start, m.stop, m.num)))
         if not isinstance(value, list) or not value:
             raise ConfigError(file, path, f"must be a non-empty list of numbers, got {shown(value)}")
-        return cls(convert(tuple[float, ...], value, file, path))
+        if len(value) > MAX_RUNS:
+            raise ConfigError(file, path, f"at most {MAX_RUNS} values, got {len(value)}")
+        return cls(convert(tuple[float, ...], value, file, path, {"ge": -_VALUE, "le": _VALUE}))
 
 
 @dataclass(frozen=True)
@@ -121,7 +127,7 @@ class SessionRun:
     """``run: {session: {course, laps}}``: an autopilot learning session."""
 
     course: str  # a course file or shipped name; resolved to a file by load_sweep_file
-    laps: int = quantity("laps", ge=1)
+    laps: int = quantity("laps", ge=1, le=10000, doc="30 in the thesis's study (C.1.2)")
 
 
 @dataclass(frozen=True)
@@ -177,13 +183,14 @@ class SweepFile:
     vehicle: str = "fs_racecar"
     controller: str | None = quantity("", default=None, doc="a controller name or null")  # null: fixed command
     estimator: str = "oracle"
-    coupling: float = quantity("MBengt", default=0.0, doc="the fixed Haldex command without a controller")
+    coupling: float = quantity("MBengt", ge=0.0, le=1.0e5, default=0.0,
+                               doc="the fixed Haldex command without a controller (0..5000 in use)")
     run: SweepRun | None = quantity("", default=None, doc="{session: {course, laps}} or {maneuver: NAME_OR_FILE}")
     parameters: Mapping[str, Distribution] | None = quantity("", default=None, doc="parameter path -> distribution")
     # one full-factorial grid over these parameters
     grid: Mapping[str, GridValues] | None = quantity("", default=None, doc="parameter path -> list of values")
-    samples: int | None = quantity("runs", ge=1, default=None, doc="default: the grid's size")
-    seed: int = quantity("-", ge=0, default=0)
+    samples: int | None = quantity("runs", ge=1, le=MAX_RUNS, default=None, doc="default: the grid's size")
+    seed: int = quantity("-", ge=0, le=2**63 - 1, default=0, doc="a 64-bit whole number (written in the table)")
     out: str | None = None  # default runs/sweeps/<file stem>.csv
     report: Report = quantity("", default=Report(), doc="{x: PARAMETER, y: [METRIC, ...]}")
     path: str = field(default="", init=False, compare=False)  # the file read (not a YAML field)
@@ -209,6 +216,11 @@ class SweepFile:
             raise ConfigError(file, "parameters", "no parameter to vary")
         if self.samples is None and not self.grid:
             raise ConfigError(file, "samples", "missing (the number of runs)")
+        size = 1
+        for values in (self.grid or {}).values():
+            size *= len(values.values)
+        if size > MAX_RUNS:
+            raise ConfigError(file, "grid", f"is {size:.3g} runs; at most {MAX_RUNS}")
         if self.report.x is not None and self.report.x not in names:
             raise ConfigError(file, "report.x", f"{shown(self.report.x)} is not a swept parameter ({', '.join(names)})")
 

@@ -187,7 +187,8 @@ class CanConfig:
 
     interface: str = "virtual"  # python-can interface name: virtual, socketcan, pcan, vector, kvaser, ...
     channel: str | None = None  # interface channel (vcan0, PCAN_USBBUS1, 0); None: a private virtual channel
-    bitrate: int = quantity("bit/s", gt=0, default=500_000, doc="thesis 3.1: 500 kbit/s")
+    bitrate: int = quantity("bit/s", gt=0, le=10_000_000, default=500_000,
+                            doc="thesis 3.1: 500 kbit/s; classic CAN <= 1 Mbit/s, CAN FD data <= 8")
     log_file: str | None = None  # None, or a .blf / .asc file receiving every frame (forces the bus path)
     fast: bool = True  # in-process mailboxes when the interface is virtual and nothing is logged
 

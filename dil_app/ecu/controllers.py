@@ -55,19 +55,23 @@ from dil_app.schema import quantity
 
 # --------------------------------------------------------------------------- calibration
 
+# plausible ranges: the shipped gains are 400-5000 and the Haldex saturates at 5000 MBengt (3.7)
+GAIN_MAX = 1.0e6  # [MBengt per input unit] 200x the largest shipped gain
+STIFFNESS_MAX = 1.0e5  # [MBengt] 20x the Haldex's saturation
+
 
 @dataclass(frozen=True)
 class GainCalibration:
     """A proportional gain [MBengt per unit of the controller's input] (YTC, SVC)."""
 
-    gain: float = quantity("MBengt per input unit", ge=0.0)
+    gain: float = quantity("MBengt per input unit", ge=0.0, le=GAIN_MAX)
 
 
 @dataclass(frozen=True)
 class YdcCalibration:
     """YDC gain [MBengt/(rad/s^2)] and ``mode``: ``signed`` (sgn(ay) * yaw_acc) or ``abs`` (|yaw_acc|)."""
 
-    gain: float = quantity("MBengt/(rad/s^2)", ge=0.0)
+    gain: float = quantity("MBengt/(rad/s^2)", ge=0.0, le=GAIN_MAX)
     mode: str = quantity("", default="signed", doc="signed: sgn(ay) * yaw_acc | abs: |yaw_acc|")
 
     def validate(self, file: str, path: str) -> None:
@@ -85,18 +89,18 @@ class YdcCalibration:
 class LockedCalibration:
     """The stiffness [MBengt] of the ``locked`` controller."""
 
-    stiffness: float = quantity("MBengt", ge=0.0)
+    stiffness: float = quantity("MBengt", ge=0.0, le=STIFFNESS_MAX)
 
 
 @dataclass(frozen=True)
 class LegacyMapCalibration:
     """The 2004 map: stiffness[i][j] at |ay| = ay_breakpoints[i], |ax| = ax_breakpoints[j]."""
 
-    ax_breakpoints: tuple[float, ...] = quantity("m/s^2", ge=0.0)
-    ay_breakpoints: tuple[float, ...] = quantity("m/s^2", ge=0.0)
-    stiffness: tuple[tuple[float, ...], ...] = quantity("MBengt", ge=0.0)
+    ax_breakpoints: tuple[float, ...] = quantity("m/s^2", ge=0.0, le=1000.0, doc="0-8 shipped")
+    ay_breakpoints: tuple[float, ...] = quantity("m/s^2", ge=0.0, le=1000.0, doc="0-14 shipped")
+    stiffness: tuple[tuple[float, ...], ...] = quantity("MBengt", ge=0.0, le=STIFFNESS_MAX)
     full_throttle: float = quantity("-", gt=0.0, le=1.0, doc="throttle at and above which the coupling locks")
-    locked_stiffness: float = quantity("MBengt", ge=0.0)
+    locked_stiffness: float = quantity("MBengt", ge=0.0, le=STIFFNESS_MAX)
 
     def validate(self, file: str, path: str) -> None:
         """Raise :class:`ConfigError` unless the breakpoints rise strictly and the table fits them.
@@ -126,7 +130,7 @@ class MembershipFunction:
 
     name: str
     shape: str
-    points: tuple[float, ...] = quantity("input unit")
+    points: tuple[float, ...] = quantity("input unit", ge=-1.0e6, le=1.0e6)
 
     def validate(self, file: str, path: str) -> None:
         """Raise :class:`ConfigError` on an unknown shape or a wrong, decreasing or all-equal point list.
@@ -184,7 +188,7 @@ class MembershipFunction:
 class FuzzyVariable:
     """A fuzzy variable: its ``range`` [input unit] and named membership ``sets``."""
 
-    range: tuple[float, float] = quantity("input unit")
+    range: tuple[float, float] = quantity("input unit", ge=-1.0e6, le=1.0e6, doc="+-3 rad/s shipped")
     sets: tuple[MembershipFunction, ...] = ()
 
     def validate(self, file: str, path: str) -> None:

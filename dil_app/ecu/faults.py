@@ -83,8 +83,8 @@ class AnalogBand:
     """Valid voltage band of one ADC channel; outside it the line is taken as severed or shorted."""
 
     name: str  # channel name as in Readings.adc_volts (steering, brake_front, brake_rear, throttle, gear)
-    low: float | None = quantity("V", default=None)  # None: 0 V is a legitimate reading
-    high: float | None = quantity("V", default=None)  # None: 5 V is a legitimate reading
+    low: float | None = quantity("V", ge=-50.0, le=50.0, default=None)  # None: 0 V is a legitimate reading
+    high: float | None = quantity("V", ge=-50.0, le=50.0, default=None)  # None: 5 V is a legitimate reading
 
     def validate(self, file: str, path: str) -> None:
         """Raise :class:`ConfigError` unless ``low`` is below ``high`` (when both are set).
@@ -101,19 +101,21 @@ class AnalogBand:
 class FaultParams:
     """Fault-monitor calibration (``vehicles/ecu/faults.yaml``)."""
 
-    period: float = quantity("s", gt=0.0, default=0.010, doc="ECU tick, thesis 3.2.5")
-    imu_timeout: float = quantity("s", gt=0.0, default=0.030)
-    coupling_timeout: float = quantity("s", gt=0.0, default=0.050)
-    recover_ticks: int = quantity("ticks", ge=1, default=10)
-    analog_debounce: int = quantity("ticks", ge=1, default=2)
-    imu_accel_max: float = quantity("m/s^2", gt=0.0, default=29.4)
-    imu_yaw_rate_max: float = quantity("rad/s", gt=0.0, default=2.80)
+    # plausible ranges: the shipped monitor (10 ms tick, 30-50 ms timeouts, 3 g, 2.8 rad/s) and
+    # any ECU's (a 0.1-1000 ms tick); beyond them a file is nonsense
+    period: float = quantity("s", gt=0.0, ge=1.0e-4, le=1.0, default=0.010, doc="ECU tick, thesis 3.2.5")
+    imu_timeout: float = quantity("s", gt=0.0, le=10.0, default=0.030)
+    coupling_timeout: float = quantity("s", gt=0.0, le=10.0, default=0.050)
+    recover_ticks: int = quantity("ticks", ge=1, le=100000, default=10)
+    analog_debounce: int = quantity("ticks", ge=1, le=10000, default=2)
+    imu_accel_max: float = quantity("m/s^2", gt=0.0, le=1000.0, default=29.4)
+    imu_yaw_rate_max: float = quantity("rad/s", gt=0.0, le=100.0, default=2.80)
     imu_status_mask: int = quantity("-", ge=0, le=15, default=0b1011)
     coupling_status_mask: int = quantity("-", ge=0, le=15, default=LSC_STATUS_FAULT_BITS)
-    stuck_time: float = quantity("s", ge=0.0, default=0.0, doc="0 = off")
-    stuck_min_speed: float = quantity("m/s", ge=0.0, default=5.0)
-    stuck_tolerance_yaw_rate: float = quantity("rad/s", gt=0.0, default=2.0e-4)
-    stuck_tolerance_accel: float = quantity("m/s^2", gt=0.0, default=2.5e-3)
+    stuck_time: float = quantity("s", ge=0.0, le=3600.0, default=0.0, doc="0 = off")
+    stuck_min_speed: float = quantity("m/s", ge=0.0, le=100.0, default=5.0)
+    stuck_tolerance_yaw_rate: float = quantity("rad/s", gt=0.0, le=10.0, default=2.0e-4)
+    stuck_tolerance_accel: float = quantity("m/s^2", gt=0.0, le=100.0, default=2.5e-3)
     passive_command: float = quantity("MBengt", ge=0.0, le=5000.0, default=22.0)
     coupling_safe_command: float = quantity("MBengt", ge=0.0, le=5000.0, default=0.0)
     analog: tuple[AnalogBand, ...] = field(default=())

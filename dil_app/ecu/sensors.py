@@ -54,6 +54,9 @@ RPM = 60.0 / (2.0 * math.pi)
 ANALOG_CHANNELS = ("steering", "brake_front", "brake_rear", "throttle")
 CHANNELS = (*ANALOG_CHANNELS, "gear")
 _EPS_T = 1e-9  # [s] tolerance on schedule times
+PERIOD_MIN = 1.0e-4  # [s] fastest sensor or ECU period accepted: 10 kHz, ten model steps a period at most
+PERIOD_MAX = 10.0  # [s] slowest: a 0.1 Hz sensor is no sensor for a car
+VOLTS_MAX = 50.0  # [V] sensor and ADC voltages: 5 V shipped, 12-24 V vehicle rails
 
 
 # ------------------------------------------------------------------------ calibration data
@@ -62,26 +65,28 @@ _EPS_T = 1e-9  # [s] tolerance on schedule times
 class ImuParams:
     """IMU: frame period [s], resolutions and ranges [m/s^2, rad/s], noise and bias of ax, ay, yaw rate."""
 
-    period: float = quantity("s", gt=0.0)
-    accel_resolution: float = quantity("m/s^2", gt=0.0)
-    yaw_rate_resolution: float = quantity("rad/s", gt=0.0)
-    accel_range: float = quantity("m/s^2", gt=0.0)
-    yaw_rate_range: float = quantity("rad/s", gt=0.0)
-    noise_ax: float = quantity("m/s^2", ge=0.0, default=0.0)
-    noise_ay: float = quantity("m/s^2", ge=0.0, default=0.0)
-    noise_yaw_rate: float = quantity("rad/s", ge=0.0, default=0.0)
-    bias_ax: float = quantity("m/s^2", default=0.0)
-    bias_ay: float = quantity("m/s^2", default=0.0)
-    bias_yaw_rate: float = quantity("rad/s", default=0.0)
+    # plausible ranges: the shipped IMU (10 ms, +-40.9 m/s^2, +-2.86 rad/s) and any automotive
+    # one (1-1000 Hz, up to +-100 g and +-100 rad/s); beyond them a file is nonsense
+    period: float = quantity("s", gt=0.0, ge=PERIOD_MIN, le=PERIOD_MAX)
+    accel_resolution: float = quantity("m/s^2", gt=0.0, le=10.0)
+    yaw_rate_resolution: float = quantity("rad/s", gt=0.0, le=1.0)
+    accel_range: float = quantity("m/s^2", gt=0.0, le=1000.0)
+    yaw_rate_range: float = quantity("rad/s", gt=0.0, le=100.0)
+    noise_ax: float = quantity("m/s^2", ge=0.0, le=100.0, default=0.0)
+    noise_ay: float = quantity("m/s^2", ge=0.0, le=100.0, default=0.0)
+    noise_yaw_rate: float = quantity("rad/s", ge=0.0, le=10.0, default=0.0)
+    bias_ax: float = quantity("m/s^2", ge=-100.0, le=100.0, default=0.0)
+    bias_ay: float = quantity("m/s^2", ge=-100.0, le=100.0, default=0.0)
+    bias_yaw_rate: float = quantity("rad/s", ge=-10.0, le=10.0, default=0.0)
 
 
 @dataclass(frozen=True)
 class ToothWheelParams:
     """Toothed-wheel speed sensor: teeth per turn, edge timeout [s] and timer resolution [s]."""
 
-    teeth: int = quantity("-", ge=1)
-    timeout: float = quantity("s", gt=0.0)
-    timer_resolution: float = quantity("s", ge=0.0, default=0.0)
+    teeth: int = quantity("-", ge=1, le=1000, doc="32 on the wheels, 8 on the engine; ABS rings ~48")
+    timeout: float = quantity("s", gt=0.0, le=10.0)
+    timer_resolution: float = quantity("s", ge=0.0, le=0.1, default=0.0, doc="1 us shipped")
 
     @property
     def pitch(self) -> float:
@@ -98,10 +103,10 @@ class ToothWheelParams:
 class GpsParams:
     """GPS speed: fix period and phase [s], resolution and noise [m/s]."""
 
-    period: float = quantity("s", gt=0.0)
-    phase: float = quantity("s", ge=0.0, default=0.0)
-    resolution: float = quantity("m/s", ge=0.0, default=0.0)
-    noise: float = quantity("m/s", ge=0.0, default=0.0)
+    period: float = quantity("s", gt=0.0, ge=PERIOD_MIN, le=PERIOD_MAX, doc="5 Hz shipped; receivers 1-100 Hz")
+    phase: float = quantity("s", ge=0.0, le=PERIOD_MAX, default=0.0)
+    resolution: float = quantity("m/s", ge=0.0, le=10.0, default=0.0)
+    noise: float = quantity("m/s", ge=0.0, le=10.0, default=0.0)
 
 
 @dataclass(frozen=True)
@@ -109,7 +114,7 @@ class AdcParams:
     """ADC: resolution ``bits`` and reference voltage [V]."""
 
     bits: int = quantity("-", ge=1, le=24)
-    reference: float = quantity("V", gt=0.0)
+    reference: float = quantity("V", gt=0.0, le=VOLTS_MAX, doc="5 V shipped")
 
     @property
     def lsb(self) -> float:
@@ -129,15 +134,16 @@ _RAILS = ("ground", "reference")
 class AnalogChannel:
     """Linear channel: ``value_lo..value_hi`` [unit] <-> ``volts_lo..volts_hi`` [V]."""
 
-    value_lo: float = quantity("channel unit")
-    value_hi: float = quantity("channel unit")
-    volts_lo: float = quantity("V")
-    volts_hi: float = quantity("V")
-    valid_lo: float = quantity("V")
-    valid_hi: float = quantity("V")
+    # the physical value at each end (deg, psi, %): +-1e6 of any unit is no sensor's span
+    value_lo: float = quantity("channel unit", ge=-1.0e6, le=1.0e6)
+    value_hi: float = quantity("channel unit", ge=-1.0e6, le=1.0e6)
+    volts_lo: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
+    volts_hi: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
+    valid_lo: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
+    valid_hi: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
     cut_bias: str = field(default="ground")
     unit: str = field(default="")
-    noise: float = quantity("V", ge=0.0, default=0.0)
+    noise: float = quantity("V", ge=0.0, le=VOLTS_MAX, default=0.0)
 
     def validate(self, file: str, path: str) -> None:
         """Raise :class:`ConfigError` on an unknown ``cut_bias`` rail, a zero span, or valid_hi < valid_lo.
@@ -170,14 +176,14 @@ class AnalogChannel:
 class GearParams:
     """Gear-position sensor: nominal voltage per gear (N, 1st, ...) [V], valid band [V], filtering, noise."""
 
-    volts: tuple[float, ...] = quantity("V", ge=0.0)  # nominal N, 1st, 2nd, ...
-    valid_lo: float = quantity("V")
-    valid_hi: float = quantity("V")
-    filter_tau: float = quantity("s", ge=0.0)
-    debounce_ticks: int = quantity("-", ge=1)
-    neutral_hold: float = quantity("s", ge=0.0, default=0.0)
-    noise: float = quantity("V", ge=0.0, default=0.0)
-    drift: float = quantity("V", default=0.0)
+    volts: tuple[float, ...] = quantity("V", ge=0.0, le=VOLTS_MAX)  # nominal N, 1st, 2nd, ...
+    valid_lo: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
+    valid_hi: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX)
+    filter_tau: float = quantity("s", ge=0.0, le=10.0, doc="10 ms shipped")
+    debounce_ticks: int = quantity("-", ge=1, le=1000)
+    neutral_hold: float = quantity("s", ge=0.0, le=10.0, default=0.0)
+    noise: float = quantity("V", ge=0.0, le=VOLTS_MAX, default=0.0)
+    drift: float = quantity("V", ge=-VOLTS_MAX, le=VOLTS_MAX, default=0.0)
     cut_bias: str = field(default="reference")
 
     def validate(self, file: str, path: str) -> None:
@@ -229,9 +235,9 @@ class SensorParams:
 class EstimatorCalibration:
     """Estimator settings (3.6), the ``estimators:`` section of the sensor file."""
 
-    yaw_delay: float = quantity("s", ge=0.0, default=0.048)
-    ay_deadband: float = quantity("m/s^2", ge=0.0, default=0.3)
-    yaw_acc_tau: float = quantity("s", ge=0.0, default=0.02)
+    yaw_delay: float = quantity("s", ge=0.0, le=1.0, default=0.048, doc="3.6: 48 ms")
+    ay_deadband: float = quantity("m/s^2", ge=0.0, le=50.0, default=0.3)
+    yaw_acc_tau: float = quantity("s", ge=0.0, le=10.0, default=0.02)
     slip_estimator: str = field(default="oracle")
     # the reading of fig. 3.9's yaw error: "target - measured" (r_ref - r, the figure's order;
     # positive when the car yaws less than the neutral-steer reference) or "measured - target"

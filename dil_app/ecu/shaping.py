@@ -54,11 +54,13 @@ _EPS_T = 1e-9  # [s] time tolerance: 0.010 * k + 0.025 is not exact in binary
 class ShapingCalibration:
     """Output shaping numbers (thesis 3.7, fig. C.2); defaults are the thesis values."""
 
-    period: float = quantity("s", gt=0.0, default=ECU_PERIOD, doc="ECU loop period (3.2.5)")
-    rise_limit: float = quantity("MBengt/loop", gt=0.0, default=1.0e4, doc="3.7")
-    fall_limit: float = quantity("MBengt/loop", gt=0.0, default=1.0e6, doc="3.7")
-    min_stiffness: float = quantity("MBengt", ge=0.0, default=0.0, doc="3.7")
-    max_stiffness: float = quantity("MBengt", gt=0.0, default=5000.0, doc="3.7")
+    # plausible ranges: a 0.1-1000 ms ECU loop; the Haldex's 5000 MBengt saturation (3.7)
+    # with a factor 20 to spare; rate limits up to 1e9 (1e6 = none, shipped)
+    period: float = quantity("s", gt=0.0, ge=1.0e-4, le=1.0, default=ECU_PERIOD, doc="ECU loop period (3.2.5)")
+    rise_limit: float = quantity("MBengt/loop", gt=0.0, le=1.0e9, default=1.0e4, doc="3.7")
+    fall_limit: float = quantity("MBengt/loop", gt=0.0, le=1.0e9, default=1.0e6, doc="3.7")
+    min_stiffness: float = quantity("MBengt", ge=0.0, le=1.0e5, default=0.0, doc="3.7")
+    max_stiffness: float = quantity("MBengt", gt=0.0, le=1.0e5, default=5000.0, doc="3.7")
     lag_coefficient: float = quantity("-", ge=0.0, le=1.0, default=0.99, doc="3.7")
     lag_weight: str = quantity("", default="input", doc="what the coefficient weighs: input | previous")
     delay: float = quantity("s", ge=0.0, le=1.0, default=0.025, doc="fig. C.2 transport delay")

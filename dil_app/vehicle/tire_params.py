@@ -20,8 +20,9 @@ Fields and defaults
   PDX1, PKX1, PCY1, PDY1, PKY1, PKY2.
 
 Checks (:func:`params_from_mapping`): FNOMIN, UNLOADED_RADIUS, VERTICAL_STIFFNESS > 0;
-PCX1, PCY1 > 0 (Magic Formula shape factors); PKY2 != 0; scaling factors >= 0; every
-value finite.
+PCX1, PCY1 > 0 (Magic Formula shape factors); PKY2 != 0; scaling factors 0..10; every
+value finite; the physical fields within their plausible :data:`RANGES` (peak friction
+PDX1, PDY1 0.1..5), any other coefficient within +-1e4.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from dil_app.errors import ConfigError
 __all__ = [
     "DEFAULTS",
     "KNOWN_UNUSED",
+    "RANGES",
     "REQUIRED_FIELDS",
     "SCALING_FIELDS",
     "TIR_FIELDS",
@@ -93,6 +95,27 @@ DEFAULTS: Mapping[str, float] = MappingProxyType({
 KNOWN_UNUSED: frozenset[str] = frozenset({"QTZ1", "MBELT", "QBZ6", "QDZ5"})
 
 _POSITIVE = ("FNOMIN", "UNLOADED_RADIUS", "VERTICAL_STIFFNESS", "PCX1", "PCY1")
+
+#: Plausible ranges [low, high] (inclusive) of the physical fields, outside which a file is
+#: refused: wide enough for an FSAE slick and a truck tyre, narrow enough that nonsense
+#: (a friction of 1e300) is not simulated. Our FSAE fit: FNOMIN 1000 N, radius 0.2525 m,
+#: stiffness 1e5 N/m, PDX1 = PDY1 = 2.55 (vehicles/tires/fsae_20x7-13.tir).
+RANGES: Mapping[str, tuple[float, float, str]] = MappingProxyType({
+    "FNOMIN": (100.0, 1.0e5, "N"),  # nominal load: FSAE ~700-1100, a road tyre ~4000, a truck's ~30000
+    "UNLOADED_RADIUS": (0.1, 1.5, "m"),  # a 10 in kart wheel ~0.14, a truck tyre ~0.55
+    "VERTICAL_STIFFNESS": (1.0e4, 1.0e7, "N/m"),  # FSAE ~1e5, a road tyre ~2-3e5, a truck's ~1e6
+    "VERTICAL_DAMPING": (0.0, 1.0e5, "N s/m"),
+    "LONGVL": (1.0, 100.0, "m/s"),  # the fit's reference speed (ADAMS default 16.7)
+    "VXLOW": (0.01, 10.0, "m/s"),
+    "PCX1": (0.1, 10.0, "-"),  # Magic Formula shape factors: 1.2-1.8 in practice
+    "PCY1": (0.1, 10.0, "-"),
+    "PDX1": (0.1, 5.0, "-"),  # peak friction: a road tyre ~1, an FSAE slick ~2.5-3 on a rig
+    "PDY1": (0.1, 5.0, "-"),
+})
+#: Scaling factors [-]: 1 = the fit, 0 switches a term off; 10x is no tyre.
+SCALING_RANGE = (0.0, 10.0)
+#: Any other coefficient [-]: MF 5.2 coefficients are O(1)..O(100) (PKY1 ~ -50, RBY1 ~ 16).
+COEFFICIENT_MAX = 1.0e4
 
 
 @dataclass(frozen=True)
@@ -150,9 +173,21 @@ def params_from_mapping(values: Mapping[str, float], path: str = "<memory>",
     for name in SCALING_FIELDS:
         if full[name] < 0.0:
             _fail(p, name, f"scaling factor must be >= 0, got {full[name]:g}")
+        if full[name] > SCALING_RANGE[1]:
+            _fail(p, name, f"scaling factor must be <= {SCALING_RANGE[1]:g}, got {full[name]:g}")
     for name, x in full.items():
         if not np.isfinite(x):
             _fail(p, name, "not finite")
+    for name, (lo, hi, unit) in RANGES.items():
+        x = full[name]
+        if name in ("PDX1", "PDY1"):
+            x = abs(x)  # a fit may carry the sign in the coefficient
+        if not lo <= x <= hi:
+            u = f" {unit}" if unit != "-" else ""
+            _fail(p, name, f"must be within {lo:g}..{hi:g}{u}, got {full[name]:g}")
+    for name, x in full.items():
+        if name not in RANGES and name not in SCALING_FIELDS and not abs(x) <= COEFFICIENT_MAX:
+            _fail(p, name, f"must be within +-{COEFFICIENT_MAX:g}, got {x:g} (an MF 5.2 coefficient is O(1)..O(100))")
     arr = np.array([full[n] for n in TIR_FIELDS], dtype=np.float64)
     arr.setflags(write=False)
     return TireParams(path=str(path), fields=MappingProxyType(full), array=arr, tyreside=tyreside)

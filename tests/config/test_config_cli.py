@@ -133,9 +133,12 @@ def test_sim_writes_csv_and_is_deterministic(tmp_path):
 
 
 def test_divergence_stops_with_step_and_quantity_and_keeps_output(tmp_path):
-    # an absurd wheel rate at a coarse step makes the explicit suspension blow up
+    # dampers at the top of their plausible range (1e5 N s/m) at the coarsest step (5 ms) make the
+    # explicit suspension blow up: c dt / m_unsprung ~ 38, far beyond the ~2 it is stable to
+    # (a wheel rate of 5e7 N/m did it before wheel rates were bounded)
     v = tmp_path / "unstable.yaml"
-    v.write_text(f"base: {MAIN}\nsuspension:\n  front: {{wheel_rate: 5.0e+7}}\nnumerics: {{dt: 0.005}}\n")
+    v.write_text(f"base: {MAIN}\nsuspension:\n  front: {{wheel_rate: 1.0e+6, damper_bump: 1.0e+5, "
+                 "damper_rebound: 1.0e+5}\nnumerics: {dt: 0.005}\n")
     inp = tmp_path / "in.yaml"
     inp.write_text("duration: 5.0\n")
     out = tmp_path / "o.csv"
