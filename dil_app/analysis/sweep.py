@@ -500,10 +500,19 @@ def prepare_table(sweep: Sweep, out: Path) -> set[int]:
     ident = sweep.identity()
     header, rows = read_table(out)
     if rows or header:
-        old = json.loads(meta.read_text()) if meta.exists() else {}
+        if not meta.exists():  # never tell the user to delete rows nobody can tell are wrong
+            raise DilError(f"{out} has no {meta.name} beside it, so which sweep wrote it is unknown: "
+                           "rename it or pass --out elsewhere; its rows are kept")
+        try:
+            old = json.loads(meta.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            old = None
+        if not isinstance(old, dict):
+            raise DilError(f"{meta}: unreadable (not the JSON a sweep writes): rename {out.name} or pass --out "
+                           "elsewhere; its rows are kept")
         if header != list(sweep.columns) or old.get("identity") != ident:
-            raise DilError(f"{out}: written by another sweep (different parameters, seed or run); "
-                           "delete it or choose another --out")
+            raise DilError(f"{out}: written by another sweep (different parameters, seed or run): "
+                           "rename it or pass --out elsewhere; its rows are kept")
     _write_table(out, sweep.columns, rows)  # drops a torn last line before appending
     meta.write_text(json.dumps({"identity": ident, "sweep": sweep.file, "name": sweep.name}, indent=1) + "\n")
     return {int(r["index"]) for r in rows}

@@ -60,9 +60,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _controller_list(text: str) -> list[str]:
+    """The controllers of ``--blind A,B[,C]``; an unknown one is blamed on ``--blind``, not ``--controller``."""
     from dil_app.runtime.controllers_menu import resolve
 
-    return [resolve(n.strip()) for n in text.split(",") if n.strip()]
+    names = []
+    for n in text.split(","):
+        if n.strip():
+            try:
+                names.append(resolve(n.strip()))
+            except DilError as e:
+                raise DilError(f"--blind: {str(e).removeprefix('--controller: ')}") from None
+    return names
 
 
 class _TerminalRater:
