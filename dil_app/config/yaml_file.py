@@ -105,7 +105,16 @@ def parse_yaml(text: str, file: str) -> Any:
     Raises:
         ConfigError: Not valid YAML, nested too deep, or an alias bomb.
     """
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)  # its reader refuses unprintable characters (a NUL byte) at once
+    except yaml.reader.ReaderError as e:
+        line = text.count("\n", 0, e.position) + 1
+        col = e.position - (text.rfind("\n", 0, e.position) + 1) + 1
+        code = e.character if isinstance(e.character, int) else ord(e.character)
+        raise ConfigError(file, None, f"YAML syntax error: line {line}, column {col}: character #x{code:04x} "
+                                      "is not allowed in a YAML file") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(file, None, f"YAML error: {' '.join(str(e).split())[:200]}") from None
     try:
         node = loader.get_single_node()
         return None if node is None else loader.construct_document(node)
@@ -117,7 +126,7 @@ def parse_yaml(text: str, file: str) -> Any:
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         raise ConfigError(file, None, f"YAML syntax error: {where}{e.problem}") from None
     except yaml.YAMLError as e:
-        raise ConfigError(file, None, f"YAML error: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+        raise ConfigError(file, None, f"YAML error: {' '.join(str(e).split())[:200]}") from None
     except RecursionError:  # a construct the depth cap does not see; never a traceback
         raise ConfigError(file, None, f"refused: nested too deep (over {MAX_DEPTH} levels)") from None
     finally:

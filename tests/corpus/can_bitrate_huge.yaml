@@ -1,0 +1,2 @@
+interface: virtual
+bitrate: 1000000000000

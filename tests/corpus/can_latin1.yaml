@@ -1,0 +1,2 @@
+interface: virtual
+channel: "vé"

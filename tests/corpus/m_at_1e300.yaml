@@ -1,0 +1,7 @@
+name: corpus
+start: {speed: 0.0, gear: 1}
+events:
+  - at: 0.0
+    speed: accelerate
+  - at: 1.0e+300
+    end: true

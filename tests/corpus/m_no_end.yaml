@@ -1,0 +1,5 @@
+name: corpus
+start: {speed: 0.0, gear: 1}
+events:
+  - at: 0.0
+    speed: accelerate

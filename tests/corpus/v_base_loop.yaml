@@ -1,0 +1,1 @@
+base: v_base_loop.yaml

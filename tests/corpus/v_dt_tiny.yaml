@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+numerics: {dt: 1.0e-300}

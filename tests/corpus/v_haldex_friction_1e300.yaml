@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+coupling: {friction: 1.0e+300}

@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+driver: {inertia: [3.7, 1.0e+300, 8.0]}

@@ -1,0 +1,3 @@
+base: ../../vehicles/fs_racecar.yaml
+name: FS RaceCar
+description: "café racer"

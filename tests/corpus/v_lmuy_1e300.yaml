@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+tires: {scaling: {LMUY: 1.0e+300}}

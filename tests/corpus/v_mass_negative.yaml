@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+body: {mass: -5.0}

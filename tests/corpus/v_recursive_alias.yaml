@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+description: &d [1, *d]

@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+tires: {file: no_such_tire.tir}

@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+bodyy: {mass: 207.0}

@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+geometry: {wheelbase: 1.0e+9}

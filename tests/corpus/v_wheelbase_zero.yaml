@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+geometry: {wheelbase: 0.0}
