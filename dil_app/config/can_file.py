@@ -17,6 +17,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from dil_app.config.text_file import read_bytes
 from dil_app.config.vehicle_file import VEHICLES_DIR
 from dil_app.config.yaml_file import read_yaml
 from dil_app.ecu.can_link import REQUIRED_MESSAGES, CanConfig, CanLink, MessageCodec, compile_codec
@@ -73,10 +74,14 @@ def load_database(path: str | Path = DBC_PATH) -> Any:
     """
     import cantools
 
+    data = read_bytes(path)  # the guarded open: a pipe or a huge file is refused, not waited on
     try:
-        return cantools.database.load_file(str(path), strict=True)
-    except FileNotFoundError:
-        raise ConfigError(str(path), None, "file not found") from None
+        text = data.decode("cp1252")  # what DBC editors write, and cantools' own default for .dbc
+    except UnicodeDecodeError as e:
+        raise ConfigError(str(path), None, f"byte 0x{data[e.start]:02x} at offset {e.start} is not "
+                                           "Windows-1252 text (a DBC file's encoding)") from None
+    try:
+        return cantools.database.load_string(text, database_format="dbc", strict=True)
     except Exception as e:  # noqa: BLE001 - cantools raises ParseError, UnsupportedDatabaseFormatError, ...
         raise ConfigError(str(path), None, f"not a valid DBC file: {str(e).splitlines()[0]}") from None
 
