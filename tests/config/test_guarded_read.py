@@ -10,6 +10,7 @@ from dil_app.config import can_file, course_file, ecu_calibration, inputs_file, 
 from dil_app.config import tir, vehicle_file
 from dil_app.config.text_file import MAX_BYTES, read_bytes
 from dil_app.config.yaml_file import MAX_ALIAS_NODES, MAX_DEPTH, parse_yaml
+from dil_app.ecu.can_link import REQUIRED_MESSAGES
 from dil_app.errors import ConfigError
 from dil_app.schema import shown
 
@@ -95,3 +96,27 @@ def test_a_line_break_in_a_key_stays_on_one_line(tmp_path):
     with pytest.raises(ConfigError) as e:
         vehicle_file.load_vehicle(p)
     assert "\n" not in str(e.value) and "a\\nb: unknown field" in str(e.value)
+
+
+def test_every_shipped_file_is_within_its_ranges():
+    """The plausible ranges refuse nonsense, never a file we ship."""
+    root = vehicle_file.VEHICLES_DIR.parent
+    for p in sorted(vehicle_file.VEHICLES_DIR.glob("*.yaml")):
+        assert vehicle_file.load_vehicle(p).params.body.mass > 0
+    for name in course_file.shipped_courses():
+        if name not in ("claims", "sensitivity"):  # not courses: the claims and their guesses
+            course_file.load_course(name)
+    for p in maneuver_file.maneuver_files():
+        maneuver_file.load_maneuver(p)
+    for p in sorted((root / "tracks" / "inputs").glob("*.yaml")):
+        inputs_file.load_inputs(p)
+    for p in sorted((root / "tracks" / "sweeps").glob("*.yaml")):
+        sweep_file.load_sweep_file(p)
+    for name in sound_file.shipped_presets():
+        sound_file.load_sound_preset(name)
+    ecu_calibration.load_sensor_params()
+    ecu_calibration.load_estimator_calibration()
+    ecu_calibration.load_controller_calibration()
+    ecu_calibration.load_fault_params()
+    can_file.load_can_config()
+    assert set(REQUIRED_MESSAGES) <= {m.name for m in can_file.load_database().messages}
