@@ -42,7 +42,7 @@ DEFAULT_STEER_MAX = math.radians(100.0)  # [rad] +-100 deg steering-wheel travel
 class AxisMap:
     """One analogue control on one device axis (see presets/README.md for the conventions)."""
 
-    axis: int = quantity("-", ge=0, doc="SDL axis index")
+    axis: int = quantity("-", ge=0, le=255, doc="SDL axis index (a device reports a few dozen at most)")
     raw_min: float = quantity("-", ge=-1.0, le=1.0, default=-1.0, doc="raw value of the released / right end")
     raw_max: float = quantity("-", ge=-1.0, le=1.0, default=1.0, doc="raw value of the pressed / left end")
     invert: bool = False
@@ -76,8 +76,8 @@ class SteeringMap(AxisMap):
 class ButtonMap:
     """A button (``{button: N}``) or one direction of a hat (``{hat: H, direction: up}``)."""
 
-    button: int | None = quantity("-", ge=0, default=None)
-    hat: int | None = quantity("-", ge=0, default=None)
+    button: int | None = quantity("-", ge=0, le=1023, default=None)  # SDL indices: a wheel has ~30 buttons
+    hat: int | None = quantity("-", ge=0, le=255, default=None)
     direction: str = ""
 
     def validate(self, file: str, path: str) -> None:

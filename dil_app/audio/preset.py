@@ -76,9 +76,9 @@ class Level:
 
     master: float = quantity("-", gt=0.0, le=4.0, doc="overall gain before the soft clipper")
     drive: float = quantity("-", ge=1.0, le=10.0, doc="tanh soft-clip drive (1 = nearly clean)")
-    rpm_ref: float = quantity("rpm", gt=0.0, doc="speed at which the rpm gain is 1")
+    rpm_ref: float = quantity("rpm", gt=0.0, le=30000.0, doc="speed at which the rpm gain is 1 (a rev limit: 13500 shipped)")
     rpm_exponent: float = quantity("-", ge=0.0, le=3.0, doc="loudness ~ (rpm / rpm_ref)^exponent")
-    stall_rpm: float = quantity("rpm", ge=0.0, doc="below this the engine is silent (stalled)")
+    stall_rpm: float = quantity("rpm", ge=0.0, le=30000.0, doc="below this the engine is silent (stalled)")
 
 
 @dataclass(frozen=True)
@@ -104,8 +104,9 @@ class Shift:
 class Tire:
     """Tire squeal from slip: a narrow band of noise above a slip threshold."""
 
-    threshold: float = quantity("-", ge=0.0, doc="tire_slip at which squeal starts")
-    full: float = quantity("-", gt=0.0, doc="tire_slip at full squeal")
+    # combined slip normalised to the peak (1 = at the peak force): 0.7 and 1.3 shipped
+    threshold: float = quantity("-", ge=0.0, le=100.0, doc="tire_slip at which squeal starts")
+    full: float = quantity("-", gt=0.0, le=100.0, doc="tire_slip at full squeal")
     center: float = quantity("Hz", gt=0.0, lt=20000.0, doc="squeal centre frequency")
     bandwidth: float = quantity("Hz", gt=0.0, lt=10000.0, doc="squeal bandwidth")
     level: float = quantity("-", ge=0.0, le=2.0, doc="squeal level at full slip")
