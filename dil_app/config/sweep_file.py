@@ -25,15 +25,20 @@ import numpy as np
 from dil_app.config.course_file import resolve_course_path
 from dil_app.config.maneuver_file import MANEUVERS_DIR
 from dil_app.config.vehicle_file import resolve_vehicle_path
+from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
-from dil_app.schema import build, convert, quantity
+from dil_app.schema import build, convert, quantity, shown
 
 SWEEPS_DIR = Path(__file__).resolve().parents[2] / "tracks" / "sweeps"
 DISTRIBUTIONS = ("normal", "uniform", "list", "grid")
 ESTIMATORS = ("net", "oracle")
 
 _UNIT = ""  # the swept parameter's own unit (its vehicle or calibration field's)
+# A swept value is checked against its own field's range when a run is built from it; here
+# only against nonsense that no field takes (1e300), so that sampling stays finite.
+_VALUE = 1.0e9
+MAX_RUNS = 1_000_000  # [runs] the shipped study is 600; a million runs is weeks of CPU
 
 
 # ----------------------------------------------------------------------------- distributions
@@ -41,8 +46,8 @@ _UNIT = ""  # the swept parameter's own unit (its vehicle or calibration field's
 
 @dataclass(frozen=True)
 class _Normal:
-    mean: float = quantity(_UNIT)
-    sd: float = quantity(_UNIT, doc="standard deviation")
+    mean: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    sd: float = quantity(_UNIT, le=_VALUE, doc="standard deviation")
 
     def validate(self, file: str, path: str) -> None:
         if self.sd < 0:
@@ -51,8 +56,8 @@ class _Normal:
 
 @dataclass(frozen=True)
 class _Uniform:
-    low: float = quantity(_UNIT)
-    high: float = quantity(_UNIT)
+    low: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    high: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
 
     def validate(self, file: str, path: str) -> None:
         if self.high < self.low:
@@ -62,9 +67,9 @@ class _Uniform:
 
 @dataclass(frozen=True)
 class _Linspace:
-    start: float = quantity(_UNIT)
-    stop: float = quantity(_UNIT)
-    num: int = quantity("values", ge=1)
+    start: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    stop: float = quantity(_UNIT, ge=-_VALUE, le=_VALUE)
+    num: int = quantity("values", ge=1, le=MAX_RUNS)
 
 
 @dataclass(frozen=True)
@@ -80,8 +85,10 @@ class GridValues:
             m = build(_Linspace, value, file, path)
             return cls(tuple(float(x) for x in np.linspace(m.start, m.stop, m.num)))
         if not isinstance(value, list) or not value:
-            raise ConfigError(file, path, f"must be a non-empty list of numbers, got {value!r}")
-        return cls(convert(tuple[float, ...], value, file, path))
+            raise ConfigError(file, path, f"must be a non-empty list of numbers, got {shown(value)}")
+        if len(value) > MAX_RUNS:
+            raise ConfigError(file, path, f"at most {MAX_RUNS} values, got {len(value)}")
+        return cls(convert(tuple[float, ...], value, file, path, {"ge": -_VALUE, "le": _VALUE}))
 
 
 @dataclass(frozen=True)
@@ -100,7 +107,7 @@ class Distribution:
         if not isinstance(value, Mapping) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
             raise ConfigError(file, path, "must be one distribution: {normal: {mean, sd}}, "
                                           "{uniform: {low, high}}, {list: [...]} or {grid: [...]}; "
-                                          f"got {value!r}")
+                                          f"got {shown(value)}")
         (dist, a), = value.items()
         sub = f"{path}.{dist}"
         if dist == "normal":
@@ -120,7 +127,7 @@ class SessionRun:
     """``run: {session: {course, laps}}``: an autopilot learning session."""
 
     course: str  # a course file or shipped name; resolved to a file by load_sweep_file
-    laps: int = quantity("laps", ge=1)
+    laps: int = quantity("laps", ge=1, le=10000, doc="30 in the thesis's study (C.1.2)")
 
 
 @dataclass(frozen=True)
@@ -176,13 +183,14 @@ class SweepFile:
     vehicle: str = "fs_racecar"
     controller: str | None = quantity("", default=None, doc="a built-in controller name or null (a plug-in: dil sweep --trust-plugins)")
     estimator: str = "oracle"
-    coupling: float = quantity("MBengt", default=0.0, doc="the fixed Haldex command without a controller")
+    coupling: float = quantity("MBengt", ge=0.0, le=1.0e5, default=0.0,
+                               doc="the fixed Haldex command without a controller (0..5000 in use)")
     run: SweepRun | None = quantity("", default=None, doc="{session: {course, laps}} or {maneuver: NAME_OR_FILE}")
     parameters: Mapping[str, Distribution] | None = quantity("", default=None, doc="parameter path -> distribution")
     # one full-factorial grid over these parameters
     grid: Mapping[str, GridValues] | None = quantity("", default=None, doc="parameter path -> list of values")
-    samples: int | None = quantity("runs", ge=1, default=None, doc="default: the grid's size")
-    seed: int = quantity("-", ge=0, default=0)
+    samples: int | None = quantity("runs", ge=1, le=MAX_RUNS, default=None, doc="default: the grid's size")
+    seed: int = quantity("-", ge=0, le=2**63 - 1, default=0, doc="a 64-bit whole number (written in the table)")
     out: str | None = None  # default runs/sweeps/<file stem>.csv
     report: Report = quantity("", default=Report(), doc="{x: PARAMETER, y: [METRIC, ...]}")
     path: str = field(default="", init=False, compare=False)  # the file read (not a YAML field)
@@ -197,7 +205,7 @@ class SweepFile:
             path: Dotted path of this section (unused: errors name top-level fields).
         """
         if self.estimator not in ESTIMATORS:
-            raise ConfigError(file, "estimator", f"must be net or oracle, got {self.estimator!r}")
+            raise ConfigError(file, "estimator", f"must be net or oracle, got {shown(self.estimator)}")
         if self.run is None:
             raise ConfigError(file, "run", "must be {session: {course, laps}} or {maneuver: NAME_OR_FILE}")
         names = self.parameter_paths
@@ -208,8 +216,13 @@ class SweepFile:
             raise ConfigError(file, "parameters", "no parameter to vary")
         if self.samples is None and not self.grid:
             raise ConfigError(file, "samples", "missing (the number of runs)")
+        size = 1
+        for values in (self.grid or {}).values():
+            size *= len(values.values)
+        if size > MAX_RUNS:
+            raise ConfigError(file, "grid", f"is {size:.3g} runs; at most {MAX_RUNS}")
         if self.report.x is not None and self.report.x not in names:
-            raise ConfigError(file, "report.x", f"{self.report.x!r} is not a swept parameter ({', '.join(names)})")
+            raise ConfigError(file, "report.x", f"{shown(self.report.x)} is not a swept parameter ({', '.join(names)})")
 
     @property
     def parameter_paths(self) -> list[str]:
@@ -220,7 +233,7 @@ class SweepFile:
 def _resolve(value: str, base: Path, resolver: Callable[[str], Path]) -> str:
     """A path relative to the sweep file if it exists there, else the usual name lookup."""
     p = base / value
-    if Path(value).suffix and p.exists():
+    if Path(value).suffix and exists(p):
         return str(p.resolve())
     return str(resolver(value).resolve())
 
@@ -244,7 +257,7 @@ def load_sweep_file(path: str | Path) -> SweepFile:
         ConfigError: A missing file or a bad field, naming the file and the field.
     """
     p = Path(path)
-    if not p.suffix and not p.exists():
+    if not p.suffix and not exists(p):
         p = SWEEPS_DIR / f"{p.name}.yaml"
     file = str(p)
     data = read_yaml(p)
