@@ -181,7 +181,7 @@ class SweepFile:
     name: str | None = None  # default: the file's stem
     description: str = ""
     vehicle: str = "fs_racecar"
-    controller: str | None = quantity("", default=None, doc="a built-in controller name or null (a plug-in: dil sweep --trust-plugins)")
+    controller: str | None = quantity("", default=None, doc="a built-in controller name or null; a plug-in needs dil sweep --trust-plugins")
     estimator: str = "oracle"
     coupling: float = quantity("MBengt", ge=0.0, le=1.0e5, default=0.0,
                                doc="the fixed Haldex command without a controller (0..5000 in use)")

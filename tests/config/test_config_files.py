@@ -192,7 +192,7 @@ SWEEP = ROOT / "tracks" / "sweeps" / "mass_sensitivity.yaml"
     ("laps: 30", "laps: 0", "run.session.laps", "must be >= 1 laps, got 0"),
     ("samples: 600 ", "samples: many ", "samples", "must be a whole number"),
     ("seed: 207", "sead: 207", "sead", "did you mean 'seed'"),
-    ("controller: null", "controller: 5", "controller", "must be text (a controller name or null)"),
+    ("controller: null", "controller: 5", "controller", "must be text (a built-in controller name or null; a plug-in needs dil sweep --trust-plugins)"),
     ("run:\n  session: {course: autocross_2007, laps: 30}", "run: fast", "run",
      "must be {session: {course, laps}} or {maneuver: NAME_OR_FILE}"),
     ("  x: body.mass", "  x: body.height", "report.x", "'body.height' is not a swept parameter"),
