@@ -1,0 +1,146 @@
+"""dil_app/proc.py: the real-time policy that no child inherits, and children that end with their parent."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from dil_app import proc
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux scheduling and prctl")
+
+
+def gone(pid: int) -> bool:
+    """No such process, or a zombie nobody has reaped yet (an orphan's reaper may be slow or absent)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] in ("Z", "X")
+
+
+def wait_gone(pids, timeout: float) -> list[int]:
+    end = time.monotonic() + timeout
+    left = list(pids)
+    while left and time.monotonic() < end:
+        left = [p for p in left if not gone(p)]
+        time.sleep(0.05)
+    return left
+
+
+@linux
+def test_the_real_time_policy_asked_for_resets_on_fork():
+    assert proc.fifo_policy() == os.SCHED_FIFO | os.SCHED_RESET_ON_FORK
+    # sched_getscheduler reports the flag inside the policy: both read as real-time, FIFO
+    assert proc.is_realtime(os.SCHED_FIFO | os.SCHED_RESET_ON_FORK) and proc.is_realtime(os.SCHED_RR)
+    assert not proc.is_realtime(os.SCHED_OTHER) and not proc.is_realtime(os.SCHED_OTHER | os.SCHED_RESET_ON_FORK)
+    assert proc.base_policy(proc.fifo_policy()) == os.SCHED_FIFO
+
+
+def test_ordinary_scheduling_asks_for_sched_other(monkeypatch):
+    calls = []
+    monkeypatch.setattr(os, "sched_setscheduler", lambda *a: calls.append((a[0], a[1], a[2].sched_priority)),
+                        raising=False)
+    assert proc.ordinary_scheduling()
+    assert calls == [(0, os.SCHED_OTHER, 0)]
+
+
+# a child of the process that runs MIDDLE; MIDDLE prints the child's pid and waits to be killed
+MIDDLE = textwrap.dedent("""
+    import os, subprocess, sys, time
+    child = subprocess.Popen([sys.executable, "-c", sys.argv[1], str(os.getpid())], stdout=subprocess.PIPE, text=True)
+    print(child.stdout.readline().strip(), flush=True)  # "<pid> <what the child says>", once it is set up
+    time.sleep(120)
+""")
+
+
+def start_orphanable(child_code: str) -> tuple[subprocess.Popen, int, str]:
+    """MIDDLE with a child running ``child_code``: (MIDDLE, the child's pid, the child's line)."""
+    mid = subprocess.Popen([sys.executable, "-c", MIDDLE, child_code], env=ENV, stdout=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    line = mid.stdout.readline().split(maxsplit=1)
+    assert line, "the child did not start"
+    return mid, int(line[0]), line[1] if len(line) > 1 else ""
+
+
+WATCH = textwrap.dedent("""
+    import os, sys, time
+    from dil_app.proc import watch_parent
+    watch_parent(int(sys.argv[1]), pdeathsig={pdeathsig}, poll={poll})
+    print(os.getpid(), "watching", flush=True)
+    time.sleep(120)
+""")
+
+
+@pytest.mark.parametrize("pdeathsig, poll", [
+    pytest.param(True, 3600.0, id="prctl-pdeathsig", marks=linux),  # the watcher would wait an hour: the signal
+    pytest.param(False, 0.1, id="getppid-watcher"),  # no signal asked for: the portable watcher thread
+])
+def test_a_child_ends_when_its_parent_is_killed(pdeathsig, poll):
+    mid, child, _ = start_orphanable(WATCH.format(pdeathsig=pdeathsig, poll=poll))
+    try:
+        assert not gone(child)
+        time.sleep(0.5)
+        assert not gone(child), "the child ended while its parent was alive"
+        mid.kill()
+        mid.wait()
+        assert wait_gone([child], 10.0) == [], "the child outlived its parent"
+    finally:
+        mid.kill()
+        mid.wait()
+        if not gone(child):
+            os.kill(child, signal.SIGKILL)
+
+
+def test_an_orphan_at_start_ends_at_once():
+    """A parent gone before the child asked to watch it: the death signal will not come, so the
+    child ends there (it is re-parented already: its parent pid is not the one handed to it)."""
+    r = subprocess.run([sys.executable, "-c", "from dil_app.proc import watch_parent; watch_parent(1 << 30);"
+                        "print('still here')"], env=ENV, capture_output=True, text=True, timeout=60)
+    assert r.returncode == proc.ORPHAN_EXIT and "still here" not in r.stdout
+
+
+@linux
+def test_child_start_drops_an_inherited_real_time_policy():
+    """A child of a thread raised *without* the reset-on-fork flag inherits SCHED_FIFO; its
+    start-up gives it ordinary scheduling (the defence in depth every child has)."""
+    code = ("import os, sys; from dil_app.proc import child_start; before = os.sched_getscheduler(0);"
+            "child_start(int(sys.argv[1])); print(os.getpid(), before, os.sched_getscheduler(0), flush=True);"
+            "sys.stdin.read()")
+    old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(3))  # no flag: the child inherits it
+    except OSError as e:
+        pytest.skip(f"real-time scheduling not allowed here ({e.strerror}): nothing to inherit")
+    try:
+        p = subprocess.Popen([sys.executable, "-c", code, str(os.getpid())], env=ENV, stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    finally:
+        os.sched_setscheduler(0, old[0], os.sched_param(old[1]))
+    try:
+        pid, before, after = (int(v) for v in p.stdout.readline().split())
+        assert before == os.SCHED_FIFO  # it did inherit: the test shows what child_start undoes
+        assert after == os.SCHED_OTHER and os.sched_getscheduler(pid) == os.SCHED_OTHER
+    finally:
+        p.stdin.close()
+        p.wait(timeout=30)
+
+
+def test_child_args_say_whether_the_main_thread_starts_the_child():
+    import threading
+
+    assert proc.child_args() == (os.getpid(), True)
+    seen = []
+    t = threading.Thread(target=lambda: seen.append(proc.child_args()))
+    t.start()
+    t.join()
+    assert seen == [(os.getpid(), False)]  # the kernel's death signal would follow that thread, not us
