@@ -7,6 +7,7 @@ import pytest
 
 from dil_app.config.course_file import load_course
 from dil_app.config.vehicle_file import load_vehicle
+from dil_app.proc import RESET_ON_FORK, base_policy, is_realtime, native_threads
 from dil_app.vehicle.pack import Car
 
 
@@ -35,15 +36,13 @@ def accel():
 
 
 def _scheduling() -> dict[int, tuple[int, int]]:
-    """(policy, priority) of every thread of this process, by native id."""
+    """(policy, priority) of every thread of this process (Python's and native ones), by kernel thread id."""
     import os
     import threading
 
+    tids = set(native_threads()) | {t.native_id for t in threading.enumerate() if t.native_id is not None}
     out = {}
-    for t in threading.enumerate():
-        tid = t.native_id
-        if tid is None:
-            continue
+    for tid in tids:
         try:
             out[tid] = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
         except OSError:  # the thread ended meanwhile
@@ -51,10 +50,19 @@ def _scheduling() -> dict[int, tuple[int, int]]:
     return out
 
 
+def _policy_name(policy: int) -> str:
+    import os
+
+    names = {getattr(os, n): n for n in ("SCHED_OTHER", "SCHED_FIFO", "SCHED_RR", "SCHED_BATCH", "SCHED_IDLE")
+             if hasattr(os, n)}
+    return names.get(base_policy(policy), str(policy)) + (" | SCHED_RESET_ON_FORK" if policy & RESET_ON_FORK else "")
+
+
 @pytest.fixture(autouse=True)
 def _scheduling_left_as_found(request):
     """Every test leaves the scheduling as it found it: a thread of the test process left at a
-    real-time policy is given its old one back and fails the test that left it (a browser or a
+    real-time policy (with or without SCHED_RESET_ON_FORK, which ``sched_getscheduler`` reports
+    in the policy) is given its old one back and fails the test that left it (a browser or a
     worker started later would inherit it, and at SCHED_FIFO a software-GL renderer starves the
     whole 2-core machine)."""
     import os
@@ -65,8 +73,7 @@ def _scheduling_left_as_found(request):
     before = _scheduling()
     yield
     after = _scheduling()
-    leaked = {tid: v for tid, v in after.items() if v != before.get(tid, (os.SCHED_OTHER, 0))
-              and v[0] in (os.SCHED_FIFO, os.SCHED_RR)}
+    leaked = {tid: v for tid, v in after.items() if v != before.get(tid, (os.SCHED_OTHER, 0)) and is_realtime(v[0])}
     for tid in leaked:
         old = before.get(tid, (os.SCHED_OTHER, 0))
         try:

@@ -15,8 +15,11 @@ no system call, no pickling, no thread), the child reads the newest whenever its
 wants a block. A torn read (rpm of one block, load of the next) is harmless for a sound. The
 child renders through the unchanged :class:`EngineSound` (same synth, same 10 ms blocks,
 same latency estimate), at real-time priority one level below the loop where the system
-allows it (asked before SDL starts its audio thread, which inherits it), and exits when the
-parent goes away.
+allows it, and exits when the parent goes away (:func:`dil_app.proc.child_start`). The
+priority is ``SCHED_FIFO | SCHED_RESET_ON_FORK`` (:func:`dil_app.proc.fifo_policy`), like
+the loop's: nothing the child starts inherits it, not even a thread, so SDL's audio thread
+is raised once the mixer has started it (the threads that were there before, numpy's and the
+parent watcher, and Python's own, the queue's feeder, stay at normal priority, as before).
 
 When the loop stops feeding (paused, or the session is over) the child lets the channel run
 dry after :data:`STALE_S` and does not count the silence as an underrun; an underrun is
@@ -36,6 +39,7 @@ import numpy as np
 
 from dil_app.adapters.sound import engine_cues
 from dil_app.config.sound_file import load_sound_preset
+from dil_app.proc import child_args, child_start, native_threads, set_fifo
 
 START_TIMEOUT = 60.0  # [s] a cold child imports numpy, pygame and the synth (estimated, with margin)
 STALE_S = 0.1  # [s] no new engine state for this long: the loop is paused, let the sound stop
@@ -72,7 +76,7 @@ class SoundProcess:
         self._proc = ctx.Process(
             target=_play, name="dil-sound", daemon=True,
             args=(str(preset), float(block_ms), int(seed), rt_priority, self._cues_raw, self._stats_raw,
-                  self._back, self._stop, os.getpid()))
+                  self._back, self._stop, *child_args()))
         self._proc.start()
         reply: tuple = ("off", f"sound off: the sound process did not start within {start_timeout:.0f} s")
         end = time.monotonic() + start_timeout
@@ -149,16 +153,18 @@ class SoundProcess:
 
 
 def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues_raw, stats_raw,
-          back, stop, parent: int) -> None:
+          back, stop, parent: int, by_main_thread: bool = False) -> None:
     """The child: one EngineSound, fed from shared memory until told to stop or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C belongs to the parent, which closes us
+    child_start(parent, by_main_thread)  # ordinary scheduling first, and gone with the parent
     realtime = ""
     if rt_priority:
-        try:  # before SDL starts its audio thread, so that thread gets it too
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(rt_priority)))
+        try:
+            set_fifo(0, int(rt_priority))
             realtime = f", SCHED_FIFO {rt_priority}"
         except (AttributeError, OSError):
             pass  # normal priority: the sound may underrun on a busy machine, the loop never waits
+    existing = set(native_threads())  # numpy's (OpenBLAS) threads, the watcher: not raised
     try:
         from dil_app.adapters.sound import EngineSound
 
@@ -169,6 +175,8 @@ def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues
     if not snd.available:
         back.put(("off", snd.message or "sound off"))
         return
+    if realtime:
+        _raise_new_native_threads(existing, int(rt_priority))
     back.put(("ready", f"{snd.message} (own process{realtime})", snd.latency_ms, snd.rate))
     cues = np.frombuffer(cues_raw, dtype=np.float64)
     stats = np.frombuffer(stats_raw, dtype=np.float64)
@@ -193,6 +201,20 @@ def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues
             time.sleep(POLL_S)
     finally:
         snd.close()
+
+
+def _raise_new_native_threads(existing: set[int], priority: int) -> None:
+    """SDL's threads (the audio thread that mixes into the device) at the child's priority: the
+    native threads that starting the mixer created (not in ``existing``, not one of Python's)."""
+    import threading
+
+    python = {t.native_id for t in threading.enumerate()}
+    for tid in native_threads():
+        if tid not in existing and tid not in python:
+            try:
+                set_fifo(tid, priority)
+            except OSError:
+                pass  # the thread ended meanwhile: nothing to raise
 
 
 __all__ = ["SoundProcess", "STALE_S"]

@@ -37,6 +37,14 @@ viewer's publish in a thread of normal priority); the pacer therefore puts every
 thread of the process at ``SCHED_FIFO`` one below the loop (it rescans once a second for
 new ones): the loop still preempts them, nobody else does.
 
+Every one of those requests is ``SCHED_FIFO | SCHED_RESET_ON_FORK``
+(:func:`dil_app.proc.fifo_policy`): a process started from the loop's process while it runs
+(the viewer's Chromium, a shell, a worker) starts at ``SCHED_OTHER``, never at the loop's
+priority (issue 15: a Chromium started by the browser test ran at ``SCHED_FIFO 10`` for
+10-20 minutes at full CPU). The kernel resets threads created by a raised thread as well,
+so a thread started while the loop runs is at normal priority until the next rescan raises
+it (at most a second: :meth:`Pacer.cpu_percent`).
+
 Unpaced runs use :class:`Unpaced`: the same calls, no sleeping and nothing counted late, so
 the headless loop is the paced loop without its pacer (ARCHITECTURE.md, one loop).
 
@@ -53,6 +61,8 @@ import sys
 import time
 from dataclasses import dataclass
 from typing import Protocol
+
+from dil_app.proc import set_fifo
 
 
 class Clock(Protocol):
@@ -238,7 +248,7 @@ class Pacer:
         sys.setswitchinterval(0.0005)  # [s] the GIL comes back to the loop within 0.5 ms
         try:
             old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
+            set_fifo(0, self.rt_priority)  # SCHED_FIFO | SCHED_RESET_ON_FORK: no child inherits it
         except (AttributeError, OSError) as e:  # not Linux, or not allowed: normal priority, said so
             self.realtime = f"normal (real-time scheduling not allowed: {getattr(e, 'strerror', None) or e})"
             self._old_policy = (-1, 0)
@@ -258,7 +268,7 @@ class Pacer:
                 continue
             try:
                 old = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
-                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(max(self.rt_priority - 1, 1)))
+                set_fifo(tid, max(self.rt_priority - 1, 1))
                 self._helpers[tid] = old
             except OSError:
                 self._helpers[tid] = (-1, 0)

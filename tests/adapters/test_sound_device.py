@@ -320,6 +320,44 @@ def test_sound_process_ends_when_its_parent_dies_without_closing(tmp_path):
     pytest.fail("the sound process outlived its parent")
 
 
+@pytest.mark.realtime
+def test_sound_process_raises_itself_and_sdl_s_audio_thread_with_reset_on_fork(tmp_path):
+    """The child at SCHED_FIFO 9 with SCHED_RESET_ON_FORK, and SDL's audio thread with it (the
+    kernel resets new threads too, so the child raises it once the mixer has started it); its
+    other threads (numpy's, the parent watcher, the queue's feeder) stay at SCHED_OTHER."""
+    code = textwrap.dedent("""
+        import json, os, subprocess, sys, time
+
+        def main():
+            from dil_app.adapters.sound_process import SoundProcess
+            snd = SoundProcess("gsxr600")
+            snd.update(7000.0, 0.5, False, False)
+            time.sleep(0.3)
+            pid = snd._proc.pid
+            tasks = {}
+            for t in os.listdir(f"/proc/{pid}/task"):
+                comm = open(f"/proc/{pid}/task/{t}/comm").read().strip()
+                tasks[t] = [comm, os.sched_getscheduler(int(t)), os.sched_getparam(int(t)).sched_priority]
+            print(json.dumps({"message": snd.message, "pid": pid, "tasks": tasks}))
+            snd.close()
+
+        if __name__ == "__main__":
+            main()
+    """)
+    r = run_script(tmp_path, code, {"SDL_AUDIODRIVER": "disk", "SDL_DISKAUDIOFILE": os.devnull})
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    if "SCHED_FIFO" not in info["message"]:
+        pytest.skip(f"real-time scheduling not allowed here: {info['message']}")
+    fifo = os.SCHED_FIFO | os.SCHED_RESET_ON_FORK
+    tasks = info["tasks"]
+    assert tasks[str(info["pid"])][1:] == [fifo, 9]  # the child's main thread: flag and priority
+    sdl = [v for v in tasks.values() if v[0].startswith("SDLAudio")]
+    assert sdl and all(v[1:] == [fifo, 9] for v in sdl), tasks
+    others = [v for t, v in tasks.items() if t != str(info["pid"]) and not v[0].startswith("SDLAudio")]
+    assert others and all(v[1:] == [os.SCHED_OTHER, 0] for v in others), tasks
+
+
 def test_sound_process_bad_preset_is_a_config_error_before_any_process():
     from dil_app.adapters.sound_process import SoundProcess
     from dil_app.errors import ConfigError
