@@ -33,6 +33,7 @@ import numpy as np
 
 from dil_app.analysis import thesis_results as TR
 from dil_app.errors import ConfigError, DilError
+from dil_app.proc import child_args, child_start
 
 # ----------------------------------------------------------------------------- configurations
 
@@ -337,8 +338,9 @@ def _run_session(job: Job, report: Callable[[tuple], None]) -> SessionRun:
 _QUEUE = None  # the progress queue of this worker process (set by the pool initializer)
 
 
-def _init_worker(queue) -> None:
+def _init_worker(queue, parent: int, by_main_thread: bool) -> None:
     global _QUEUE
+    child_start(parent, by_main_thread)  # ordinary scheduling; exits when the study's process goes
     _QUEUE = queue
 
 
@@ -466,12 +468,17 @@ def run_study(plan: StudyPlan, workers: int | None = None,
         import queue as Q
         from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+        from multiprocessing.managers import SyncManager
+
         ctx = multiprocessing.get_context("spawn")
-        manager = ctx.Manager()
+        # the progress queue's manager and the pool's workers watch this process: kill -9 of
+        # dil study left all of them (and multiprocessing's resource tracker) running for good
+        manager = SyncManager(ctx=ctx)
+        manager.start(child_start, child_args())
         try:
             queue = manager.Queue()
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                                     initargs=(queue,)) as ex:
+                                     initargs=(queue, *child_args())) as ex:
                 pending = {ex.submit(run_job, j) for j in jobs}
                 while pending:
                     done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)

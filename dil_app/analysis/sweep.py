@@ -521,7 +521,12 @@ def _local(sweep: Sweep, todo: list[int], workers: int):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    from dil_app.proc import child_args, child_start
+
+    # each worker at ordinary scheduling, and gone when this process goes (kill -9 of dil sweep
+    # left them running for good); submitted from the thread that made the pool (child_args)
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=child_start, initargs=child_args())
     try:
         futures = [ex.submit(run_one, sweep, i) for i in todo]
         for f in as_completed(futures):

@@ -60,6 +60,7 @@ from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
 from dil_app.config.provenance import file_info
 from dil_app.vehicle import layout as L
+from dil_app.proc import child_args, child_start
 
 if TYPE_CHECKING:
     from dil_app.vehicle.coupling_source import CouplingSource
@@ -200,7 +201,7 @@ class Recorder:
         self._procs: ProcessPoolExecutor | None = None
         if background:
             self._procs = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"),
-                                              initializer=_worker_init)
+                                              initializer=_worker_init, initargs=child_args())
             self._warm = self._procs.submit(_worker_ready)  # spawned now, not at the first lap's end
         self._pending: list[Future] = []
         self._closed = False
@@ -443,16 +444,17 @@ def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: 
     return summary, None
 
 
-def _worker_init() -> None:
-    """The conversion worker: ordinary scheduling, lower priority than anything interactive."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))  # never inherit a real-time policy
-    except (AttributeError, OSError):
-        pass
-    try:
-        os.nice(10)
-    except OSError:
-        pass
+def _worker_init(parent: int, by_main_thread: bool) -> None:
+    """The conversion worker: ordinary scheduling (never a real-time policy inherited), lower
+    priority than anything interactive (nice 10), and it exits when the recorder's process goes
+    (kill -9 of ``dil autopilot`` left it running for good: :func:`dil_app.proc.child_start`).
+    Ctrl-C belongs to the parent, which finishes the laps and closes the worker: a Ctrl-C at a
+    terminal reaches the whole process group, and the worker printed a KeyboardInterrupt
+    traceback and could die before the last lap was converted."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    child_start(parent, by_main_thread, nice=10)
 
 
 def _worker_ready() -> bool:

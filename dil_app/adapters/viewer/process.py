@@ -13,7 +13,8 @@ calls (``url``, ``publish``, ``commands``, ``set_ghost``, ``ask_rating``,
 ``set_controllers``, ``clients``, ``close``). Frames go through a queue of two and are
 dropped, and counted, when the viewer falls behind; control calls and the browser's
 commands are never dropped. The child builds its own course and car from their files
-(it needs the geometry only) and exits when the parent goes away.
+(it needs the geometry only), runs at ordinary scheduling and exits when the parent goes away
+(:func:`dil_app.proc.child_start`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import time
 from pathlib import Path
 
 from dil_app.errors import DilError
+from dil_app.proc import child_args, child_start
 
 START_TIMEOUT = 90.0  # [s] a cold child imports numpy, viser and the course (estimated, with margin)
 
@@ -51,7 +53,7 @@ class ViewerProcess:
         self._proc = ctx.Process(
             target=_serve, name="dil-viewer", daemon=True,
             args=(str(course_file), str(vehicle_file), host, int(port), list(controllers or []), dict(gains or {}),
-                  self._frames, self._control, self._back, os.getpid()))
+                  self._frames, self._control, self._back, *child_args()))
         self._proc.start()
         self._frames.put(None)  # starts the queue's feeder thread now, not inside the paced loop
         self.dropped = 0  # frames not shown because the viewer was behind
@@ -145,9 +147,13 @@ class ViewerProcess:
 
 
 def _serve(course_file: str, vehicle_file: str, host: str, port: int, controllers: list[str], gains: dict,
-           frames, control, back, parent: int) -> None:
+           frames, control, back, parent: int, by_main_thread: bool = False) -> None:
     """The child: one Viewer, fed the newest frame, its commands sent back."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C belongs to the parent, which closes us
+    # ordinary scheduling (a browser it serves must not compete with the loop), and gone with
+    # the parent even while it starts (viser's import and the course take seconds; the serving
+    # loop below also looks at its parent every pass)
+    child_start(parent, by_main_thread)
     try:
         from dil_app.adapters.viewer.viewer import Viewer
         from dil_app.config.course_file import load_course
