@@ -84,6 +84,25 @@ def _scheduling_left_as_found(request):
         import threading
 
         names = {t.native_id: t.name for t in threading.enumerate()}
-        what = ", ".join(f"{names.get(tid, tid)} {('SCHED_FIFO' if v[0] == os.SCHED_FIFO else 'SCHED_RR')} {v[1]}"
-                         for tid, v in leaked.items())
+        what = ", ".join(f"{names.get(tid, tid)} {_policy_name(v[0])} {v[1]}" for tid, v in leaked.items())
         pytest.fail(f"{request.node.nodeid} left threads at real-time scheduling: {what}", pytrace=False)
+
+
+# ----------------------------------------------------------------------------- hard bounds
+# A hang is a failure with a stack, never a stalled run: pytest-timeout (the `test` extra) ends
+# any test after [tool.pytest.ini_options] timeout (pyproject.toml, with how it was chosen);
+# a browser test gets a ceiling of its own, BROWSER_TIMEOUT, unless it sets one
+# (@pytest.mark.timeout). Measured (`--durations`, full suite on this 2-core VM beside other
+# work): the slowest browser test 143 s (two clients, software WebGL), 60-64 s on an idle
+# machine; the first browser test of a run also starts Chromium and the viewer process, and
+# from a cold numba cache it compiles the car's model.
+BROWSER_TIMEOUT = 900  # [s] 6.3x the slowest browser test measured under load (143 s)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Give every browser test the browser ceiling (pytest-timeout's marker; nothing without the plugin)."""
+    if not config.pluginmanager.hasplugin("timeout"):
+        return
+    for item in items:
+        if item.get_closest_marker("browser") is not None and item.get_closest_marker("timeout") is None:
+            item.add_marker(pytest.mark.timeout(BROWSER_TIMEOUT))
