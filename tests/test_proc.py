@@ -144,3 +144,37 @@ def test_child_args_say_whether_the_main_thread_starts_the_child():
     t.start()
     t.join()
     assert seen == [(os.getpid(), False)]  # the kernel's death signal would follow that thread, not us
+
+
+LEAK = textwrap.dedent("""
+    import os
+    from dil_app.proc import set_fifo
+
+    def test_leaves_the_loop_raised():
+        set_fifo(0, 4)  # as a paced loop that is never closed would
+
+    def test_after_it():
+        assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the guard gave the old policy back
+""")
+
+
+@linux
+def test_the_suite_s_guard_fails_a_test_that_leaves_a_thread_raised_and_restores_it(tmp_path):
+    """tests/conftest.py's guard, run on a test that leaves its thread at SCHED_FIFO |
+    SCHED_RESET_ON_FORK (which sched_getscheduler reports as one number: the old guard missed it)."""
+    try:
+        proc.set_fifo(0, 4)
+    except OSError as e:
+        pytest.skip(f"real-time scheduling not allowed here ({e.strerror}): nothing can leak")
+    finally:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    (tmp_path / "conftest.py").write_text((ROOT / "tests" / "conftest.py").read_text())
+    (tmp_path / "test_leak.py").write_text(LEAK)
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:randomly",
+                        "--rootdir", str(tmp_path), "-c", os.devnull, str(tmp_path)],
+                       cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=240)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0, out
+    assert "left threads at real-time scheduling" in out and "SCHED_FIFO | SCHED_RESET_ON_FORK 4" in out, out[-3000:]
+    # the leaking test errs at its teardown; the next one found SCHED_OTHER (both calls pass)
+    assert "2 passed, 1 error" in out and "ERROR at teardown of test_leaves_the_loop_raised" in out, out[-3000:]
