@@ -16,6 +16,7 @@ from dil_app.record.recording import read_lap
 from dil_app.vehicle import layout as L
 
 
+@pytest.mark.slow  # a spawned worker that imports asammdf: ~5 s
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads the worker's signal mask from /proc")
 def test_a_ctrl_c_at_the_terminal_does_not_kill_the_worker_or_lose_the_lap(tmp_path, car, course):
     """A Ctrl-C at a terminal reaches the whole process group: the worker ignores it (it printed a
