@@ -2,6 +2,10 @@
 
 A command's module is imported only when that command is parsed (``dil --help`` imports none);
 our errors (:class:`~dil_app.errors.DilError`) become one line on stderr and their exit status.
+SIGINT, SIGTERM and SIGHUP end every command with one line and exit status 128 + the signal's
+number (:mod:`dil_app.commands.stopping`: the long-running commands stop between blocks, laps or
+runs and keep what they completed; the others are interrupted where they are, their ``finally``
+blocks run).
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ import sys
 from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 from dil_app import __version__
-from dil_app.errors import DilError
+from dil_app.errors import DilError, Interrupted
 
 if TYPE_CHECKING:
     from dil_app.commands import CommandModule
@@ -98,20 +102,27 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``dil`` on ``argv`` (default: the command line) and return its exit status.
 
     Our errors are one line on stderr and their status (2; 3 for a diverged simulation);
-    Ctrl-C is 130, output written so far kept; a reader gone from the pipe (``| head``) is 0.
+    SIGINT (Ctrl-C), SIGTERM and SIGHUP are one line and 128 + the signal's number (130, 143,
+    129), output written so far kept; a reader gone from the pipe (``| head``) is 0.
     """
     ap = build_parser()
     args = ap.parse_args(argv)
     if args.command is None:
         ap.print_help()
         return 0
-    try:
-        module = command_module(args.command)
-        if _BY_NAME[args.command].compiles:
-            from dil_app.commands import jit_notice
+    from dil_app.commands.stopping import StopOnSignal
 
-            jit_notice.install()
-        return module.run(args)
+    try:
+        with StopOnSignal(f"dil {args.command}", polite=False):  # a command's own checks nest inside
+            module = command_module(args.command)
+            if _BY_NAME[args.command].compiles:
+                from dil_app.commands import jit_notice
+
+                jit_notice.install()
+            return module.run(args)
+    except Interrupted as e:
+        print(f"dil: {e}", file=sys.stderr)
+        return e.exit_status
     except DilError as e:
         print(f"dil: error: {e}", file=sys.stderr)
         return e.exit_status

@@ -32,3 +32,16 @@ class SimulationError(DilError):
         super().__init__(
             f"simulation diverged at step {step} (t = {time:.3f} s): {quantity} is not finite"
         )
+
+
+class Interrupted(DilError):
+    """A signal (SIGINT, SIGTERM, SIGHUP) stopped a command after it kept what it had completed.
+
+    The exit status is 128 + the signal's number, the shell's convention for a process a signal
+    ended (Ctrl-C 130, SIGTERM 143, SIGHUP 129), so a supervisor or script still sees which.
+    """
+
+    def __init__(self, signum: int, message: str):
+        self.signum = int(signum)
+        self.exit_status = 128 + self.signum
+        super().__init__(message)
