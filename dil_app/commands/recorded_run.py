@@ -29,7 +29,8 @@ class RecordedRun:
 
     On leaving the ``with`` block, error or not, the coupling source is closed first (an ECU
     ends its CAN link and log), then the recorder: a lap cut short is kept, marked aborted,
-    and with ``background`` the last lap's file is waited for.
+    and with ``background`` the last lap's file is waited for. A write that failed during the
+    run (the recorder's ``error``) is raised then, as one line.
     """
 
     def __init__(self, folder: Path | None, meta: Callable[[], dict], *, source: object = None,
@@ -62,7 +63,12 @@ class RecordedRun:
         getattr(self.source, "close", lambda: None)()
 
     def close(self) -> None:
-        """Close the coupling source, then the recorder; a second call does nothing."""
+        """Close the coupling source, then the recorder; a second call does nothing.
+
+        Raises:
+            RecordingStopped: A write of the recording failed during the run (disk full, I/O
+                error): what was durable is kept; the one line names the folder and the error.
+        """
         if self._closed:
             return
         self._closed = True
@@ -71,6 +77,8 @@ class RecordedRun:
         finally:
             if self.recorder is not None:
                 self.recorder.close()
+                if self.recorder.error is not None:
+                    raise self.recorder.error
 
     def __enter__(self) -> Recorder | None:
         return self.recorder

@@ -30,15 +30,28 @@ class CsvWriter:
         self.rows = 0
 
     def write(self, block: np.ndarray) -> None:
-        """Append the rows of ``block`` and flush them to the file."""
+        """Append the rows of ``block`` and flush them to the file.
+
+        Raises:
+            ConfigError: The write failed (disk full, I/O error): the file keeps the rows before.
+        """
         if len(block):
-            np.savetxt(self._f, block, delimiter=",", fmt="%.9g")
-            self._f.flush()
+            try:
+                np.savetxt(self._f, block, delimiter=",", fmt="%.9g")
+                self._f.flush()
+            except OSError as e:
+                raise self._cannot(e) from None
             self.rows += len(block)
 
     def close(self) -> None:
-        """Close the file."""
-        self._f.close()
+        """Close the file (a failed last write is a :class:`ConfigError` too)."""
+        try:
+            self._f.close()
+        except OSError as e:
+            raise self._cannot(e) from None
+
+    def _cannot(self, e: OSError) -> ConfigError:
+        return ConfigError(str(self.path), None, f"cannot write output: {e.strerror or e}")
 
     def __enter__(self) -> CsvWriter:
         return self

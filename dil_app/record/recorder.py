@@ -23,7 +23,19 @@ killed process loses at most that second) and fsync'd at most once per wall seco
 code here that reads a clock, and only for that). ``end_lap`` writes the lap summary into the
 journal, converts it to ``lap_NN.mf4.tmp``, renames that to ``lap_NN.mf4`` and only then
 deletes the journal, so a completed lap is never lost: if the program dies during the
-conversion, ``dil recover`` rebuilds the lap from the journal, summary included.
+conversion, ``dil recover`` rebuilds the lap from the journal, summary included. ``end_lap``
+returns only once the journal's end record is fsync'd (in background mode it waits for the
+journal thread, not for the MDF4 conversion): a lap the caller reports as done after it is
+durable.
+
+A failed write (disk full, I/O error, the folder gone: an ``OSError`` of the journal, the MDF4
+conversion or ``session.json``) stops the recording where it happens: :attr:`Recorder.error`
+becomes a :class:`RecordingStopped` (``recording stopped: <folder>: No space left on device;
+...``), nothing more is written (``add``, ``begin_lap`` and ``end_lap`` do nothing), what is
+durable stays (completed laps, and the lap in progress up to its last flushed second in its
+journal, for ``dil recover``). The owner checks :attr:`Recorder.error` between blocks or laps
+(the background journal thread's error is taken up at the next flush, a simulated second at
+most) and decides: end the run, or drive on unrecorded; :meth:`close` never raises it.
 
 Memory: only the current second of rows is held; ``end_lap`` reads one lap back from its
 journal to write the MDF4 file (one lap at a time, never a session).
@@ -59,6 +71,7 @@ import numpy as np
 from dil_app.record import recording as R
 from dil_app.record.journal import JournalWriter, read_journal
 from dil_app.config.provenance import file_info
+from dil_app.errors import DilError
 from dil_app.vehicle import layout as L
 
 if TYPE_CHECKING:
@@ -158,6 +171,22 @@ def run_folder(base: str | Path, kind: str, car, course=None, name: str | None =
     return folder
 
 
+class RecordingStopped(R.RecordingError):
+    """A write of the recording failed: nothing more is recorded; one line naming the folder and the error."""
+
+    def __init__(self, folder: Path, reason: str, kept: str):
+        DilError.__init__(self, f"recording stopped: {folder}: {reason}; {kept}")
+        self.path = str(folder)
+        self.problem = reason
+
+
+def _reason(e: BaseException) -> str:
+    """"No space left on device" for an OSError, else its text."""
+    if isinstance(e, OSError) and e.strerror:
+        return e.strerror
+    return str(e) or type(e).__name__
+
+
 def can_log_path(folder: str | Path) -> Path:
     """Where a run's CAN traffic goes: ``<run folder>/can.blf`` beside the laps."""
     return Path(folder) / CAN_LOG_NAME
@@ -170,8 +199,9 @@ class Recorder:
                  compression: int = R.COMPRESSION, flush_sim_s: float = FLUSH_SIM_S,
                  sync_wall_s: float = SYNC_WALL_S):
         """``background=True`` converts finished laps to MDF4 in a worker process (``end_lap`` returns
-        at once with the path the file will have; :meth:`wait` / :meth:`close` block until written):
-        for the paced loop, which must not stall for the ~1 s a 66 s lap takes to compress."""
+        once the lap's journal is durable, with the path the file will have; :meth:`wait` /
+        :meth:`close` block until written): for the paced loop, which must not stall for the
+        ~1 s a 66 s lap takes to compress."""
         self.folder = Path(folder)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
@@ -205,8 +235,46 @@ class Recorder:
         self._pending: list[Future] = []
         self._closed = False
         self.flushed_rows = 0  # rows of the current lap handed to the OS (what a crash keeps)
+        self.error: RecordingStopped | None = None  # the first failed write: nothing recorded since
+        self._laps_done: list[int] = []  # laps whose end record is durable
         can = self.meta.get("can_log")
-        R.update_session(self.folder, self.meta, None, can_log=str(can) if can else None)
+        try:
+            R.update_session(self.folder, self.meta, None, can_log=str(can) if can else None)
+        except OSError as e:
+            self._shutdown()
+            raise R.RecordingError(self.folder / R.SESSION_FILE, f"cannot write: {_reason(e)}") from None
+
+    # -- a failed write stops the recording ------------------------------------------------
+    def _fail(self, e: BaseException | str, lap: int | None = None, journal_kept: bool = True) -> None:
+        """Stop recording after a failed write (the first failure is the one reported; any thread).
+
+        Only :attr:`error` is set here; the lap in progress keeps its journal as it is (its
+        complete blocks are what ``dil recover`` reads), closed by the owner's next call.
+        """
+        with self._lock:
+            if self.error is not None:
+                return
+            if lap is None and self._journal is not None:
+                lap = self._number
+            done = sorted(set(self._laps_done) - ({lap} if lap is not None else set()))
+            kept = (f"laps {', '.join(map(str, done))} kept" if done else "no completed lap before it")
+            if lap is not None and journal_kept:
+                kept += (f"; lap {lap} is in {self._journal_path(lap).name} up to its last flushed second: "
+                         f"dil recover {self.folder}")
+            self.error = RecordingStopped(self.folder, e if isinstance(e, str) else _reason(e), kept)
+
+    def _drop_journal(self) -> None:
+        """Close the journal of the lap in progress without an end record (after a failed write)."""
+        j, self._journal = self._journal, None
+        if isinstance(j, JournalWriter):
+            for close in (j.close, j._f.close):  # close() flushes first; on a full disk only the file closes
+                try:
+                    close()
+                    break
+                except OSError:
+                    continue
+        elif isinstance(j, _JournalInThread):
+            j.close()  # skipped by the thread if its own write failed
 
     # -- laps ------------------------------------------------------------------------------
     @property
@@ -225,6 +293,9 @@ class Recorder:
         ``lap_meta``: metadata that holds for this lap only (e.g. the controller after a switch)."""
         if self._closed:
             raise RuntimeError("Recorder is closed")
+        if self.error is not None:
+            self._drop_journal()
+            return
         if self._journal is not None:
             self.end_lap({"number": self._number, "time": math.nan, "valid": False, "finished": False,
                           "reason": "aborted: next lap began"})
@@ -248,7 +319,8 @@ class Recorder:
             else:
                 self._journal = JournalWriter(jpath, self._lap_header)
         except OSError as e:
-            raise R.RecordingError(jpath, f"cannot write the lap journal: {e.strerror}") from None
+            self._fail(e, self._number, journal_kept=False)
+            return
         self._n = 0
         self._ecu = []
         self._rows = 0
@@ -259,6 +331,9 @@ class Recorder:
 
     def add(self, outputs: np.ndarray, inputs: np.ndarray) -> None:
         """Model-rate output rows and the input rows that produced them (one per step, in order)."""
+        if self.error is not None:
+            self._drop_journal()
+            return
         if self._journal is None:
             raise RuntimeError("Recorder.add before begin_lap")
         n = outputs.shape[0]
@@ -266,8 +341,15 @@ class Recorder:
             raise ValueError(f"{n} output rows but {inputs.shape[0]} input rows")
         if self._n + n > self._buf.shape[0]:
             self._flush()
+            if self._journal is None:  # that write failed: recording stopped
+                return
             if n > self._buf.shape[0]:  # a long block (dil sim runs 1 s at a time): straight through
-                self._journal.write(b"VEH ", np.hstack([outputs, inputs]))
+                try:
+                    self._journal.write(b"VEH ", np.hstack([outputs, inputs]))
+                except OSError as e:
+                    self._fail(e, self._number)
+                    self._drop_journal()
+                    return
                 self._rows += n
                 self._after_write()
                 return
@@ -280,6 +362,8 @@ class Recorder:
 
     def add_ecu(self, row: np.ndarray) -> None:
         """One row of ``ecu.SIGNALS`` at an ECU tick (its first field is ecu_time)."""
+        if self.error is not None:
+            return
         if self._journal is None:
             raise RuntimeError("Recorder.add_ecu before begin_lap")
         self._ecu.append(np.array(row, dtype=float))
@@ -289,48 +373,85 @@ class Recorder:
         if j is None:
             return
         if self._n:
-            j.write(b"VEH ", self._buf[:self._n])
+            try:
+                j.write(b"VEH ", self._buf[:self._n])
+            except OSError as e:
+                self._fail(e, self._number)
+                self._drop_journal()
+                return
             self._rows += self._n
             self._n = 0
         self._after_write()
 
     def _after_write(self) -> None:
         j = self._journal
-        if self._ecu:
-            j.write(b"ECU ", np.vstack(self._ecu))
-            self._ecu = []
-        if isinstance(j, _JournalInThread):
-            j.flush(self._rows)  # flushed_rows follows when the thread has written them
-        else:
-            j.flush()
-            self.flushed_rows = self._rows
-        now = time.monotonic()
-        if now - self._last_sync >= self._sync_wall_s:
-            j.sync()
-            self._last_sync = now
+        if j is None:
+            return
+        try:
+            if self._ecu:
+                j.write(b"ECU ", np.vstack(self._ecu))
+                self._ecu = []
+            if isinstance(j, _JournalInThread):
+                j.flush(self._rows)  # flushed_rows follows when the thread has written them
+            else:
+                j.flush()
+                self.flushed_rows = self._rows
+            now = time.monotonic()
+            if now - self._last_sync >= self._sync_wall_s:
+                j.sync()
+                self._last_sync = now
+        except OSError as e:
+            self._fail(e, self._number)
+            self._drop_journal()
+            return
+        if isinstance(j, _JournalInThread) and j.error is not None:  # the thread's write failed
+            self._fail(j.error, self._number)
+            self._drop_journal()
 
     def end_lap(self, summary: dict[str, object]) -> Path:
         """Close the lap: summary into the journal, MDF4 to a temporary name, rename; returns the .mf4 path.
+
+        Returns once the journal's end record is fsync'd (the lap is durable: ``dil recover``
+        rebuilds it whole from the journal); in background mode the MDF4 file follows in the
+        worker. After a failed write (:attr:`error`) it writes nothing.
 
         summary: number, time [s], penalty [s], valid, finished, sectors, cones, reason (and
         anything else JSON-able). The lap's first and last sample times are added as
         ``t_start`` / ``t_end`` (its boundaries in the run).
         """
+        final = self.folder / f"lap_{self._number:02d}.mf4"
+        if self.error is not None:
+            self._drop_journal()
+            return final
         if self._journal is None:
             raise RuntimeError("Recorder.end_lap without begin_lap")
         self._flush()
+        j = self._journal
+        if j is None:  # the flush failed: recording stopped
+            return final
         s = _jsonable(dict(summary))
         s.setdefault("number", self._number)
         s.update({k: v for k, v in self._lap_header["lap"].items() if k not in s})
-        jpath = self._journal.path
-        self._journal.write_summary(s)
-        closed = self._journal.close()  # fsync'd: the finished lap is on disk before anything else
+        jpath = j.path
+        try:
+            j.write_summary(s)
+            closed = j.close()  # fsync'd: the finished lap is on disk before anything else
+        except OSError as e:
+            self._fail(e, self._number)
+            self._drop_journal()
+            return final
+        if closed is not None:
+            closed.result()  # durable before the caller reports the lap (the thread's backlog, no MDF4)
+        if isinstance(j, _JournalInThread) and j.error is not None:
+            self._fail(j.error, self._number)
+            self._journal = None  # its thread closed it at the failed write
+            return final
         self._journal = None
-        final = self.folder / f"lap_{self._number:02d}.mf4"
+        self._laps_done.append(self._number)
         meta = self._lap_header["meta"]
         self._paths.append(final)
         if self._pool is not None:
-            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta, closed))
+            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta))
         else:
             self._finalise(jpath, final, meta)
         return final
@@ -338,9 +459,8 @@ class Recorder:
     def _written(self, rows: int) -> None:
         self.flushed_rows = rows
 
-    def _finalise(self, jpath: Path, final: Path, meta: dict, closed: Future | None = None) -> Path:
-        if closed is not None:
-            closed.result()  # the journal thread has written and closed the lap
+    def _finalise(self, jpath: Path, final: Path, meta: dict) -> Path | None:
+        """The lap's journal (durable, its end record on disk) to ``final``; a failure stops the recording."""
         if self._procs is not None:
             try:
                 summary, failed = self._procs.submit(_convert_lap, str(jpath), str(final), meta,
@@ -350,39 +470,56 @@ class Recorder:
         else:
             summary, failed = _convert_lap(jpath, final, meta, self.compression)
         if failed is not None:  # disk full, folder gone: the journal holds the lap, say how to get it
-            raise R.RecordingError(final, f"cannot write the lap file ({failed}); its journal "
-                                          f"{jpath.name} is kept: run dil recover {self.folder}")
+            self._drop_path(final)
+            self._fail(f"cannot write {final.name} ({failed}); its journal {jpath.name} is kept, "
+                       f"complete: dil recover {self.folder}")
+            return None
         R.fsync_dir(self.folder)
-        jpath.unlink()
-        with self._lock:
-            R.update_session(self.folder, None, R.lap_entry(summary.get("number", 0), final.name, summary))
+        try:
+            jpath.unlink()
+            with self._lock:
+                R.update_session(self.folder, None, R.lap_entry(summary.get("number", 0), final.name, summary))
+        except OSError as e:  # the lap file is written; only the session index could not be
+            self._fail(f"cannot update {R.SESSION_FILE} ({_reason(e)})")
         return final
 
+    def _drop_path(self, final: Path) -> None:
+        with self._lock:
+            if final in self._paths:
+                self._paths.remove(final)
+
     def wait(self) -> list[Path]:
-        """Block until every lap handed to the background writer is on disk; re-raises its error."""
+        """Block until every lap handed to the background writer is on disk (a failure: :attr:`error`)."""
         pending, self._pending = self._pending, []
         for f in pending:
             f.result()
         return self.paths
 
     def close(self) -> list[Path]:
-        """Finish a lap in progress as "aborted" (kept, marked invalid); idempotent. Returns the lap files."""
+        """Finish a lap in progress as "aborted" (kept, marked invalid); idempotent. Returns the lap files.
+
+        A failed write does not raise here: it is :attr:`error` (the owner reports it).
+        """
         if self._closed:
             return self.paths
         try:
-            if self._journal is not None:
+            if self._journal is not None and self.error is None:
                 self.end_lap({"number": self._number, "time": math.nan, "penalty": 0.0, "valid": False,
                               "finished": False, "sectors": [], "cones": 0, "reason": "aborted"})
+            self._drop_journal()  # after a failed write: the lap in progress as its journal holds it
             self.wait()
         finally:
             self._closed = True
-            if self._io is not None:
-                self._io.shutdown(wait=True)
-            if self._pool is not None:
-                self._pool.shutdown(wait=True)
-            if self._procs is not None:
-                self._procs.shutdown(wait=True)
+            self._shutdown()
         return self.paths
+
+    def _shutdown(self) -> None:
+        if self._io is not None:
+            self._io.shutdown(wait=True)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+        if self._procs is not None:
+            self._procs.shutdown(wait=True)
 
     def __enter__(self) -> Recorder:
         return self
@@ -394,34 +531,58 @@ class Recorder:
 class _JournalInThread:
     """A :class:`JournalWriter` whose file work (writes, fsyncs, which can take 10-20 ms) runs in
     a thread of its own, in order: the paced loop only copies a block and queues it. Used by
-    background recorders; an I/O error surfaces at the lap's end (``closed.result()``)."""
+    background recorders. The first ``OSError`` there is kept in :attr:`error` (the Recorder
+    takes it up at its next flush) and the work queued after it is skipped: a journal ends at
+    its last complete block."""
 
     def __init__(self, io: ThreadPoolExecutor, path: Path, header: dict, on_written) -> None:
         self.path = path
         self._io = io
         self._on_written = on_written
-        self._writer: Future = io.submit(JournalWriter, path, header)
+        self.error: OSError | None = None
+        self._w: JournalWriter | None = None
+
+        def open_it() -> None:
+            self._w = JournalWriter(path, header)
+
+        self._submit(open_it)
+
+    def _submit(self, fn) -> Future:
+        def run() -> None:
+            if self.error is not None:
+                return
+            try:
+                fn()
+            except OSError as e:
+                self.error = e
+                if self._w is not None:
+                    try:
+                        self._w._f.close()
+                    except OSError:
+                        pass
+
+        return self._io.submit(run)
 
     def write(self, tag: bytes, rows: np.ndarray) -> None:
         block = np.array(rows, dtype="<f8", copy=True)  # the caller reuses its buffer
-        self._io.submit(lambda: self._writer.result().write(tag, block))
+        self._submit(lambda: self._w.write(tag, block))
 
     def write_summary(self, summary: dict) -> None:
-        self._io.submit(lambda: self._writer.result().write_summary(summary))
+        self._submit(lambda: self._w.write_summary(summary))
 
     def flush(self, rows: int | None = None) -> None:
         def run() -> None:
-            self._writer.result().flush()
+            self._w.flush()
             if rows is not None:
                 self._on_written(rows)
 
-        self._io.submit(run)
+        self._submit(run)
 
     def sync(self) -> None:
-        self._io.submit(lambda: self._writer.result().sync())
+        self._submit(lambda: self._w.sync())
 
     def close(self) -> Future:
-        self.closed = self._io.submit(lambda: self._writer.result().close())
+        self.closed = self._submit(lambda: self._w.close())
         return self.closed
 
 
@@ -444,7 +605,15 @@ def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: 
 
 
 def _worker_init() -> None:
-    """The conversion worker: ordinary scheduling, lower priority than anything interactive."""
+    """The conversion worker: ordinary scheduling, lower priority than anything interactive.
+
+    Ctrl-C or a terminal's hang-up reach the whole process group: the worker leaves them to the
+    Recorder's process, which finishes its laps and then shuts the worker down.
+    """
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
     try:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))  # never inherit a real-time policy
     except (AttributeError, OSError):
@@ -497,4 +666,4 @@ def describe_meta(meta: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Recorder", "run_metadata", "run_folder", "can_log_path", "describe_meta", "file_info"]
+__all__ = ["Recorder", "RecordingStopped", "run_metadata", "run_folder", "can_log_path", "describe_meta", "file_info"]
