@@ -340,6 +340,17 @@ _QUEUE = None  # the progress queue of this worker process (set by the pool init
 def _init_worker(queue) -> None:
     global _QUEUE
     _QUEUE = queue
+    _ignore_stop_signals()
+
+
+def _ignore_stop_signals() -> None:
+    """A child of the study (pool worker, progress manager) leaves SIGINT, SIGTERM and SIGHUP to
+    the study's process (Ctrl-C and a terminal's hang-up reach the whole process group): that
+    one stops between runs and shuts its children down."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def run_job(job: Job) -> ManeuverRun | SessionRun:
@@ -433,8 +444,13 @@ class Progress:
 
 
 def run_study(plan: StudyPlan, workers: int | None = None,
-              say: Callable[[str], None] | None = print) -> StudyResult:
-    """Run every job of ``plan`` over ``workers`` processes (default: the machine's cores)."""
+              say: Callable[[str], None] | None = print,
+              stop: Callable[[], bool] | None = None) -> StudyResult:
+    """Run every job of ``plan`` over ``workers`` processes (default: the machine's cores).
+
+    ``stop`` (a signal, say) is asked between runs: once it says so no run is started, the
+    runs already started finish; the result then holds only the runs done.
+    """
     global _LOCAL_REPORT
     plan.validate()
     jobs = plan.jobs()
@@ -456,6 +472,8 @@ def run_study(plan: StudyPlan, workers: int | None = None,
         _LOCAL_REPORT = handle
         try:
             for j in jobs:
+                if stop is not None and stop():
+                    break
                 r = run_job(j)
                 results.append(r)
                 prog.finished(r)
@@ -466,24 +484,40 @@ def run_study(plan: StudyPlan, workers: int | None = None,
         import queue as Q
         from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+        from multiprocessing.managers import SyncManager
+
         ctx = multiprocessing.get_context("spawn")
-        manager = ctx.Manager()
+        manager = SyncManager(ctx=ctx)
+        manager.start(_ignore_stop_signals)
         try:
             queue = manager.Queue()
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                      initargs=(queue,)) as ex:
                 pending = {ex.submit(run_job, j) for j in jobs}
-                while pending:
-                    done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-                    while True:
-                        try:
-                            handle(queue.get_nowait())
-                        except Q.Empty:
-                            break
-                    for f in done:
-                        r = f.result()
-                        results.append(r)
-                        prog.finished(r)
+                stopping = False
+                try:
+                    while pending:
+                        done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                        while True:
+                            try:
+                                handle(queue.get_nowait())
+                            except Q.Empty:
+                                break
+                        for f in done:
+                            if f.cancelled():
+                                continue
+                            r = f.result()
+                            results.append(r)
+                            prog.finished(r)
+                        if not stopping and stop is not None and stop():
+                            stopping = True
+                            for f in pending:
+                                f.cancel()  # the ones not started; the running ones finish
+                            pending = {f for f in pending if not f.cancelled()}
+                except BaseException:  # interrupted at once (a second signal): no run is waited for
+                    for p in list((getattr(ex, "_processes", None) or {}).values()):
+                        p.kill()  # they ignore the stop signals
+                    raise
         finally:
             manager.shutdown()
     wall = time.perf_counter() - t0

@@ -512,22 +512,56 @@ def prepare_table(sweep: Sweep, out: Path) -> set[int]:
 # ----------------------------------------------------------------------------- executors
 
 
-def _local(sweep: Sweep, todo: list[int], workers: int):
-    """Results as they complete from a local process pool (or in this process for one worker)."""
+def _worker_signals() -> None:
+    """A pool worker leaves SIGINT, SIGTERM and SIGHUP to the sweep's process (Ctrl-C and a
+    terminal's hang-up reach the whole process group): that one stops between runs, lets the
+    runs already started finish and shuts the pool down."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
+
+
+def _local(sweep: Sweep, todo: list[int], workers: int, stop: Callable[[], bool] | None = None):
+    """Results as they complete from a local process pool (or in this process for one worker).
+
+    Once ``stop()`` says so no run is started; the runs already started finish and are given.
+    """
     if workers <= 1:
         for i in todo:
+            if stop is not None and stop():
+                return
             yield run_one(sweep, i)
         return
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_worker_signals)
     try:
-        futures = [ex.submit(run_one, sweep, i) for i in todo]
-        for f in as_completed(futures):
-            yield f.result()
+        pending = {ex.submit(run_one, sweep, i) for i in todo}
+        stopping = False
+        while pending:
+            done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+            for f in done:
+                if not f.cancelled():
+                    yield f.result()
+            if not stopping and stop is not None and stop():
+                stopping = True
+                for f in pending:
+                    f.cancel()  # the ones not started; the running ones finish
+                pending = {f for f in pending if not f.cancelled()}
+    except BaseException:  # interrupted at once (a second signal) or closed early: no run is waited for
+        _kill_workers(ex)
+        raise
     finally:
         ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _kill_workers(ex) -> None:
+    """End a pool's workers now (they ignore the stop signals; their runs' rows are not written)."""
+    for p in list((getattr(ex, "_processes", None) or {}).values()):
+        p.kill()
 
 
 def connect(address: str, timeout: float = 5.0):
@@ -543,12 +577,14 @@ def connect(address: str, timeout: float = 5.0):
         raise DilError(f"--cluster {address}: cannot reach a Dask scheduler there ({msg[:160]})") from None
 
 
-def _dask(sweep: Sweep, todo: list[int], client):
+def _dask(sweep: Sweep, todo: list[int], client, stop: Callable[[], bool] | None = None):
     from distributed import as_completed
 
     futures = {client.submit(run_one, sweep, i, pure=False): i for i in todo}
     try:
         for f in as_completed(list(futures), loop=client.loop):
+            if stop is not None and stop():
+                return  # the runs not yet given are cancelled below
             try:
                 yield f.result()
             except Exception as e:  # noqa: BLE001 - the worker died under the run
@@ -579,11 +615,14 @@ def _eta(seconds: float) -> str:
 
 
 def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | None = None,
-              cluster: str | Any = None, progress: Callable[[str], None] | None = print) -> SweepResult:
+              cluster: str | Any = None, progress: Callable[[str], None] | None = print,
+              stop: Callable[[], bool] | None = None) -> SweepResult:
     """Run every run of ``sweep`` not already in the table ``out``, appending rows as they arrive.
 
     ``cluster``: None (local process pool of ``workers``, default the machine's cores), the
-    address of a Dask scheduler, or a ``distributed.Client``.
+    address of a Dask scheduler, or a ``distributed.Client``. ``stop`` (a signal, say) is asked
+    between runs: no run is started after it says so, the local runs already started finish
+    and their rows are written; the table is left incomplete and the same call resumes it.
     """
     out = Path(out or sweep.out)
     client = own = None
@@ -600,7 +639,8 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
         f"on {where}")
     t0 = time.perf_counter()
     n = failed = 0
-    results = _dask(sweep, todo, client) if client is not None else _local(sweep, todo, workers)
+    results = (_dask(sweep, todo, client, stop) if client is not None
+               else _local(sweep, todo, workers, stop))
     try:
         with out.open("a", newline="", encoding="utf-8") as f:
             w = csv.writer(f)

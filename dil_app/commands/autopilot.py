@@ -14,6 +14,7 @@ from dil_app.commands.options import (
     record_folder,
 )
 from dil_app.commands.recorded_run import RecordedRun
+from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
 
 
@@ -34,7 +35,6 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.record.recorder import run_metadata
-    from dil_app.runtime.session import best_lap, learning_session
     from dil_app.vehicle.pack import Car
 
     vehicle = load_vehicle(args.vehicle)
@@ -48,8 +48,21 @@ def run(args: argparse.Namespace) -> int:
     def meta() -> dict:
         return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")
 
+    # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 2 s simulated),
+    # the recorder closes, one line and exit 128 + signum on leaving the outer block
+    with StopOnSignal("autopilot session", where=folder) as stop:
+        status = _session(args, car, course, source, folder, meta, what, stop)
+    return status
+
+
+def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) -> int:
+    """The session inside the signal handlers; its exit status (1: no valid lap)."""
+    from dil_app.runtime.session import best_lap, learning_session
+
+    vehicle = car.vehicle
     # every lap to MDF4 at the model rate, written by a background thread; on leaving, the
-    # last lap's file is waited for and a lap cut short is kept, marked aborted
+    # last lap's file is waited for and a lap cut short is kept, marked aborted; a failed
+    # write stops the session at once (RecordedRun raises the recorder's one line)
     with RecordedRun(folder, meta, source=source, background=True) as rec:
         print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
               f"{args.laps} laps, {what}", flush=True)
@@ -67,11 +80,15 @@ def run(args: argparse.Namespace) -> int:
                 print(f"lap {lap.number:2d}  DNF ({lap.reason})   [{time.perf_counter() - t0:5.1f} s]", flush=True)
 
         laps, _pilot = learning_session(car, course, args.laps, source, on_lap=on_lap,
-                                        record=False, recorder=rec)
+                                        record=False, recorder=rec, stop=stop)
+        done = sum(1 for x in laps if x.reason != "interrupted")
+        stop.kept = f"{done} completed lap{'s' if done != 1 else ''} kept"
+        if laps and laps[-1].reason == "interrupted":
+            stop.at = f"in lap {laps[-1].number} (kept as interrupted)"
     best = best_lap(laps)
     wall = time.perf_counter() - t0
     if best is None:
-        print(f"no valid lap in {args.laps}; wall {wall:.1f} s")
+        print(f"no valid lap in {len(laps)}; wall {wall:.1f} s")
         return 1
     first = laps[0]
     print(f"best lap {best.total:.3f} s on lap {best.number} (first {first.time:.3f} s); "

@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from dil_app.adapters import wheel as W
-from dil_app.errors import DilError
+from dil_app.commands.stopping import SignalInterrupt, signal_name
+from dil_app.errors import DilError, Interrupted
 
 MOVED = 0.3  # [-] raw change that counts as "this is the axis you moved" (of the -1..1 range)
 BUTTON_STEPS = (
@@ -203,6 +204,9 @@ def run(args: argparse.Namespace) -> int:
     src = JoystickEvents(args.device)
     try:
         preset = run_calibration(src, print, input, button_timeout=args.button_timeout)
+    except SignalInterrupt as e:  # SIGINT, SIGTERM, SIGHUP (commands/stopping.py): 128 + signum
+        raise Interrupted(e.signum, f"interrupted by {signal_name(e.signum)}: calibrate stopped before "
+                                    "the end; nothing written") from None
     except (EOFError, KeyboardInterrupt):
         raise DilError("calibrate: stopped before the end; nothing written") from None
     finally:

@@ -129,7 +129,9 @@ def run(args: argparse.Namespace) -> int:
     from dil_app.runtime.app import LiveApp
     from dil_app.runtime.blind import BlindComparison
     from dil_app.runtime.controllers_menu import ControllerMenu, resolve
-    from dil_app.runtime.loop import Loop
+    from dil_app.commands.stopping import StopOnSignal
+    from dil_app.record.recording import RecordingError
+    from dil_app.runtime.loop import Loop, observer
     from dil_app.runtime.pacer import Pacer, Unpaced
     from dil_app.vehicle.pack import Car
 
@@ -217,13 +219,30 @@ def run(args: argparse.Namespace) -> int:
         pilot = Autopilot(car, course, AutopilotParams())
         driver = LiveDriver(car, course, pilot, wheel=wheel, human=human)
         pacer = Unpaced(car.dt) if args.unpaced else Pacer(car.dt, drop_late=args.drop_late)
+        said: set[str] = set()
+
+        def say_once(msg: str) -> None:
+            if msg not in said:
+                said.add(msg)
+                say(msg)
+
+        def recording_check(_loop) -> None:
+            # a failed write stops the recording (laps before it kept); the session drives on
+            if recorder is not None and recorder.error is not None:
+                say_once(f"{recorder.error}; driving on unrecorded")
+
         loop = Loop(car, course, driver, source, block=BLOCK_STEPS, ecu_steps=10, pacer=pacer,
-                    recorder=recorder, coupling_name=source.name)
+                    recorder=recorder, coupling_name=source.name,
+                    observers=[observer("recording", int(round(1.0 / car.dt)), True, recording_check)])
         rater = _TerminalRater(blind) if blind is not None else None
         laps_csv = folder / "laps.csv"
 
         def on_lap(lap) -> None:
-            _append_lap(laps_csv, lap)
+            recording_check(loop)
+            try:
+                _append_lap(laps_csv, lap)
+            except OSError as e:
+                say_once(f"{laps_csv}: cannot write: {e.strerror or e}; lap times only on the terminal")
             if lap.finished:
                 flag = "" if lap.valid else "  INVALID"
                 cones = f"  cones {lap.cones} (+{lap.penalty:.0f} s)" if lap.cones else ""
@@ -246,46 +265,40 @@ def run(args: argparse.Namespace) -> int:
             print(f"wheel: {hc.device or 'none plugged in (hot-plug works)'}", flush=True)
         print("Ctrl-C ends the session", flush=True)
 
-        # Ctrl-C (or SIGTERM: a supervisor, `timeout`, `kill`) asks the loop to stop between two
-        # blocks (never in the middle of writing a lap); a second one interrupts at once
-        stop_asked: list[str] = []
-
-        def on_signal(signum, frame):
-            if stop_asked:
-                raise KeyboardInterrupt
-            stop_asked.append("Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name)
-
+        # Ctrl-C, SIGTERM (a supervisor, `timeout`, `kill`) or SIGHUP (the terminal gone) asks
+        # the loop to stop between two blocks (never in the middle of writing a lap): the
+        # session's normal end, exit 0. A second one interrupts at once, the clean-up included
+        # (every completed lap is durable before it is printed; the line names any journal
+        # left for `dil recover`), exit 128 + signum
+        stop = StopOnSignal("drive session", where=None if args.no_record else folder, stop_is_error=False)
         why = "interrupted"
-        prev = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            why = app.run(laps=args.laps, duration=args.duration, stop=lambda: bool(stop_asked))
-            if why == "stopped":
-                why = f"interrupted ({stop_asked[0]})"
-        except KeyboardInterrupt:
-            why = f"interrupted ({stop_asked[0] if stop_asked else 'Ctrl-C'} twice)"
-        finally:
-            for sig, handler in prev.items():
-                signal.signal(sig, handler)
-            pacer.close()  # normal scheduling again for the clean-up
-            old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not lose the laps
+        with stop:
             try:
+                why = app.run(laps=args.laps, duration=args.duration, stop=stop)
+                if why == "stopped":
+                    why = f"interrupted ({_signal_label(stop.signum)})"
+            except KeyboardInterrupt as e:  # a second signal (SignalInterrupt)
+                why = f"interrupted ({_signal_label(stop.signum or getattr(e, 'signum', signal.SIGINT))} twice)"
+            finally:
+                pacer.close()  # normal scheduling again for the clean-up
                 summary = app.summary()  # the loop's figures, before the clean-up's own time
                 app.close()
                 if loop.in_lap:
                     loop.end_lap("interrupted" if why.startswith("interrupted") else f"session ended ({why})")
                     summary["laps"] = [lap.summary() for lap in loop.laps]
-                recording.close()
                 adapters.remove(recording)
+                try:
+                    recording.close()
+                except RecordingError as e:  # a write failed: the laps before it are kept
+                    say(str(e))
                 summary["ended"] = why
                 summary["run_folder"] = str(folder)
                 summary["messages"] = messages[-50:]
-                (folder / "stats.json").write_text(json.dumps(_plain(summary), indent=2) + "\n")
+                _write_or_say((folder / "stats.json"), json.dumps(_plain(summary), indent=2) + "\n", say)
                 if blind is not None:
                     blind.write(folder)
                     print(blind.reveal())
                 _print_summary(summary, folder)
-            finally:
-                signal.signal(signal.SIGINT, old)
     finally:
         for a in reversed(adapters):
             try:
@@ -293,6 +306,21 @@ def run(args: argparse.Namespace) -> int:
             except Exception as e:  # noqa: BLE001 - closing must not hide the session's result
                 print(f"closing {type(a).__name__}: {e}", file=sys.stderr)
     return 0
+
+
+def _signal_label(signum: int | None) -> str:
+    """"Ctrl-C" for SIGINT, else the signal's name (as stats.json's ``ended`` says it)."""
+    from dil_app.commands.stopping import signal_name
+
+    return "Ctrl-C" if signum in (None, signal.SIGINT) else signal_name(signum)
+
+
+def _write_or_say(path: Path, text: str, say) -> None:
+    """Write a small file of the session's; a full disk is one message, not a traceback."""
+    try:
+        path.write_text(text)
+    except OSError as e:
+        say(f"{path}: cannot write: {e.strerror or e}")
 
 
 def _label(lap, blind) -> str:

@@ -13,6 +13,7 @@ from dil_app.commands.options import (
     record_folder,
 )
 from dil_app.commands.recorded_run import RecordedRun
+from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
 
 
@@ -47,12 +48,9 @@ def _balance_window(text: str | None) -> tuple[float | None, float | None] | Non
 
 def run(args: argparse.Namespace) -> int:
     """Run one scripted maneuver (thesis 4.3) and print its figures."""
-    import numpy as np
-
     from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.driver.maneuver_driver import format_result, run_maneuver
-    from dil_app.record.csv_writer import CsvWriter
+    from dil_app.driver.maneuver_driver import run_maneuver
     from dil_app.runtime.headless import maneuver_metadata
     from dil_app.vehicle.pack import Car
 
@@ -62,8 +60,22 @@ def run(args: argparse.Namespace) -> int:
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "maneuver", car, name=maneuver.name)
     source, _what = coupling_source(args, car, folder)
-    with RecordedRun(folder, lambda: maneuver_metadata(car, maneuver, source), source=source) as rec:
-        result = run_maneuver(car, maneuver, source, recorder=rec)
+    # a maneuver is seconds of simulation, well under a second of wall time: a signal lets it
+    # finish, its figures print and its recording closes, then one line and exit 128 + signum
+    with StopOnSignal(f"maneuver {maneuver.name}", where=folder or args.out) as stop:
+        stop.at = "after the run"
+        with RecordedRun(folder, lambda: maneuver_metadata(car, maneuver, source), source=source) as rec:
+            result = run_maneuver(car, maneuver, source, recorder=rec)
+        return _report(args, car, result, rec, window)
+
+
+def _report(args, car, result, rec, window) -> int:
+    """The maneuver's figures (and balance), the recording, the CSV."""
+    import numpy as np
+
+    from dil_app.driver.maneuver_driver import format_result
+    from dil_app.record.csv_writer import CsvWriter
+
     print(format_result(result))
     if window is not None:
         from dil_app.analysis.balance import balance, format_balance

@@ -27,6 +27,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Replay a recorded lap's driver inputs; exact with the same car, or what a change does."""
+    from dil_app.commands.stopping import StopOnSignal
+
+    # one lap's replay takes well under a second: a signal lets it finish and its recording
+    # close, then one line and exit 128 + signum
+    with StopOnSignal("replay", where=args.record or None) as stop:
+        stop.at = "after the lap"
+        return _replay(args)
+
+
+def _replay(args: argparse.Namespace) -> int:
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.record.recorder import Recorder, file_info, run_folder, run_metadata
     from dil_app.record.recording import RecordingError, read_lap
@@ -120,6 +130,8 @@ def run(args: argparse.Namespace) -> int:
                      sectors=list(tn.sectors))
         path = recorder.end_lap(s)
         recorder.close()
+        if recorder.error is not None:  # a write failed: one line naming the folder
+            raise recorder.error
         print(f"  replayed lap -> {path}")
     if cmp["identical"]:
         print(f"  replayed outputs equal the recorded ones bit for bit "

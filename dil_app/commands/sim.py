@@ -8,6 +8,7 @@ from pathlib import Path
 
 from dil_app.commands.options import add_record_options, add_vehicle_option, record_folder
 from dil_app.commands.recorded_run import RecordedRun
+from dil_app.commands.stopping import StopOnSignal
 
 DEFAULT_INPUTS = Path(__file__).resolve().parents[2] / "tracks" / "inputs" / "demo.yaml"
 
@@ -23,11 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the model headless from a scripted input file and write a CSV time series."""
-    import numpy as np
-
     from dil_app.config.inputs_file import load_inputs
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.record.csv_writer import read_csv
     from dil_app.runtime.headless import sim_metadata, simulate_script
     from dil_app.vehicle.pack import Car
 
@@ -35,10 +33,23 @@ def run(args: argparse.Namespace) -> int:
     script = load_inputs(args.inputs)
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "sim", car, name=Path(args.inputs).stem)
-    with RecordedRun(folder, lambda: sim_metadata(car, args.inputs)) as rec:
-        t0 = time.perf_counter()
-        summary = simulate_script(car, script, args.out, str(args.inputs), recorder=rec)
-    wall = time.perf_counter() - t0
+    # a signal ends the run after the current second of it: the rows so far stay in the CSV
+    # (and in the recording, lap 1 "interrupted"); one line and exit 128 + signum at the end
+    with StopOnSignal("sim", where=args.out) as stop:
+        with RecordedRun(folder, lambda: sim_metadata(car, args.inputs)) as rec:
+            t0 = time.perf_counter()
+            summary = simulate_script(car, script, args.out, str(args.inputs), recorder=rec, stop=stop)
+        stop.at = f"at t = {summary.sim_time:.1f} s"
+        stop.kept = f"{summary.rows} rows kept" + (f" (recording in {rec.folder})" if rec is not None else "")
+        return _report(args, vehicle, script, summary, rec, time.perf_counter() - t0)
+
+
+def _report(args, vehicle, script, summary, rec, wall: float) -> int:
+    """What the run was, wrote and did."""
+    import numpy as np
+
+    from dil_app.record.csv_writer import read_csv
+
     names, data = read_csv(args.out)
     col = {n: i for i, n in enumerate(names)}
     xy = data[:, [col["x"], col["y"]]]

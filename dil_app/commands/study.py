@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
 
 
@@ -41,7 +42,15 @@ def run(args: argparse.Namespace) -> int:
         plan = S.plan_from(plan, maneuvers=())
     if not plan.jobs():
         raise DilError("study: nothing to run (no maneuvers and no sessions selected)")
-    res = S.run_study(plan, workers=args.workers)
+    # a signal: no run is started, the running ones finish; the study has no resume yet, so
+    # nothing of it is written (one line, exit 128 + signum)
+    with StopOnSignal("study") as stop:
+        res = S.run_study(plan, workers=args.workers, stop=stop)
+        if stop():
+            done = len(res.maneuvers) + len(res.sessions) + sum(len(v) for v in res.repeats.values())
+            stop.at = f"after {done} of {len(plan.jobs())} runs"
+            stop.kept = "no report written (a study does not resume yet: run it again)"
+            return 1
     print()
     print(S.format_tables(res))
     index = S.write_report(res, args.out)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
 
 
@@ -32,10 +33,17 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise DilError(f"--workers: must be at least 1, got {args.workers}")
     out = Path(args.out or sweep.out)
-    result = SW.run_sweep(sweep, out, workers=args.workers, cluster=args.cluster)
-    print(f"{result.ran} runs in {result.wall:.1f} s wall"
-          + (f" ({60 * result.ran / result.wall:.2f} runs/min)" if result.ran and result.wall > 0 else "")
-          + f", {result.failed} failed, {result.skipped} already done -> {out}")
+    # a signal: no run is started, the running ones finish and their rows are written (a
+    # second one stops at once: the rows written stay, a torn last line is dropped on resuming)
+    with StopOnSignal(f"sweep {sweep.name}", where=out) as stop:
+        result = SW.run_sweep(sweep, out, workers=args.workers, cluster=args.cluster, stop=stop)
+        stop.at = "between runs (the same command resumes it)"
+        stop.kept = f"{result.skipped + result.ran} of {sweep.samples} runs' rows kept"
+        print(f"{result.ran} runs in {result.wall:.1f} s wall"
+              + (f" ({60 * result.ran / result.wall:.2f} runs/min)" if result.ran and result.wall > 0 else "")
+              + f", {result.failed} failed, {result.skipped} already done -> {out}")
+        if stop():
+            return 1
     if not result.complete:
         print("sweep incomplete: run the same command again to resume")
         return 1

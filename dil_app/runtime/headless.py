@@ -3,6 +3,7 @@ recording metadata of the headless scripted runs (``dil sim``, ``dil maneuver``)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,12 +29,16 @@ class SimSummary:
 
 
 def simulate_script(car: Car, script: InputScript, out: str | Path, script_file: str = "",
-                    recorder=None) -> SimSummary:
+                    recorder=None, stop: Callable[[], bool] | None = None) -> SimSummary:
     """Run ``script`` on ``car`` and write the outputs at ``script.output_rate`` to ``out``.
 
     ``recorder``: a :class:`~dil_app.record.recorder.Recorder` (metadata from :func:`sim_metadata`)
     that receives every model step as lap 1; the model then runs at its full rate and the CSV
     takes every ``every``-th row (the same rows ``car.run(..., every)`` gives).
+
+    ``stop`` is asked after each block (1 s simulated): when it says so, or when the recorder's
+    write failed (its ``error``), the run ends there, its rows so far written and the recorded
+    lap ended "interrupted". A run cut short by an exception is recorded as "aborted".
     """
     dt = car.dt
     every = max(1, int(round(1.0 / (script.output_rate * dt))))
@@ -44,14 +49,19 @@ def simulate_script(car: Car, script: InputScript, out: str | Path, script_file:
     block = max(every, int(round(BLOCK_S / dt)) // every * every)
     if recorder is not None:
         recorder.begin_lap(1, initial_state=S.copy())
-    status = "completed"
+    status = "aborted"  # until the run ends one way or another
+    steps = 0
     try:
         with CsvWriter(out) as w:
             for start in range(0, len(U), block):
+                if start and ((stop is not None and stop()) or getattr(recorder, "error", None) is not None):
+                    status = "interrupted"
+                    break
                 Ub = U[start:start + block]
                 try:
                     if recorder is None:
                         w.write(car.run(S, Ub, every))
+                        steps += len(Ub)
                         continue
                     full = car.run(S, Ub, 1)
                 except SimulationError as e:
@@ -64,7 +74,10 @@ def simulate_script(car: Car, script: InputScript, out: str | Path, script_file:
                     raise
                 recorder.add(full, Ub)
                 w.write(full[every - 1::every])
-            return SimSummary(steps=len(U), rows=w.rows, sim_time=len(U) * dt, out=str(out))
+                steps += len(Ub)
+            else:
+                status = "completed"
+            return SimSummary(steps=steps, rows=w.rows, sim_time=steps * dt, out=str(out))
     finally:
         if recorder is not None:
             ok = status == "completed"

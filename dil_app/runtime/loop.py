@@ -57,6 +57,7 @@ from dil_app.vehicle.pack import Car
 
 SPIN_BETA = 1.2  # [rad] body slip that, below SPIN_SPEED, ends a run as "spun" (autopilot sessions)
 SPIN_SPEED = 3.0  # [m/s]
+STOP_POLL_BLOCKS = 200  # [blocks] between two asks of run_lap's stop (2 s simulated headless, a few ms wall)
 
 
 class Observer(Protocol):
@@ -459,10 +460,25 @@ class Loop:
         finally:
             self._paced = paced
 
-    def run_lap(self, timeout: float, number: int | None = None) -> LapResult:
-        """Unpaced or paced: one run from the start line until the finish (or timeout, spin)."""
+    def run_lap(self, timeout: float, number: int | None = None,
+                stop: Callable[[], bool] | None = None) -> LapResult:
+        """Unpaced or paced: one run from the start line until the finish (or timeout, spin).
+
+        ``stop`` is asked every :data:`STOP_POLL_BLOCKS` blocks; when it says so the lap ends
+        there as "interrupted" (a signal, a recording that stopped).
+        """
         self.begin_lap(number)
-        self.run_blocks(int(timeout / self.block_dt))
+        left = int(timeout / self.block_dt)
+        if stop is None:
+            self.run_blocks(left)
+            return self.end_lap()
+        while left > 0:
+            k = min(left, STOP_POLL_BLOCKS)
+            left -= k
+            if not self.run_blocks(k):
+                return self.end_lap()
+            if left > 0 and stop():
+                return self.end_lap("interrupted")
         return self.end_lap()
 
     def run_blocks(self, n: int) -> bool:

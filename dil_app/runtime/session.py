@@ -40,23 +40,45 @@ def drive_lap(car: Car, course, pilot: Autopilot, coupling: CouplingSource, numb
 def learning_session(car: Car, course, laps: int, coupling: CouplingSource | None = None,
                      params: AutopilotParams | None = None,
                      on_lap: Callable[[LapResult], None] | None = None,
-                     record: bool = True, recorder=None) -> tuple[list[LapResult], Autopilot]:
+                     record: bool = True, recorder=None,
+                     stop: Callable[[], bool] | None = None) -> tuple[list[LapResult], Autopilot]:
     """Drive ``laps`` learning laps; returns every lap and the driver (what it learned).
 
     ``recorder`` (a :class:`dil_app.record.recorder.Recorder`, or None: nothing recorded)
-    gets every block of every lap; the caller creates and closes it.
+    gets every block of every lap; the caller creates and closes it. A lap is given to
+    ``on_lap`` after the recorder's ``end_lap``, which returns once the lap is durable.
+
+    ``stop`` is asked between laps and every 2 s simulated within one
+    (:data:`~dil_app.runtime.loop.STOP_POLL_BLOCKS`): when it says so, the lap in progress
+    ends "interrupted" (reported, recorded as such) and the session ends there. A recorder
+    whose write failed (its ``error`` set) ends the session the same way, and the lap it
+    could not record is not reported (nothing is reported as done that is not on disk).
     """
     pilot = Autopilot(car, course, params or AutopilotParams())
     coupling = coupling or FixedCoupling(0.0)
     loop = Loop(car, course, pilot, coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
                 keep_rows=record)
     timeout = lap_timeout(course)
+
+    def failed() -> bool:
+        return getattr(recorder, "error", None) is not None
+
+    def asked() -> bool:
+        return failed() or (stop is not None and stop())
+
+    poll = asked if (stop is not None or recorder is not None) else None
     results = []
     for n in range(1, laps + 1):
-        lap = loop.run_lap(timeout, n)
+        if poll is not None and poll():
+            break
+        lap = loop.run_lap(timeout, n, stop=poll)
+        if failed():
+            break
         results.append(lap)
         if on_lap is not None:
             on_lap(lap)
+        if lap.reason == "interrupted":
+            break
         pilot.learn(finished=lap.finished)
     return results, pilot
 
