@@ -23,10 +23,11 @@ killed process loses at most that second) and fsync'd at most once per wall seco
 code here that reads a clock, and only for that). ``end_lap`` writes the lap summary into the
 journal, converts it to ``lap_NN.mf4.tmp``, renames that to ``lap_NN.mf4`` and only then
 deletes the journal, so a completed lap is never lost: if the program dies during the
-conversion, ``dil recover`` rebuilds the lap from the journal, summary included. ``end_lap``
-returns only once the journal's end record is fsync'd (in background mode it waits for the
-journal thread, not for the MDF4 conversion): a lap the caller reports as done after it is
-durable.
+conversion, ``dil recover`` rebuilds the lap from the journal, summary included. A lap is
+durable once the journal's end record is fsync'd: :meth:`Recorder.durable` says when (at once
+inline; in background mode when the journal thread has caught up, without waiting for the
+MDF4 conversion), and the callers report a lap as done only then (``Loop.end_lap`` before its
+``on_lap``, ``learning_session`` between blocks, so the unpaced loop does not wait).
 
 A failed write (disk full, I/O error, the folder gone: an ``OSError`` of the journal, the MDF4
 conversion or ``session.json``) stops the recording where it happens: :attr:`Recorder.error`
@@ -199,9 +200,9 @@ class Recorder:
                  compression: int = R.COMPRESSION, flush_sim_s: float = FLUSH_SIM_S,
                  sync_wall_s: float = SYNC_WALL_S):
         """``background=True`` converts finished laps to MDF4 in a worker process (``end_lap`` returns
-        once the lap's journal is durable, with the path the file will have; :meth:`wait` /
-        :meth:`close` block until written): for the paced loop, which must not stall for the
-        ~1 s a 66 s lap takes to compress."""
+        at once with the path the file will have, :meth:`durable` when its journal is on disk;
+        :meth:`wait` / :meth:`close` block until written): for the paced loop, which must not
+        stall for the ~1 s a 66 s lap takes to compress."""
         self.folder = Path(folder)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
@@ -237,6 +238,7 @@ class Recorder:
         self.flushed_rows = 0  # rows of the current lap handed to the OS (what a crash keeps)
         self.error: RecordingStopped | None = None  # the first failed write: nothing recorded since
         self._laps_done: list[int] = []  # laps whose end record is durable
+        self._durable: dict[int, Future] = {}  # lap -> its end record on disk (True) or failed (False)
         can = self.meta.get("can_log")
         try:
             R.update_session(self.folder, self.meta, None, can_log=str(can) if can else None)
@@ -411,9 +413,11 @@ class Recorder:
     def end_lap(self, summary: dict[str, object]) -> Path:
         """Close the lap: summary into the journal, MDF4 to a temporary name, rename; returns the .mf4 path.
 
-        Returns once the journal's end record is fsync'd (the lap is durable: ``dil recover``
-        rebuilds it whole from the journal); in background mode the MDF4 file follows in the
-        worker. After a failed write (:attr:`error`) it writes nothing.
+        Inline, it returns once the journal's end record is fsync'd and the lap file written;
+        in background mode at once, the journal thread and the MDF4 worker following:
+        :meth:`durable` says when the end record is on disk (the lap is durable then:
+        ``dil recover`` rebuilds it whole from the journal), report the lap after that. After a
+        failed write (:attr:`error`) it writes nothing.
 
         summary: number, time [s], penalty [s], valid, finished, sectors, cones, reason (and
         anything else JSON-able). The lap's first and last sample times are added as
@@ -425,6 +429,8 @@ class Recorder:
             return final
         if self._journal is None:
             raise RuntimeError("Recorder.end_lap without begin_lap")
+        number = self._number
+        self._durable[number] = _NOT_DURABLE
         self._flush()
         j = self._journal
         if j is None:  # the flush failed: recording stopped
@@ -440,27 +446,38 @@ class Recorder:
             self._fail(e, self._number)
             self._drop_journal()
             return final
-        if closed is not None:
-            closed.result()  # durable before the caller reports the lap (the thread's backlog, no MDF4)
-        if isinstance(j, _JournalInThread) and j.error is not None:
-            self._fail(j.error, self._number)
-            self._journal = None  # its thread closed it at the failed write
-            return final
         self._journal = None
-        self._laps_done.append(self._number)
         meta = self._lap_header["meta"]
         self._paths.append(final)
-        if self._pool is not None:
-            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta))
+        if isinstance(j, _JournalInThread):  # durable when the thread has written and fsync'd its backlog
+            self._durable[number] = closed
+            self._pending.append(self._pool.submit(self._finalise, jpath, final, meta, j))
         else:
+            self._durable[number] = _DURABLE
+            self._laps_done.append(number)
             self._finalise(jpath, final, meta)
         return final
+
+    def durable(self, number: int) -> Future:
+        """When lap ``number``'s end record is on disk: a future of True, or of False if its write failed.
+
+        Done at once inline (``end_lap`` wrote it); in background mode when the journal thread
+        has written and fsync'd it (its backlog: up to seconds behind an unpaced loop).
+        """
+        return self._durable.get(int(number), _NOT_DURABLE)
 
     def _written(self, rows: int) -> None:
         self.flushed_rows = rows
 
-    def _finalise(self, jpath: Path, final: Path, meta: dict) -> Path | None:
+    def _finalise(self, jpath: Path, final: Path, meta: dict, journal: _JournalInThread | None = None) -> Path | None:
         """The lap's journal (durable, its end record on disk) to ``final``; a failure stops the recording."""
+        if journal is not None:
+            if not journal.closed.result():  # the thread's write or fsync failed: not durable
+                self._drop_path(final)
+                self._fail(journal.error or "the lap journal could not be written", journal.number)
+                return None
+            with self._lock:
+                self._laps_done.append(journal.number)
         if self._procs is not None:
             try:
                 summary, failed = self._procs.submit(_convert_lap, str(jpath), str(final), meta,
@@ -537,6 +554,7 @@ class _JournalInThread:
 
     def __init__(self, io: ThreadPoolExecutor, path: Path, header: dict, on_written) -> None:
         self.path = path
+        self.number = int(header.get("number", 0))
         self._io = io
         self._on_written = on_written
         self.error: OSError | None = None
@@ -582,8 +600,25 @@ class _JournalInThread:
         self._submit(lambda: self._w.sync())
 
     def close(self) -> Future:
-        self.closed = self._submit(lambda: self._w.close())
+        """Write what is queued, fsync and close; a future of whether it all reached the disk."""
+        self.closed: Future = Future()
+
+        def run() -> None:
+            if self.error is None:
+                try:
+                    self._w.close()
+                except OSError as e:
+                    self.error = e
+            self.closed.set_result(self.error is None)
+
+        self._io.submit(run)
         return self.closed
+
+
+_DURABLE: Future = Future()
+_DURABLE.set_result(True)
+_NOT_DURABLE: Future = Future()
+_NOT_DURABLE.set_result(False)
 
 
 def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: int) -> tuple[dict, str | None]:

@@ -242,6 +242,9 @@ class Loop:
         if self.recorder is not None:
             self.recorder.end_lap(lap.summary())
         if self.on_lap is not None:
+            durable = getattr(self.recorder, "durable", None)
+            if durable is not None:  # reported once its end record is on disk (between runs: no step is due)
+                durable(lap.number).result()
             self.on_lap(lap)
         return lap
 

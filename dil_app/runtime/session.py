@@ -12,6 +12,7 @@ the start line to the finish line, as IPG Driver's learning runs were.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import Future
 from pathlib import Path
 
 import numpy as np
@@ -45,41 +46,59 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
     """Drive ``laps`` learning laps; returns every lap and the driver (what it learned).
 
     ``recorder`` (a :class:`dil_app.record.recorder.Recorder`, or None: nothing recorded)
-    gets every block of every lap; the caller creates and closes it. A lap is given to
-    ``on_lap`` after the recorder's ``end_lap``, which returns once the lap is durable.
+    gets every block of every lap; the caller creates and closes it. A recorded lap is
+    returned and given to ``on_lap`` only once it is durable (``recorder.durable``: its
+    journal's end record fsync'd): the loop drives on meanwhile, and reports the laps that
+    became durable between blocks and at the end.
 
     ``stop`` is asked between laps and every 2 s simulated within one
     (:data:`~dil_app.runtime.loop.STOP_POLL_BLOCKS`): when it says so, the lap in progress
     ends "interrupted" (reported, recorded as such) and the session ends there. A recorder
-    whose write failed (its ``error`` set) ends the session the same way, and the lap it
-    could not record is not reported (nothing is reported as done that is not on disk).
+    whose write failed (its ``error`` set) ends the session the same way, and a lap it could
+    not make durable is neither reported nor returned (nothing is reported done that is not on disk).
     """
     pilot = Autopilot(car, course, params or AutopilotParams())
     coupling = coupling or FixedCoupling(0.0)
     loop = Loop(car, course, pilot, coupling, block=TICK, ecu_steps=TICK, recorder=recorder,
                 keep_rows=record)
     timeout = lap_timeout(course)
+    durable = getattr(recorder, "durable", None)
+    results: list[LapResult] = []
+    waiting: list[tuple[LapResult, Future | None]] = []  # laps driven, not yet durable
+    lost = [False]  # a lap's end record could not be written
 
-    def failed() -> bool:
-        return getattr(recorder, "error", None) is not None
+    def report(wait: bool = False) -> None:
+        while waiting and not lost[0]:
+            lap, fut = waiting[0]
+            if fut is not None and not (wait or fut.done()):
+                return
+            if fut is not None and not fut.result():
+                lost[0] = True
+                return
+            waiting.pop(0)
+            results.append(lap)
+            if on_lap is not None:
+                on_lap(lap)
 
     def asked() -> bool:
-        return failed() or (stop is not None and stop())
+        report()
+        return lost[0] or getattr(recorder, "error", None) is not None or (stop is not None and stop())
 
     poll = asked if (stop is not None or recorder is not None) else None
-    results = []
-    for n in range(1, laps + 1):
-        if poll is not None and poll():
-            break
-        lap = loop.run_lap(timeout, n, stop=poll)
-        if failed():
-            break
-        results.append(lap)
-        if on_lap is not None:
-            on_lap(lap)
-        if lap.reason == "interrupted":
-            break
-        pilot.learn(finished=lap.finished)
+    try:
+        for n in range(1, laps + 1):
+            if poll is not None and poll():
+                break
+            lap = loop.run_lap(timeout, n, stop=poll)
+            waiting.append((lap, durable(n) if durable is not None else None))
+            report()
+            if lap.reason == "interrupted":
+                break
+            pilot.learn(finished=lap.finished)
+    except BaseException:
+        report()  # what is durable by now; interrupted at once: no waiting
+        raise
+    report(wait=True)
     return results, pilot
 
 
