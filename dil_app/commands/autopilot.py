@@ -85,6 +85,8 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) 
         stop.kept = f"{done} completed lap{'s' if done != 1 else ''} kept"
         if laps and laps[-1].reason == "interrupted":
             stop.at = f"in lap {laps[-1].number} (kept as interrupted)"
+        elif laps:
+            stop.at = f"after lap {laps[-1].number}"
     best = best_lap(laps)
     wall = time.perf_counter() - t0
     if best is None:

@@ -110,14 +110,14 @@ class StopOnSignal:
         for s, handler in self._prev.items():
             signal.signal(s, handler)  # type: ignore[arg-type]
         self._prev = {}
-        if isinstance(exc, SignalInterrupt):
-            raise Interrupted(exc.signum, self.message(at_once=True)) from None
+        if isinstance(exc, SignalInterrupt):  # the signal that interrupted is the one reported
+            raise Interrupted(exc.signum, self.message(exc.signum, at_once=True)) from None
         if exc is None and self.signum is not None and self.stop_is_error:
-            raise Interrupted(self.signum, self.message(at_once=False))
+            raise Interrupted(self.signum, self.message(self.signum, at_once=False))
 
-    def message(self, *, at_once: bool) -> str:
+    def message(self, signum: int, *, at_once: bool) -> str:
         """The one line: which signal, what stopped and where, what is kept and where it is."""
-        sig = signal_name(self.signum) if self.signum is not None else "a signal"
+        sig = signal_name(signum)
         how = "at once" if at_once and self.polite else ""
         text = f"interrupted by {sig}: {' '.join(x for x in (self.what, 'stopped', how, self.at) if x)}"
         text += f"; {self.kept or 'output written so far kept'}" + (f" -> {self.where}" if self.where is not None else "")

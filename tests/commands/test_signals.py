@@ -1,0 +1,254 @@
+"""SIGINT, SIGTERM and SIGHUP end every command keeping what it completed (commands/stopping.py).
+
+In process: the stop mechanism itself (first signal asks, second interrupts at once, handlers
+restored, exit status 128 + signum, the one line) and a learning session stopped in a lap.
+Subprocesses (slow): ``dil autopilot`` signalled right after its first lap line, with SIGTERM
+(a polite stop: exit 143, lap 1 complete, lap 2 "interrupted") and with SIGKILL (no clean-up
+at all: lap 1 must already be durable, so ``dil recover`` gives it back finished and valid);
+``dil sweep`` signalled after its first row (the rows stay, the same command resumes).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from dil_app.commands.stopping import STOP_SIGNALS, SignalInterrupt, StopOnSignal
+from dil_app.errors import Interrupted
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def _deliver(sig: int) -> None:
+    """Send ``sig`` to this process and let the main thread run its handler."""
+    os.kill(os.getpid(), sig)
+    for _ in range(200):  # Python runs the handler at the next bytecode boundary of the main thread
+        time.sleep(0.001)
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_the_first_signal_asks_and_leaving_is_one_line_with_128_plus_signum(tmp_path, sig, status):
+    before = {s: signal.getsignal(s) for s in STOP_SIGNALS}
+    with pytest.raises(Interrupted) as ei, StopOnSignal("a run", where=tmp_path) as stop:
+        assert not stop()
+        _deliver(sig)
+        assert stop() and stop.signum == sig  # asked, not interrupted: the run goes on to its next check
+        stop.at = "in lap 3"
+        stop.kept = "2 completed laps kept"
+    assert ei.value.exit_status == status
+    name = signal.Signals(sig).name
+    assert str(ei.value) == f"interrupted by {name}: a run stopped in lap 3; 2 completed laps kept -> {tmp_path}"
+    assert {s: signal.getsignal(s) for s in STOP_SIGNALS} == before  # the previous handlers are back
+
+
+def test_a_second_signal_interrupts_at_once_and_names_the_journals_left(tmp_path):
+    (tmp_path / "lap_02.partial").write_bytes(b"")
+    reached = []
+    with pytest.raises(Interrupted) as ei, StopOnSignal("autopilot session", where=tmp_path):
+        _deliver(signal.SIGINT)
+        with pytest.raises(SignalInterrupt):  # raised where the program is
+            _deliver(signal.SIGTERM)
+        reached.append(True)
+        raise SignalInterrupt(signal.SIGTERM)
+    assert reached == [True]
+    assert ei.value.exit_status == 143  # the signal that interrupted
+    assert str(ei.value) == (f"interrupted by SIGTERM: autopilot session stopped at once; output written so far "
+                             f"kept -> {tmp_path}; lap journals left (lap_02.partial): dil recover {tmp_path}")
+
+
+def test_impolite_interrupts_at_the_first_signal_and_a_normal_end_raises_nothing():
+    with pytest.raises(Interrupted) as ei, StopOnSignal("dil check", polite=False):
+        _deliver(signal.SIGHUP)
+        pytest.fail("not interrupted")
+    assert ei.value.exit_status == 129 and str(ei.value) == ("interrupted by SIGHUP: dil check stopped; "
+                                                            "output written so far kept")
+    with StopOnSignal("nothing") as stop:
+        pass
+    assert not stop() and stop.exit_status == 0
+    with StopOnSignal("drive", stop_is_error=False) as stop:  # dil drive: a signal is its normal end
+        _deliver(signal.SIGTERM)
+    assert stop.signum == signal.SIGTERM
+
+
+def test_every_command_ends_on_a_signal_with_one_line(monkeypatch, capsys):
+    """The CLI wraps every command: one without checks of its own is interrupted where it is."""
+    from dil_app import cli
+    from dil_app.commands import check
+
+    def run(args):
+        _deliver(signal.SIGTERM)
+        pytest.fail("not interrupted")
+
+    monkeypatch.setattr(check, "run", run)
+    assert cli.main(["check"]) == 143
+    err = capsys.readouterr().err
+    assert err == "dil: interrupted by SIGTERM: dil check stopped; output written so far kept\n"
+
+
+def test_a_stopped_learning_session_ends_its_lap_interrupted(car, course):
+    """The session asks between laps and every 2 s simulated; the lap in progress ends "interrupted"."""
+    from dil_app.runtime.session import learning_session
+
+    class StopInLap2:
+        armed, calls = False, 0
+
+        def __call__(self) -> bool:
+            if not self.armed:
+                return False
+            self.calls += 1
+            return self.calls > 2  # lap 2's start, its check at 2 s, then at 4 s: stop
+
+    stop = StopInLap2()
+    seen = []
+
+    def on_lap(lap):
+        seen.append(lap)
+        stop.armed = True
+
+    laps, _ = learning_session(car, course, 3, on_lap=on_lap, record=False, stop=stop)
+    assert seen == laps and [lap.number for lap in laps] == [1, 2]
+    assert laps[0].finished and laps[0].reason == "finished"
+    assert laps[1].reason == "interrupted" and not laps[1].finished and not laps[1].valid
+    ref, _ = learning_session(car, course, 1, record=False)  # asking does not change the physics
+    assert laps[0].time == ref[0].time and laps[0].max_beta == ref[0].max_beta
+
+
+def _autopilot(tmp_path: Path, laps: int = 3) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "dil_app.cli", "autopilot", "--laps", str(laps),
+                             "--record", str(tmp_path)], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _first_lap_line(p: subprocess.Popen) -> str:
+    for line in p.stdout:
+        if line.startswith("lap  1 "):
+            return line
+    raise AssertionError(f"no lap line; stderr: {p.stderr.read()}")
+
+
+def _alive_in_group(pgid: int) -> list[int]:
+    """The processes (not zombies) of process group ``pgid``."""
+    pids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if fields[0] != "Z" and int(fields[2]) == pgid:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+def _kill_group(p: subprocess.Popen) -> None:
+    """The test's own child and its children (the conversion worker), by the group it made."""
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+@pytest.mark.slow
+def test_autopilot_sigterm_after_the_first_lap_line_keeps_it_and_exits_143(tmp_path):
+    from dil_app.record.recording import read_lap, read_session
+
+    for k in range(3):
+        where = tmp_path / f"try{k}"
+        p = _autopilot(where)
+        try:
+            line = _first_lap_line(p)
+            p.send_signal(signal.SIGTERM)
+            out, err = p.communicate(timeout=120)
+        finally:
+            _kill_group(p)
+        assert p.returncode == 143, (out, err)
+        (folder,) = where.iterdir()
+        in_lap2 = "lap  2  DNF (interrupted)" in out  # or it came before lap 2 began
+        where_ = "in lap 2 (kept as interrupted)" if in_lap2 else "after lap 1"
+        assert err.splitlines() == [f"dil: interrupted by SIGTERM: autopilot session stopped {where_}; "
+                                    f"1 completed lap kept -> {folder}"]
+        lap1 = read_lap(folder / "lap_01.mf4").meta
+        assert lap1["finished"] is True and lap1["valid"] is ("INVALID" not in line)
+        assert f"{lap1['time']:7.3f} s" in line
+        assert [(e["number"], e["reason"]) for e in read_session(folder)["laps"]] == (
+            [(1, "finished"), (2, "interrupted")] if in_lap2 else [(1, "finished")])
+        assert not list(folder.glob("*.partial"))
+        assert "lap  3" not in out
+
+
+@pytest.mark.slow
+def test_autopilot_killed_right_after_the_first_lap_line_has_that_lap_on_disk(tmp_path):
+    """SIGKILL: no handler, no clean-up. What was printed as done must already be durable."""
+    from dil_app.record.recording import read_lap, recover_folder
+
+    for k in range(3):
+        where = tmp_path / f"try{k}"
+        p = _autopilot(where)
+        try:
+            line = _first_lap_line(p)
+            _kill_group(p)
+            p.communicate(timeout=60)
+        finally:
+            _kill_group(p)
+        (folder,) = where.iterdir()
+        if not (folder / "lap_01.mf4").exists():  # killed before its conversion: the journal has it whole
+            recover_folder(folder)
+        lap1 = read_lap(folder / "lap_01.mf4").meta
+        assert lap1["finished"] is True and lap1["reason"] == "finished", lap1
+        assert lap1["valid"] is ("INVALID" not in line) and f"{lap1['time']:7.3f} s" in line
+
+
+TINY = """\
+name: tiny
+vehicle: fs_racecar
+run:
+  session: {course: acceleration, laps: 2}
+parameters:
+  body.mass: {normal: {mean: 207.0, sd: 25.0}}
+samples: 8
+seed: 11
+"""
+
+
+@pytest.mark.slow
+def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path):
+    from dil_app.analysis import sweep as SW
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(textwrap.dedent(TINY))
+    out = tmp_path / "tiny.csv"
+    cmd = [sys.executable, "-m", "dil_app.cli", "sweep", str(spec), "--out", str(out), "--workers", "2",
+           "--no-plot"]
+    p = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        for line in p.stdout:
+            if line.startswith("["):  # the first row is written
+                break
+        p.send_signal(signal.SIGTERM)
+        rest, err = p.communicate(timeout=180)
+        deadline = time.monotonic() + 10.0
+        while _alive_in_group(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _alive_in_group(p.pid)
+    finally:
+        _kill_group(p)
+    assert p.returncode == 143, (rest, err)
+    assert not left, f"processes of the sweep outlived it: {left}"  # the pool's workers ended with it
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dil: interrupted by SIGTERM: sweep tiny stopped between runs "
+                                                   "(the same command resumes it); "), err
+    with out.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert 1 <= len(rows) < 8 and all(r["status"] == "ok" for r in rows)
+    assert f"{len(rows)} of 8 runs' rows kept -> {out}" in lines[0]
+    again = SW.run_sweep(SW.load_sweep(spec), out, workers=1, progress=None)
+    assert again.complete and again.skipped == len(rows) and again.ran == 8 - len(rows)
