@@ -9,7 +9,8 @@ and keeps its heavy imports (numba physics, torch, viser, pygame) inside ``run``
 :mod:`dil_app.cli` lists the commands in a table and imports a module only when its command
 is chosen; the one-line help of each command is in that table. What several commands share
 lives beside them: :mod:`~dil_app.commands.options` (vehicle, recording and ECU options),
-:mod:`~dil_app.commands.recorded_run` (a run's recorder, closed with its coupling source) and
+:mod:`~dil_app.commands.recorded_run` (a run's recorder, closed with its coupling source),
+:mod:`~dil_app.commands.stopping` (SIGINT, SIGTERM and SIGHUP as a polite stop) and
 :mod:`~dil_app.commands.lap_text` (a recorded lap in a line).
 
 Nothing outside this package imports it.

@@ -204,6 +204,7 @@ def test_dil_drive_unpaced_completes_a_lap_and_writes_stats(tmp_path):
     (signal.SIGINT, "Ctrl-C", ["--no-wheel"]),
     # with the wheel adapter up: SDL would turn SIGTERM into a quit event nobody reads
     (signal.SIGTERM, "SIGTERM", []),
+    (signal.SIGHUP, "SIGHUP", ["--no-wheel"]),  # the terminal gone
 ])
 @pytest.mark.slow
 def test_ctrl_c_or_sigterm_ends_cleanly_and_keeps_the_completed_laps(tmp_path, sig, name, extra):

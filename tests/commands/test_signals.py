@@ -252,3 +252,49 @@ def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path
     assert f"{len(rows)} of 8 runs' rows kept -> {out}" in lines[0]
     again = SW.run_sweep(SW.load_sweep(spec), out, workers=1, progress=None)
     assert again.complete and again.skipped == len(rows) and again.ran == 8 - len(rows)
+
+
+@pytest.mark.slow
+def test_a_stopped_sim_keeps_its_rows_and_records_the_run_as_interrupted(tmp_path, car):
+    from dil_app.config.inputs_file import load_inputs
+    from dil_app.record.csv_writer import read_csv
+    from dil_app.record.recorder import Recorder
+    from dil_app.record.recording import read_lap
+    from dil_app.runtime.headless import BLOCK_S, sim_metadata, simulate_script
+
+    demo = ROOT / "tracks" / "inputs" / "demo.yaml"
+    script = load_inputs(demo)
+    asked = []
+
+    def stop() -> bool:
+        asked.append(True)
+        return len(asked) >= 2  # after the second block
+
+    rec = Recorder(tmp_path / "run", sim_metadata(car, demo))
+    s = simulate_script(car, script, tmp_path / "sim.csv", str(demo), recorder=rec, stop=stop)
+    rec.close()
+    assert s.sim_time == pytest.approx(2 * BLOCK_S) and s.sim_time < script.duration
+    _names, data = read_csv(tmp_path / "sim.csv")
+    assert len(data) == s.rows > 0 and s.steps == int(round(2 * BLOCK_S / car.dt))
+    lap = read_lap(tmp_path / "run" / "lap_01.mf4")
+    assert lap.meta["reason"] == "interrupted" and lap.meta["valid"] is False and len(lap.t) == s.steps
+
+
+@pytest.mark.slow
+def test_a_stopped_study_starts_no_run_and_lets_the_running_ones_finish(monkeypatch):
+    from dil_app.analysis import study as S
+
+    plan = S.StudyPlan(maneuvers=("step_steer",), sides=("left", "right"),
+                       maneuver_configs=("rwd", "passive", "ytc", "ydc"), session_configs=())
+    seen: list = []
+    orig = S.Progress.finished
+
+    def finished(self, r):
+        seen.append(r)
+        return orig(self, r)
+
+    monkeypatch.setattr(S.Progress, "finished", finished)
+    res = S.run_study(plan, workers=2, say=None, stop=lambda: bool(seen))  # a signal after the first run
+    n = len(plan.jobs())
+    assert n == 8 and 1 <= len(res.maneuvers) < n  # the ones running (and queued) finish, none after
+    assert not any(r.error for r in res.maneuvers.values())
