@@ -635,6 +635,10 @@ def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: 
         R.write_lap_mdf(tmp, meta, summary, c.veh, c.ecu, compression=compression)
         os.replace(tmp, final)
     except OSError as e:
+        try:
+            tmp.unlink(missing_ok=True)  # half a file, taking the space the journal's lap needs
+        except OSError:
+            pass
         return summary, str(e.strerror or e)
     return summary, None
 
