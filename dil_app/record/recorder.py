@@ -451,12 +451,17 @@ class Recorder:
         self._paths.append(final)
         if isinstance(j, _JournalInThread):  # durable when the thread has written and fsync'd its backlog
             self._durable[number] = closed
+            closed.add_done_callback(lambda f, n=number: self._lap_durable(n) if f.result() else None)
             self._pending.append(self._pool.submit(self._finalise, jpath, final, meta, j))
         else:
             self._durable[number] = _DURABLE
             self._laps_done.append(number)
             self._finalise(jpath, final, meta)
         return final
+
+    def _lap_durable(self, number: int) -> None:
+        with self._lock:
+            self._laps_done.append(number)
 
     def durable(self, number: int) -> Future:
         """When lap ``number``'s end record is on disk: a future of True, or of False if its write failed.
@@ -476,8 +481,6 @@ class Recorder:
                 self._drop_path(final)
                 self._fail(journal.error or "the lap journal could not be written", journal.number)
                 return None
-            with self._lock:
-                self._laps_done.append(journal.number)
         if self._procs is not None:
             try:
                 summary, failed = self._procs.submit(_convert_lap, str(jpath), str(final), meta,

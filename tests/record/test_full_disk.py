@@ -72,8 +72,10 @@ def test_a_full_disk_stops_the_recording_at_once_and_keeps_what_is_durable(tmp_p
         _full_after(monkeypatch, "lap_02.partial", writes=2)  # lap 2: two seconds of rows, then the disk is full
         rec.begin_lap(2, initial_state=S)
         rows2, seen = _seconds(car, rec, 4.0)
-        if background:  # the thread's failure is taken up at a later flush; the lap's end waits for it
+        if background:  # the thread's failure is taken up at a later flush, or by the lap's end
             rec.end_lap({"number": 2, "time": 4.0, "valid": True, "finished": True})
+            assert rec.durable(1).result() is True and rec.durable(2).result() is False
+            rec.wait()
         else:  # the caller's own write failed: seen at the very block whose flush failed (3 s of rows)
             assert seen == 299
         err = rec.error
@@ -102,7 +104,8 @@ def test_a_full_disk_stops_the_recording_at_once_and_keeps_what_is_durable(tmp_p
 
 
 def test_a_lap_file_that_cannot_be_written_keeps_its_complete_journal(tmp_path, car, course, monkeypatch):
-    def full(*a, **k):
+    def full(path, *a, **k):
+        Path(path).write_bytes(b"MDF     ")  # the disk fills up while the file is written
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     rec = Recorder(tmp_path, run_metadata(car=car, course=course, driver="autopilot", kind="session"))
@@ -113,6 +116,7 @@ def test_a_lap_file_that_cannot_be_written_keeps_its_complete_journal(tmp_path, 
     assert str(rec.error).startswith(f"recording stopped: {tmp_path}: cannot write lap_01.mf4 "
                                      "(No space left on device); its journal lap_01.partial is kept, complete")
     assert rec.close() == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lap_01.partial", "session.json"]  # no half file
     monkeypatch.undo()
     (lap, what), = recover_folder(tmp_path)  # the journal's end record: the lap as it finished
     assert what.endswith("completed lap") and read_lap(lap).meta["valid"] is True
