@@ -10,7 +10,6 @@ at all: lap 1 must already be durable, so ``dil recover`` gives it back finished
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -218,8 +217,11 @@ seed: 11
 """
 
 
+@pytest.mark.parametrize("signals", [1, 2], ids=["polite", "twice"])
 @pytest.mark.slow
-def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path):
+def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path, signals):
+    """Once: no run starts, the running ones finish and are written. Twice: at once, the workers
+    killed; either way the rows written stay and the same command resumes."""
     from dil_app.analysis import sweep as SW
 
     spec = tmp_path / "tiny.yaml"
@@ -234,6 +236,9 @@ def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path
             if line.startswith("["):  # the first row is written
                 break
         p.send_signal(signal.SIGTERM)
+        if signals == 2:
+            time.sleep(0.3)
+            p.send_signal(signal.SIGTERM)
         rest, err = p.communicate(timeout=180)
         deadline = time.monotonic() + 10.0
         while _alive_in_group(p.pid) and time.monotonic() < deadline:
@@ -244,12 +249,14 @@ def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path
     assert p.returncode == 143, (rest, err)
     assert not left, f"processes of the sweep outlived it: {left}"  # the pool's workers ended with it
     lines = err.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("dil: interrupted by SIGTERM: sweep tiny stopped between runs "
-                                                   "(the same command resumes it); "), err
-    with out.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+    assert len(lines) == 1, err
+    rows = SW.read_table(out)[1]  # its complete rows (a line torn at once is dropped)
     assert 1 <= len(rows) < 8 and all(r["status"] == "ok" for r in rows)
-    assert f"{len(rows)} of 8 runs' rows kept -> {out}" in lines[0]
+    if signals == 1:
+        assert lines[0] == (f"dil: interrupted by SIGTERM: sweep tiny stopped between runs (the same command "
+                            f"resumes it); {len(rows)} of 8 runs' rows kept -> {out}")
+    else:
+        assert lines[0] == f"dil: interrupted by SIGTERM: sweep tiny stopped at once; output written so far kept -> {out}"
     again = SW.run_sweep(SW.load_sweep(spec), out, workers=1, progress=None)
     assert again.complete and again.skipped == len(rows) and again.ran == 8 - len(rows)
 
