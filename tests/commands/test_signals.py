@@ -205,6 +205,28 @@ def test_autopilot_killed_right_after_the_first_lap_line_has_that_lap_on_disk(tm
         assert lap1["valid"] is ("INVALID" not in line) and f"{lap1['time']:7.3f} s" in line
 
 
+@pytest.mark.slow
+def test_autopilot_signalled_twice_stops_at_once_and_loses_no_completed_lap(tmp_path):
+    from dil_app.record.recording import read_lap, recover_folder
+
+    p = _autopilot(tmp_path, laps=5)
+    try:
+        line = _first_lap_line(p)
+        p.send_signal(signal.SIGINT)
+        p.send_signal(signal.SIGTERM)  # at once
+        out, err = p.communicate(timeout=120)
+    finally:
+        _kill_group(p)
+    (folder,) = tmp_path.iterdir()
+    assert p.returncode == 143, (out, err)
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dil: interrupted by SIGTERM: autopilot session stopped at once"), err
+    if not (folder / "lap_01.mf4").exists():
+        recover_folder(folder)
+    lap1 = read_lap(folder / "lap_01.mf4").meta
+    assert lap1["finished"] is True and f"{lap1['time']:7.3f} s" in line
+
+
 TINY = """\
 name: tiny
 vehicle: fs_racecar
