@@ -4,9 +4,11 @@ Everything that can be wrong with the user's input is checked before the loop st
 is one line, exit status 2: the vehicle and course files, the controller names, the device
 preset (unknown, or naming an axis the wheel does not have), the viewer's port. Once the
 loop runs, a browser closing, a device vanishing or a missing sound card only gives a
-message; Ctrl-C ends the session cleanly: the lap in progress is closed as "interrupted",
-every completed lap is kept (recorder closed), ``stats.json`` and ``laps.csv`` are written
-to the run folder and a summary printed.
+message; Ctrl-C (or SIGTERM, SIGHUP: :mod:`dil_app.commands.stopping`) ends the session
+cleanly: the lap in progress is closed as "interrupted", every completed lap is kept
+(recorder closed), ``stats.json`` and ``laps.csv`` are written to the run folder and a
+summary printed. A failed write of the recording (disk full) is one message; the session
+drives on unrecorded.
 """
 
 from __future__ import annotations
