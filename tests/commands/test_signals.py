@@ -11,6 +11,7 @@ at all: lap 1 must already be durable, so ``dil recover`` gives it back finished
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -157,30 +158,38 @@ def _kill_group(p: subprocess.Popen) -> None:
 
 @pytest.mark.slow
 def test_autopilot_sigterm_after_the_first_lap_line_keeps_it_and_exits_143(tmp_path):
+    """Lap lines follow the journal writer (durable first), so the loop may be a lap or more
+    ahead when the signal comes: whichever lap it stops in ends "interrupted", every one before
+    is complete."""
     from dil_app.record.recording import read_lap, read_session
 
     for k in range(3):
         where = tmp_path / f"try{k}"
-        p = _autopilot(where)
+        p = _autopilot(where, laps=30)
         try:
             line = _first_lap_line(p)
             p.send_signal(signal.SIGTERM)
-            out, err = p.communicate(timeout=120)
+            rest, err = p.communicate(timeout=120)
         finally:
             _kill_group(p)
-        assert p.returncode == 143, (out, err)
+        assert p.returncode == 143, (rest, err)
         (folder,) = where.iterdir()
-        in_lap2 = "lap  2  DNF (interrupted)" in out  # or it came before lap 2 began
-        where_ = "in lap 2 (kept as interrupted)" if in_lap2 else "after lap 1"
-        assert err.splitlines() == [f"dil: interrupted by SIGTERM: autopilot session stopped {where_}; "
-                                    f"1 completed lap kept -> {folder}"]
+        m = re.fullmatch(r"dil: interrupted by SIGTERM: autopilot session stopped (in lap (\d+) \(kept as "
+                         r"interrupted\)|after lap (\d+)); (\d+) completed laps? kept -> " + re.escape(str(folder)),
+                         err.strip())
+        assert m, err
+        done = int(m.group(4))
+        assert done == (int(m.group(2)) - 1 if m.group(2) else int(m.group(3))) and 1 <= done < 30
+        printed = [ln for ln in (line + rest).splitlines() if ln.startswith("lap ")]
+        assert len(printed) == done + bool(m.group(2)) and all("DNF" not in ln for ln in printed[:done])
         lap1 = read_lap(folder / "lap_01.mf4").meta
         assert lap1["finished"] is True and lap1["valid"] is ("INVALID" not in line)
         assert f"{lap1['time']:7.3f} s" in line
-        assert [(e["number"], e["reason"]) for e in read_session(folder)["laps"]] == (
-            [(1, "finished"), (2, "interrupted")] if in_lap2 else [(1, "finished")])
+        entries = [(e["number"], e["reason"]) for e in read_session(folder)["laps"]]
+        assert entries == [(n, "finished") for n in range(1, done + 1)] + (
+            [(done + 1, "interrupted")] if m.group(2) else [])
+        assert all(read_lap(folder / f"lap_{n:02d}.mf4").meta["finished"] for n in range(1, done + 1))
         assert not list(folder.glob("*.partial"))
-        assert "lap  3" not in out
 
 
 @pytest.mark.slow
@@ -209,7 +218,7 @@ def test_autopilot_killed_right_after_the_first_lap_line_has_that_lap_on_disk(tm
 def test_autopilot_signalled_twice_stops_at_once_and_loses_no_completed_lap(tmp_path):
     from dil_app.record.recording import read_lap, recover_folder
 
-    p = _autopilot(tmp_path, laps=5)
+    p = _autopilot(tmp_path, laps=30)
     try:
         line = _first_lap_line(p)
         p.send_signal(signal.SIGINT)
