@@ -292,7 +292,8 @@ def run(args: argparse.Namespace) -> int:
                 try:
                     recording.close()
                 except RecordingError as e:  # a write failed: the laps before it are kept
-                    say(str(e))
+                    if f"{e}; driving on unrecorded" not in said:  # said once, when it happened
+                        say(str(e))
                 summary["ended"] = why
                 summary["run_folder"] = str(folder)
                 summary["messages"] = messages[-50:]

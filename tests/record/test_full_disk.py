@@ -157,3 +157,23 @@ def test_sim_to_dev_full_is_one_line_and_exit_2(tmp_path):
                        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert r.stderr.strip().splitlines() == ["dil: error: /dev/full: cannot write output: No space left on device"]
+
+
+@pytest.mark.slow
+def test_drive_on_a_full_disk_says_so_once_and_drives_on_unrecorded(tmp_path, monkeypatch, capsys):
+    """dil drive keeps the session (a person may be driving): one message, laps go on, stats written."""
+    from dil_app import cli
+
+    _full_after(monkeypatch, "lap_02.partial", writes=1)
+    rc = cli.main(["drive", "--unpaced", "--track", "acceleration", "--no-viewer", "--no-sound", "--no-wheel",
+                   "--laps", "3", "--record", str(tmp_path)])
+    out, err = capsys.readouterr()
+    assert rc == 0, (out, err)
+    (folder,) = tmp_path.iterdir()
+    stopped = [ln for ln in out.splitlines() if ln.startswith("recording stopped:")]
+    assert stopped == [f"recording stopped: {folder}: No space left on device; laps 1 kept; lap 2 is in "
+                       f"lap_02.partial up to its last flushed second: dil recover {folder}; driving on unrecorded"]
+    assert sum(ln.startswith("lap ") for ln in out.splitlines()) == 3  # the session went on
+    assert (folder / "lap_01.mf4").exists() and not (folder / "lap_03.partial").exists()
+    assert (folder / "stats.json").exists() and len((folder / "laps.csv").read_text().splitlines()) == 4
+    assert "Traceback" not in err
