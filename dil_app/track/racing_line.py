@@ -1,0 +1,336 @@
+"""A minimum-curvature racing line within the road, by a box-constrained quadratic programme.
+
+The line is a lateral offset ``n(s)`` (+ left) along the centreline's normals at stations
+``s`` every ``ds`` metres: point ``p_i = r_i + n_i N_i``. Its curvature at node ``i`` is
+linearised as in the classic minimum-curvature formulation (Heilmeier et al. 2019, "Minimum
+curvature trajectory planning and control for an autonomous race car", TUM; Braghin et al.
+2008): ``kappa_i = t_i x (p_{i+1} - 2 p_i + p_{i-1}) / h_i^2`` with the unit tangent ``t_i``
+and the step ``h_i`` of the current line held fixed, which makes ``kappa`` affine in ``n``
+and ``sum h_i kappa_i^2`` a convex quadratic in ``n``. The programme
+
+    minimise  sum_i h_i kappa_i(n)^2 + eps |n|^2    subject to  lo_i <= n_i <= hi_i
+
+(``eps``: a ridge 1e-9 of the curvature term's scale, which makes a straight's line unique:
+``n = 0``, the centreline, among the zero-curvature lines) is solved by a primal-dual
+active-set method (Hintermueller, Ito and Kunisch 2003: a semismooth Newton method; each
+iteration one linear solve on the free offsets, numpy only), then ``t`` and ``h`` are taken
+from the new line and the programme solved again until the line moves less than ``tol``
+(the linearisation's iteration, as Heilmeier et al. do).
+
+The bounds are the road's half width less ``margin`` on both sides (the caller's choice:
+``dil laptime`` uses the car's half-track plus 0.3 m, so the wheel centres keep 0.3 m from
+the road edge). An open course's line starts on the centreline (the car starts there) and
+its end is free. It is not iterated towards minimum time: the line is the minimum-curvature
+one, and the lap-time simulation runs on it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dil_app.track.course import Course
+
+RIDGE = 1e-9  # [-] the ridge, as a fraction of the mean diagonal of the curvature term
+
+
+@dataclass(frozen=True)
+class RacingLine:
+    """A line along a course: offsets from the centreline at stations, its points and curvature."""
+
+    s: np.ndarray  # [m] centreline stations of the nodes
+    offset: np.ndarray  # [m] lateral offset of the line from the centreline (+ left)
+    x: np.ndarray  # [m] world x of the line's nodes
+    y: np.ndarray  # [m] world y
+    step: np.ndarray  # [m] length of each step between nodes (closed: the last back to the first)
+    curvature: np.ndarray  # [1/m] the line's curvature at each node (circle through the neighbours)
+    lower: np.ndarray  # [m] the offset's bounds
+    upper: np.ndarray
+    closed: bool
+    iterations: int  # outer iterations (linearisations) used
+    converged: bool
+
+    @property
+    def length(self) -> float:
+        """[m] the line's length (closed: one lap)."""
+        return float(np.sum(self.step))
+
+
+def stations(course: Course, ds: float) -> np.ndarray:
+    """Centreline stations [m] every ~``ds`` (closed: the end, which is the start, left out)."""
+    n = max(int(math.ceil(course.length / ds)), 3)
+    s = np.linspace(0.0, course.length, n + 1)
+    return s[:-1] if course.closed else s
+
+
+def polyline_curvature(x: np.ndarray, y: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Steps [m] and curvature [1/m] (+ left) of a polyline: the circle through each node and its
+    neighbours (an open line's ends take their neighbour's)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if closed:
+        xa, ya, xb, yb, xm, ym = np.roll(x, 1), np.roll(y, 1), np.roll(x, -1), np.roll(y, -1), x, y
+    else:
+        xa, ya, xb, yb, xm, ym = x[:-2], y[:-2], x[2:], y[2:], x[1:-1], y[1:-1]
+    ax, ay = xm - xa, ym - ya
+    bx, by = xb - xm, yb - ym
+    cross = ax * by - ay * bx
+    den = np.hypot(ax, ay) * np.hypot(bx, by) * np.hypot(xb - xa, yb - ya)
+    k = 2.0 * cross / np.maximum(den, 1e-12)
+    if closed:
+        step = np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)
+    else:
+        k = np.concatenate([k[:1], k, k[-1:]])
+        step = np.hypot(np.diff(x), np.diff(y))
+    return step, k
+
+
+class Banded:
+    """A symmetric pentadiagonal matrix by its diagonals: ``d0[i] = H[i, i]``, ``d1[i] = H[i, i+1]``,
+    ``d2[i] = H[i, i+2]``; on a closed line also the wrapped corners (then solved densely)."""
+
+    def __init__(self, n: int, closed: bool):
+        self.n = n
+        self.closed = closed
+        self.dense = np.zeros((n, n)) if closed else None
+        self.d0, self.d1, self.d2 = np.zeros(n), np.zeros(max(n - 1, 0)), np.zeros(max(n - 2, 0))
+
+    def add(self, i: np.ndarray, j: np.ndarray, v: np.ndarray) -> None:
+        """Add ``v`` at (i, j) and (j, i) (|i - j| <= 2, or wrapped on a closed line); once when i == j."""
+        if self.dense is not None:
+            np.add.at(self.dense, (i, j), v)
+            off = i != j
+            np.add.at(self.dense, (j[off], i[off]), v[off])
+            return
+        lo, d = np.minimum(i, j), np.abs(i - j)
+        np.add.at(self.d0, lo[d == 0], v[d == 0])
+        np.add.at(self.d1, lo[d == 1], v[d == 1])
+        np.add.at(self.d2, lo[d == 2], v[d == 2])
+
+    def diagonal(self) -> np.ndarray:
+        """The main diagonal."""
+        return np.diag(self.dense).copy() if self.dense is not None else self.d0.copy()
+
+    def add_diagonal(self, v: float) -> None:
+        """Add ``v`` to every diagonal entry."""
+        if self.dense is not None:
+            self.dense[np.diag_indices(self.n)] += v
+        else:
+            self.d0 += v
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """H x."""
+        if self.dense is not None:
+            return self.dense @ x
+        y = self.d0 * x
+        y[:-1] += self.d1 * x[1:]
+        y[1:] += self.d1 * x[:-1]
+        y[:-2] += self.d2 * x[2:]
+        y[2:] += self.d2 * x[:-2]
+        return y
+
+    def solve_free(self, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve ``H[free, free] z = rhs`` (the rows and columns of the free variables)."""
+        if self.dense is not None:
+            return np.linalg.solve(self.dense[np.ix_(free, free)], rhs)
+        F = np.flatnonzero(free)
+        g1, g2 = np.diff(F), F[2:] - F[:-2]
+        a0 = self.d0[F]
+        a1 = np.where(g1 == 1, self.d1[np.minimum(F[:-1], self.n - 2)],
+                      np.where(g1 == 2, self.d2[np.minimum(F[:-1], max(self.n - 3, 0))], 0.0)) if len(F) > 1 \
+            else np.zeros(0)
+        a2 = np.where(g2 == 2, self.d2[np.minimum(F[:-2], max(self.n - 3, 0))], 0.0) if len(F) > 2 else np.zeros(0)
+        return _penta_solve(a0.tolist(), a1.tolist(), a2.tolist(), np.asarray(rhs, float).tolist())
+
+
+def _penta_solve(a0: list, a1: list, a2: list, b: list) -> np.ndarray:
+    """Solve a symmetric positive definite pentadiagonal system by LDL' (plain floats: ~1 ms per 1000)."""
+    n = len(a0)
+    D = [0.0] * n
+    l1 = [0.0] * n  # L[i, i-1]
+    l2 = [0.0] * n  # L[i, i-2]
+    for i in range(n):
+        if i >= 2:
+            l2[i] = a2[i - 2] / D[i - 2]
+        if i >= 1:
+            l1[i] = (a1[i - 1] - (l2[i] * l1[i - 1] * D[i - 2] if i >= 2 else 0.0)) / D[i - 1]
+        D[i] = a0[i] - (l1[i] * l1[i] * D[i - 1] if i >= 1 else 0.0) - (l2[i] * l2[i] * D[i - 2] if i >= 2 else 0.0)
+    z = [0.0] * n
+    for i in range(n):
+        z[i] = b[i] - (l1[i] * z[i - 1] if i >= 1 else 0.0) - (l2[i] * z[i - 2] if i >= 2 else 0.0)
+    x = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        v = z[i] / D[i]
+        if i + 1 < n:
+            v -= l1[i + 1] * x[i + 1]
+        if i + 2 < n:
+            v -= l2[i + 2] * x[i + 2]
+        x[i] = v
+    return np.array(x)
+
+
+def box_qp(H: Banded, f: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: np.ndarray | None = None,
+           max_iter: int = 200) -> tuple[np.ndarray, bool]:
+    """Minimise ``x'Hx/2 + f'x`` subject to ``lo <= x <= hi`` (H symmetric positive definite).
+
+    Primal-dual active set: the bounds predicted active by ``lam + c (x - bound)`` are fixed,
+    the free variables solved for, the multipliers of the fixed ones read from the gradient;
+    until the active sets repeat (then the KKT conditions hold). ``lo == hi`` fixes a
+    variable. Returns (x within the bounds, converged).
+    """
+    n = len(f)
+    x = np.clip(np.zeros(n) if x0 is None else np.asarray(x0, float), lo, hi)
+    lam = -(H.matvec(x) + f)  # the multiplier guess: the negative gradient (Hx + f + lam = 0)
+    c = float(np.mean(H.diagonal()))
+    fixed = lo >= hi
+    seen: set = set()
+    prev = None
+    for _ in range(max_iter):
+        up = ((lam + c * (x - hi)) > 0.0) & ~fixed
+        down = ((lam + c * (x - lo)) < 0.0) & ~fixed & ~up
+        key = (up.tobytes(), down.tobytes())
+        if key == prev:
+            return np.clip(x, lo, hi), True
+        if key in seen:  # a cycle (H is not an M-matrix): finish with the primal method
+            break
+        seen.add(key)
+        prev = key
+        free = ~(up | down | fixed)
+        x = np.where(up, hi, np.where(down | fixed, lo, x))
+        if free.any():
+            xa = np.where(free, 0.0, x)
+            rhs = -(f + H.matvec(xa))[free]
+            x[free] = H.solve_free(free, rhs)
+        lam = -(H.matvec(x) + f)
+        lam[free] = 0.0
+    return _primal_active_set(H, f, lo, hi, np.clip(x, lo, hi), max_iter)
+
+
+def _primal_active_set(H: Banded, f: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray,
+                       max_iter: int) -> tuple[np.ndarray, bool]:
+    """The primal active-set method from the feasible ``x`` (Nocedal and Wright, algorithm 16.3):
+    a Newton step on the free variables, cut at the first bound it meets (which joins the working
+    set); at a stationary point the bound with the most wrongly signed multiplier is released.
+    Finite; slower than the primal-dual method, which hands it a point close to the answer."""
+    fixed = lo >= hi
+    work = np.where(fixed, 2, np.where(x <= lo, -1, np.where(x >= hi, 1, 0)))  # -1 lower, 1 upper, 2 fixed
+    scale = 1e-10 * (1.0 + float(np.max(np.abs(hi - lo), initial=1.0)))
+    for _ in range(20 * max_iter):
+        free = work == 0
+        g = H.matvec(x) + f
+        p = np.zeros_like(x)
+        if free.any():
+            p[free] = H.solve_free(free, -g[free])
+        if float(np.max(np.abs(p))) <= scale:
+            wrong = np.where(work == -1, -g, np.where(work == 1, g, 0.0))  # > 0: the bound holds x back wrongly
+            k = int(np.argmax(wrong))
+            if wrong[k] <= 1e-12 * (1.0 + float(np.max(np.abs(g)))):
+                return np.clip(x, lo, hi), True
+            work[k] = 0
+            continue
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(p > 0.0, (hi - x) / p, np.where(p < 0.0, (lo - x) / p, np.inf))
+        room[~free] = np.inf
+        k = int(np.argmin(room))
+        alpha = min(1.0, float(room[k]))
+        x = np.clip(x + alpha * p, lo, hi)
+        if alpha < 1.0:
+            work[k] = 1 if p[k] > 0.0 else -1
+    return np.clip(x, lo, hi), False
+
+
+def _curvature_qp(x: np.ndarray, y: np.ndarray, nx: np.ndarray, ny: np.ndarray, tx: np.ndarray,
+                  ty: np.ndarray, h: np.ndarray, closed: bool) -> tuple[Banded, np.ndarray]:
+    """(H, f) of ``sum h_i kappa_i^2`` in the offsets, kappa linearised at tangents ``t`` and steps ``h``.
+
+    kappa_i = [t_i x (r_{i+1} - 2 r_i + r_{i-1}) + sum_j D2_ij (t_i x N_j) n_j] / h_i^2:
+    row i of ``A n + c`` has the three entries ``A[i, i-1..i+1]``.
+    """
+    n = len(x)
+    rows = np.arange(n) if closed else np.arange(1, n - 1)
+    cols = [(rows + k) % n for k in (-1, 0, 1)]
+    wgt = (1.0, -2.0, 1.0)
+    inv = 1.0 / h[rows] ** 2
+    a = [w * (tx[rows] * ny[j] - ty[rows] * nx[j]) * inv for w, j in zip(wgt, cols)]
+    c = sum(w * (tx[rows] * y[j] - ty[rows] * x[j]) for w, j in zip(wgt, cols)) * inv
+    wts = h[rows]
+    H = Banded(n, closed)
+    f = np.zeros(n)
+    for p in range(3):
+        np.add.at(f, cols[p], 2.0 * wts * a[p] * c)
+        for q in range(p, 3):
+            H.add(cols[p], cols[q], 2.0 * wts * a[p] * a[q])
+    return H, f
+
+
+def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: float = 5e-3,
+                       max_outer: int = 20) -> RacingLine:
+    """The minimum-curvature line of ``course`` within ``+-(road_width / 2 - margin)`` of its centreline.
+
+    Args:
+        course: the course.
+        margin: [m] distance the line keeps from each road edge (the car's half-track and room).
+        ds: [m] station spacing.
+        tol: [m] stop when no offset moves more than this between two linearisations.
+        max_outer: most linearisations.
+
+    Returns:
+        The :class:`RacingLine` (``converged`` False if the linearisations did not settle
+        within ``max_outer``; its offsets are within the bounds either way).
+
+    Raises:
+        ValueError: if the margin leaves no road (``margin >= road_width / 2``) or ds <= 0.
+    """
+    half = course.road_width / 2.0 - margin
+    if not half > 0.0:
+        raise ValueError(f"a margin of {margin:g} m leaves no road of the {course.road_width:g} m width")
+    if not ds > 0.0:
+        raise ValueError(f"station spacing must be > 0 m, got {ds}")
+    closed = course.closed
+    s = stations(course, ds)
+    rx, ry, hd = (np.asarray(a, float) for a in course.pose(s))
+    nx, ny = -np.sin(hd), np.cos(hd)
+    lo, hi = np.full(len(s), -half), np.full(len(s), half)
+    if not closed:
+        lo[0] = hi[0] = 0.0  # the car starts on the centreline
+    off = np.zeros(len(s))
+    iterations, converged = 0, False
+    qp_ok = True
+    for iterations in range(1, max_outer + 1):
+        px, py = rx + off * nx, ry + off * ny
+        if closed:
+            tx, ty = np.roll(px, -1) - np.roll(px, 1), np.roll(py, -1) - np.roll(py, 1)
+            step = np.hypot(np.roll(px, -1) - px, np.roll(py, -1) - py)
+            h = 0.5 * (step + np.roll(step, 1))
+        else:
+            tx, ty = np.gradient(px), np.gradient(py)
+            step = np.hypot(np.diff(px), np.diff(py))
+            h = np.concatenate([step[:1], 0.5 * (step[1:] + step[:-1]), step[-1:]])
+        norm = np.hypot(tx, ty)
+        tx, ty = tx / norm, ty / norm
+        H, f = _curvature_qp(rx, ry, nx, ny, tx, ty, h, closed)
+        H.add_diagonal(RIDGE * max(float(np.mean(H.diagonal())), 1e-12))
+        new, qp_ok = box_qp(H, f, lo, hi, x0=off)
+        moved = float(np.max(np.abs(new - off)))
+        off = new
+        if moved < tol and qp_ok:
+            converged = True
+            break
+    x, y = rx + off * nx, ry + off * ny
+    step, kappa = polyline_curvature(x, y, closed)
+    return RacingLine(s=s, offset=off, x=x, y=y, step=step, curvature=kappa, lower=lo, upper=hi,
+                      closed=closed, iterations=iterations, converged=converged)
+
+
+def centre_line(course: Course, ds: float = 1.0) -> RacingLine:
+    """The centreline as a :class:`RacingLine` (offset 0), at the same stations."""
+    s = stations(course, ds)
+    x, y, _ = (np.asarray(a, float) for a in course.pose(s))
+    step, kappa = polyline_curvature(x, y, course.closed)
+    half = np.full(len(s), course.road_width / 2.0)
+    return RacingLine(s=s, offset=np.zeros(len(s)), x=x, y=y, step=step, curvature=kappa, lower=-half,
+                      upper=half, closed=course.closed, iterations=0, converged=True)
+
+
+__all__ = ["RacingLine", "box_qp", "centre_line", "min_curvature_line", "polyline_curvature", "stations"]
