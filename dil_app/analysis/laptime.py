@@ -49,6 +49,8 @@ import numpy as np
 
 from dil_app.driver.longitudinal import gear_table, peak_grip
 from dil_app.errors import SimulationError
+from dil_app.track.course import Course
+from dil_app.track.racing_line import RacingLine
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 from dil_app.vehicle.tire import peak_slip
@@ -525,4 +527,104 @@ def speed_profile(kappa, ds, ggv: GGV, closed: bool = False, v_start: float | No
     return Profile(s=s, v=v, t=t, ax=ax, ay=v * v * kappa, v_apex=apex, time=float(np.sum(dt)))
 
 
-__all__ = ["GGV", "Profile", "apex_speed", "envelope", "envelope_key", "speed_profile"]
+
+
+# ----------------------------------------------------------------------------- a lap of a course
+
+@dataclass(frozen=True)
+class LapResult:
+    """The QSS lap of a course on one line: the profile and the times the lap timer would give."""
+
+    line: RacingLine  # the path driven (its stations are centreline distances)
+    profile: Profile  # along the line's nodes
+    lap_time: float  # [s] start line to finish line (closed: once round from the start line)
+    sectors: tuple[float, ...]  # [s] sector durations between the course's splits, summing to lap_time
+    closed: bool
+
+    def time_at(self, s_centre):
+        """[s] time since the first node at centreline distance ``s_centre`` [m] (closed: unwrapped)."""
+        s = np.asarray(s_centre, float)
+        if not self.closed:
+            return np.interp(s, self.line.s, self.profile.t)
+        length = self.line.s[-1] + (self.line.s[1] - self.line.s[0])  # closed stations leave out the end
+        turns, rest = np.divmod(s, length)
+        st = np.append(self.line.s, length)
+        tt = np.append(self.profile.t, self.profile.time)
+        return turns * self.profile.time + np.interp(rest, st, tt)
+
+
+def lap(course: Course, ggv: GGV, line: RacingLine) -> LapResult:
+    """The QSS lap of ``course`` along ``line`` on envelope ``ggv``.
+
+    An open course starts from rest at its first station (the car stands on the start pose,
+    ``course.start_s`` behind the timing line) and runs free through the finish; a closed one is
+    a flying lap. Sector times follow the course's splits (``timing.sectors``).
+    """
+    prof = speed_profile(line.curvature, line.step, ggv, closed=course.closed,
+                         v_start=None if course.closed else 0.0)
+    res = LapResult(line=line, profile=prof, lap_time=0.0, sectors=(), closed=course.closed)
+    start = course.start_s
+    finish = course.finish_s if not course.closed else course.start_s + course.length
+    splits = [start]
+    for v in course.sectors:
+        splits.append(v if v > splits[-1] else v + course.length)
+    splits.append(finish)
+    times = [float(res.time_at(v)) for v in splits]
+    sectors = tuple(b - a for a, b in zip(times[:-1], times[1:]))
+    return LapResult(line=line, profile=prof, lap_time=times[-1] - times[0], sectors=sectors,
+                     closed=course.closed)
+
+
+def plot(result: LapResult, ggv: GGV, course: Course, title: str = ""):
+    """A figure of the lap: speed and apex speed over distance, the line on the course map
+    coloured by speed, and the g-g points used over the envelope at a few speeds."""
+    from dil_app.analysis.report import figure
+
+    fig, axes = figure(14.0, 9.0, rows=2, cols=2, sharex=False)
+    p, ln = result.profile, result.line
+    ax = axes[0, 0]
+    ax.plot(ln.s, np.minimum(p.v_apex, ggv.v_max) * 3.6, color="0.75", lw=0.8, label="apex speed (lateral limit)")
+    ax.plot(ln.s, p.v * 3.6, color="C0", lw=1.2, label="QSS speed")
+    for v in course.sectors:
+        ax.axvline(v, color="0.5", ls=":", lw=0.8)
+    ax.set_xlabel("distance along the centreline [m]")
+    ax.set_ylabel("speed [km/h]")
+    ax.set_ylim(0, max(float(np.max(p.v)) * 3.6 * 1.15, 10.0))
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or f"QSS lap {result.lap_time:.3f} s")
+    ax = axes[0, 1]
+    smp = course.sample(1.0)
+    for key in ("left_edge", "right_edge"):
+        ax.plot(smp[key][:, 0], smp[key][:, 1], color="0.6", lw=0.6)
+    sc = ax.scatter(ln.x, ln.y, c=p.v * 3.6, s=2, cmap="viridis")
+    fig.colorbar(sc, ax=ax, label="speed [km/h]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax = axes[1, 0]
+    ax.plot(ln.s, p.ax / ggv.g, lw=0.8, label="ax")
+    ax.plot(ln.s, p.ay / ggv.g, lw=0.8, label="ay (+ left)")
+    ax.set_xlabel("distance along the centreline [m]")
+    ax.set_ylabel("acceleration [g]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[1, 1]
+    th = np.linspace(0.0, 2.0 * math.pi, 181)
+    cos, sin = np.cos(th), np.sin(th)
+    e = 2.0 / ggv.exponent  # the superellipse (|ax|/ax_max)^n + (|ay|/ay_max)^n = 1
+    for v in (10.0, 20.0, 30.0):
+        if v > ggv.v_max:
+            continue
+        lat = np.where(cos >= 0.0, ggv.ay_max(v, 1.0), ggv.ay_max(v, -1.0))
+        lon = np.where(sin >= 0.0, np.interp(v, ggv.speeds, ggv.ax_drive), np.interp(v, ggv.speeds, ggv.ax_brake))
+        ax.plot(np.sign(cos) * np.abs(cos) ** e * lat / ggv.g, np.sign(sin) * np.abs(sin) ** e * lon / ggv.g,
+                lw=0.8, label=f"envelope at {v:.0f} m/s")
+    ax.scatter(p.ay / ggv.g, p.ax / ggv.g, s=1, color="k", alpha=0.3, label="lap")
+    ax.set_xlabel("ay [g] (+ left)")
+    ax.set_ylabel("ax [g]")
+    ax.set_aspect("equal")
+    ax.legend(loc="lower right", fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+__all__ = ["GGV", "LapResult", "Profile", "apex_speed", "envelope", "envelope_key", "lap", "plot", "speed_profile"]
