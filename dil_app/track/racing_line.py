@@ -1,21 +1,27 @@
-"""A minimum-curvature racing line within the road, by a box-constrained quadratic programme.
+"""A minimum-curvature racing line within the road, by a sequence of box-constrained quadratic programmes.
 
 The line is a lateral offset ``n(s)`` (+ left) along the centreline's normals at stations
-``s`` every ``ds`` metres: point ``p_i = r_i + n_i N_i``. Its curvature at node ``i`` is
-linearised as in the classic minimum-curvature formulation (Heilmeier et al. 2019, "Minimum
-curvature trajectory planning and control for an autonomous race car", TUM; Braghin et al.
-2008): ``kappa_i = t_i x (p_{i+1} - 2 p_i + p_{i-1}) / h_i^2`` with the unit tangent ``t_i``
-and the step ``h_i`` of the current line held fixed, which makes ``kappa`` affine in ``n``
-and ``sum h_i kappa_i^2`` a convex quadratic in ``n``. The programme
+``s`` every ``ds`` metres: point ``p_i = r_i + n_i N_i``. Its curvature at node ``i`` is that
+of the circle through ``p_{i-1}, p_i, p_{i+1}`` (``2 (a x b) / (|a| |b| |c|)``), and the line
+minimises the squared curvature integrated along it,
 
     minimise  sum_i h_i kappa_i(n)^2 + eps |n|^2    subject to  lo_i <= n_i <= hi_i
 
-(``eps``: a ridge 1e-9 of the curvature term's scale, which makes a straight's line unique:
-``n = 0``, the centreline, among the zero-curvature lines) is solved by a primal-dual
-active-set method (Hintermueller, Ito and Kunisch 2003: a semismooth Newton method; each
-iteration one linear solve on the free offsets, numpy only), then ``t`` and ``h`` are taken
-from the new line and the programme solved again until the line moves less than ``tol``
-(the linearisation's iteration, as Heilmeier et al. do).
+(``h_i`` the node's share of the line's length; ``eps``: a ridge 1e-9 of the curvature
+term's scale, which makes a straight's line unique: ``n = 0``, the centreline, among the
+zero-curvature lines). As in the classic minimum-curvature formulation (Heilmeier et al.
+2019, "Minimum curvature trajectory planning and control for an autonomous race car", TUM;
+Braghin et al. 2008) the curvature is linearised in the offsets, which makes each step a
+convex QP with box bounds; here the linearisation is the exact derivative of the three-point
+curvature (Gauss-Newton, with a Levenberg-Marquardt proximal term raised when a step does
+not lower the objective), repeated until the line moves less than ``tol``. Holding the
+tangent and step fixed instead (Heilmeier's form) makes ``kappa`` proportional to the local
+radius on a circle, and the line then hugs the inside of every turn.
+
+Each QP is solved by a primal-dual active-set method (Hintermueller, Ito and Kunisch 2003:
+each iteration one solve of the pentadiagonal system of the free offsets, LDL' in plain
+Python floats), finished by the primal active-set method when it cycles; numpy only
+(scipy is not a dependency, and this needs nothing of it).
 
 The bounds are the road's half width less ``margin`` on both sides (the caller's choice:
 ``dil laptime`` uses the car's half-track plus 0.3 m, so the wheel centres keep 0.3 m from
@@ -118,6 +124,15 @@ class Banded:
             self.dense[np.diag_indices(self.n)] += v
         else:
             self.d0 += v
+
+    def copy_with_diagonal(self, v: float) -> Banded:
+        """A copy with ``v`` added to every diagonal entry."""
+        out = Banded(self.n, self.closed)
+        if self.dense is not None:
+            out.dense = self.dense.copy()
+        out.d0, out.d1, out.d2 = self.d0.copy(), self.d1.copy(), self.d2.copy()
+        out.add_diagonal(v)
+        return out
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         """H x."""
@@ -240,32 +255,61 @@ def _primal_active_set(H: Banded, f: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     return np.clip(x, lo, hi), False
 
 
-def _curvature_qp(x: np.ndarray, y: np.ndarray, nx: np.ndarray, ny: np.ndarray, tx: np.ndarray,
-                  ty: np.ndarray, h: np.ndarray, closed: bool) -> tuple[Banded, np.ndarray]:
-    """(H, f) of ``sum h_i kappa_i^2`` in the offsets, kappa linearised at tangents ``t`` and steps ``h``.
+def _rows(n: int, closed: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indices of each curvature row's previous, own and next node (closed: wrapped)."""
+    i = np.arange(n) if closed else np.arange(1, n - 1)
+    return (i - 1) % n, i, (i + 1) % n
 
-    kappa_i = [t_i x (r_{i+1} - 2 r_i + r_{i-1}) + sum_j D2_ij (t_i x N_j) n_j] / h_i^2:
-    row i of ``A n + c`` has the three entries ``A[i, i-1..i+1]``.
-    """
-    n = len(x)
-    rows = np.arange(n) if closed else np.arange(1, n - 1)
-    cols = [(rows + k) % n for k in (-1, 0, 1)]
-    wgt = (1.0, -2.0, 1.0)
-    inv = 1.0 / h[rows] ** 2
-    a = [w * (tx[rows] * ny[j] - ty[rows] * nx[j]) * inv for w, j in zip(wgt, cols)]
-    c = sum(w * (tx[rows] * y[j] - ty[rows] * x[j]) for w, j in zip(wgt, cols)) * inv
-    wts = h[rows]
+
+def _curvature_and_jacobian(px, py, nx, ny, closed):
+    """Curvature of the circle through each node and its neighbours, and its derivatives in the
+    three offsets: ``kappa = 2 (a x b) / (|a| |b| |c|)``, a = p_i - p_{i-1}, b = p_{i+1} - p_i,
+    c = p_{i+1} - p_{i-1}, each p_j moving along its normal N_j with its offset."""
+    im, i, ip = _rows(len(px), closed)
+    ax, ay = px[i] - px[im], py[i] - py[im]
+    bx, by = px[ip] - px[i], py[ip] - py[i]
+    cx, cy = px[ip] - px[im], py[ip] - py[im]
+    la, lb, lc = np.hypot(ax, ay), np.hypot(bx, by), np.hypot(cx, cy)
+    C = ax * by - ay * bx
+    D = np.maximum(la * lb * lc, 1e-12)
+    kappa = 2.0 * C / D
+
+    def d(da, db, dc, dC):  # d kappa for the changes of a, b, c (vectors) and of a x b
+        dD = (ax * da[0] + ay * da[1]) / la ** 2 + (bx * db[0] + by * db[1]) / lb ** 2 \
+            + (cx * dc[0] + cy * dc[1]) / lc ** 2
+        return 2.0 * (dC - C * dD) / D
+
+    zero = (0.0, 0.0)
+    nm, n0, npl = (nx[im], ny[im]), (nx[i], ny[i]), (nx[ip], ny[ip])
+    neg = lambda v: (-v[0], -v[1])
+    j_m = d(neg(nm), zero, neg(nm), -(nm[0] * by - nm[1] * bx))
+    j_0 = d(n0, neg(n0), zero, (n0[0] * by - n0[1] * bx) - (ax * n0[1] - ay * n0[0]))
+    j_p = d(zero, npl, npl, ax * npl[1] - ay * npl[0])
+    h = 0.5 * (la + lb)  # the node's share of the line's length
+    return kappa, (j_m, j_0, j_p), (im, i, ip), h
+
+
+def _objective(px, py, closed) -> float:
+    """Sum of h kappa^2 over the curvature rows (the squared curvature integrated along the line)."""
+    zeros = np.zeros_like(px)
+    kappa, _, _, h = _curvature_and_jacobian(px, py, zeros, zeros, closed)
+    return float(np.sum(h * kappa ** 2))
+
+
+def _gauss_newton_qp(kappa, jac, idx, h, off, n, closed) -> tuple[Banded, np.ndarray]:
+    """(H, f) of sum h (kappa + J (x - off))^2 in x: the curvature linearised at ``off``."""
     H = Banded(n, closed)
+    r = kappa - sum(j * off[c] for j, c in zip(jac, idx))  # kappa at x = 0 of the linear model
     f = np.zeros(n)
     for p in range(3):
-        np.add.at(f, cols[p], 2.0 * wts * a[p] * c)
+        np.add.at(f, idx[p], 2.0 * h * jac[p] * r)
         for q in range(p, 3):
-            H.add(cols[p], cols[q], 2.0 * wts * a[p] * a[q])
+            H.add(idx[p], idx[q], 2.0 * h * jac[p] * jac[q])
     return H, f
 
 
-def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: float = 5e-3,
-                       max_outer: int = 20) -> RacingLine:
+def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: float = 1e-3,
+                       max_outer: int = 30) -> RacingLine:
     """The minimum-curvature line of ``course`` within ``+-(road_width / 2 - margin)`` of its centreline.
 
     Args:
@@ -289,31 +333,31 @@ def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: floa
         raise ValueError(f"station spacing must be > 0 m, got {ds}")
     closed = course.closed
     s = stations(course, ds)
+    n = len(s)
     rx, ry, hd = (np.asarray(a, float) for a in course.pose(s))
     nx, ny = -np.sin(hd), np.cos(hd)
-    lo, hi = np.full(len(s), -half), np.full(len(s), half)
+    lo, hi = np.full(n, -half), np.full(n, half)
     if not closed:
         lo[0] = hi[0] = 0.0  # the car starts on the centreline
-    off = np.zeros(len(s))
+    off = np.zeros(n)
+    value = _objective(rx, ry, closed)
+    damping = 1e-6  # Levenberg-Marquardt: a proximal term, raised when a step does not pay
     iterations, converged = 0, False
-    qp_ok = True
     for iterations in range(1, max_outer + 1):
-        px, py = rx + off * nx, ry + off * ny
-        if closed:
-            tx, ty = np.roll(px, -1) - np.roll(px, 1), np.roll(py, -1) - np.roll(py, 1)
-            step = np.hypot(np.roll(px, -1) - px, np.roll(py, -1) - py)
-            h = 0.5 * (step + np.roll(step, 1))
-        else:
-            tx, ty = np.gradient(px), np.gradient(py)
-            step = np.hypot(np.diff(px), np.diff(py))
-            h = np.concatenate([step[:1], 0.5 * (step[1:] + step[:-1]), step[-1:]])
-        norm = np.hypot(tx, ty)
-        tx, ty = tx / norm, ty / norm
-        H, f = _curvature_qp(rx, ry, nx, ny, tx, ty, h, closed)
-        H.add_diagonal(RIDGE * max(float(np.mean(H.diagonal())), 1e-12))
-        new, qp_ok = box_qp(H, f, lo, hi, x0=off)
+        kappa, jac, idx, h = _curvature_and_jacobian(rx + off * nx, ry + off * ny, nx, ny, closed)
+        H, f = _gauss_newton_qp(kappa, jac, idx, h, off, n, closed)
+        scale = max(float(np.mean(H.diagonal())), 1e-12)
+        H.add_diagonal(RIDGE * scale)
+        while True:
+            Hd = H.copy_with_diagonal(damping * scale)
+            new, qp_ok = box_qp(Hd, f - damping * scale * off, lo, hi, x0=off)
+            new_value = _objective(rx + new * nx, ry + new * ny, closed)
+            if new_value <= value * (1.0 + 1e-12) or damping > 1e6:
+                break
+            damping *= 10.0
         moved = float(np.max(np.abs(new - off)))
-        off = new
+        off, value = new, new_value
+        damping = max(damping / 10.0, 1e-6)
         if moved < tol and qp_ok:
             converged = True
             break
