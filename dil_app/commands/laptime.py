@@ -16,7 +16,7 @@ from dil_app.errors import ConfigError, DilError
 
 LINE_ROOM = 0.3  # [m] the wheel centres' distance from the road edge on the min-curvature line (chosen)
 LINE_DS = 1.0  # [m] station spacing of the line and the speed profile
-LINES = ("centre", "min-curvature")
+LINES = ("centre", "min-curvature", "autopilot")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,7 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--track", default="autocross_2007",
                         help="course file or shipped name (default: autocross_2007)")
     parser.add_argument("--line", choices=LINES, default="min-curvature",
-                        help="the path: the centreline or the minimum-curvature line (default)")
+                        help="the path: the centreline, the minimum-curvature line (default) or the "
+                             "autopilot's own line (its elastic band, edge margin as it drives)")
     parser.add_argument("--coupling", type=float, default=0.0,
                         help="fixed Haldex command [MBengt] for the envelope (default 0, as dil autopilot; "
                              "a controller such as YTDC has no steady state)")
@@ -42,6 +43,22 @@ def _output(path: str, inputs: tuple[str, ...], what: str) -> Path:
     if not out.parent.is_dir():
         raise ConfigError(path, None, f"{what}: folder {out.parent} does not exist")
     return out
+
+
+def _autopilot_line(course):
+    """The line the autopilot plans and drives (:func:`dil_app.driver.autopilot.racing_line`), its
+    curvature smoothed over the same +-2 m as the autopilot smooths it."""
+    import numpy as np
+
+    from dil_app.driver.autopilot import AutopilotParams, racing_line
+    from dil_app.track.racing_line import line_from_offsets, stations
+
+    p = AutopilotParams()
+    s = stations(course, p.ds)
+    x, y, hd = (np.asarray(a, float) for a in course.pose(s))
+    off = racing_line(x, y, hd, max(course.road_width / 2 - p.edge_margin, 0.0), course.closed)
+    line = line_from_offsets(course, s, off, smooth=p.smooth)
+    return line, f"the autopilot's line ({p.edge_margin:g} m from the road edges; {line.length:.1f} m)"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     if args.line == "centre":
         line = centre_line(course, LINE_DS)
         what = "the centreline"
+    elif args.line == "autopilot":
+        line, what = _autopilot_line(course)
     else:
         track = max(float(vehicle.params.geometry.track_front), float(vehicle.params.geometry.track_rear))
         margin = track / 2.0 + LINE_ROOM

@@ -367,6 +367,29 @@ def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: floa
                       closed=closed, iterations=iterations, converged=converged)
 
 
+def line_from_offsets(course: Course, s: np.ndarray, offset: np.ndarray, smooth: float = 0.0) -> RacingLine:
+    """A :class:`RacingLine` through given offsets [m] at stations ``s`` [m] (another planner's line).
+
+    ``smooth`` [m]: the curvature averaged over +-``smooth`` along the line (a Hann window), for
+    lines with kinks where a planner clipped them to the road (0: as it is).
+    """
+    s = np.asarray(s, float)
+    offset = np.asarray(offset, float)
+    rx, ry, hd = (np.asarray(a, float) for a in course.pose(s))
+    x, y = rx - offset * np.sin(hd), ry + offset * np.cos(hd)
+    step, kappa = polyline_curvature(x, y, course.closed)
+    if smooth > 0.0 and len(s) > 2:
+        k = max(int(round(smooth / float(np.mean(step)))), 1)
+        w = np.hanning(2 * k + 3)[1:-1]
+        w /= w.sum()
+        ext = np.concatenate((kappa[-k:], kappa, kappa[:k])) if course.closed else \
+            np.concatenate((np.full(k, kappa[0]), kappa, np.full(k, kappa[-1])))
+        kappa = np.convolve(ext, w, mode="valid")
+    half = np.full(len(s), course.road_width / 2.0)
+    return RacingLine(s=s, offset=offset, x=x, y=y, step=step, curvature=kappa, lower=-half, upper=half,
+                      closed=course.closed, iterations=0, converged=True)
+
+
 def centre_line(course: Course, ds: float = 1.0) -> RacingLine:
     """The centreline as a :class:`RacingLine` (offset 0), at the same stations."""
     s = stations(course, ds)
@@ -377,4 +400,5 @@ def centre_line(course: Course, ds: float = 1.0) -> RacingLine:
                       upper=half, closed=course.closed, iterations=0, converged=True)
 
 
-__all__ = ["RacingLine", "box_qp", "centre_line", "min_curvature_line", "polyline_curvature", "stations"]
+__all__ = ["Banded", "RacingLine", "box_qp", "centre_line", "line_from_offsets", "min_curvature_line",
+           "polyline_curvature", "stations"]
