@@ -9,19 +9,25 @@ Two parts, each a pure computation (no files, no printing, no clock):
   (a) lateral: a constant-speed ramp steer at each speed of a grid, left and right. The
       speed is held by a PI on the pedals in the best gear, the road-wheel angle rises
       slowly (``RAMP_S`` to its end value) and the largest lateral acceleration the car
-      holds (``v r``, speed times yaw rate: the path's ``v^2 kappa``, averaged over
-      ``SMOOTH_S``) is the limit at that speed. A ramp that reaches the steering lock with
-      the acceleration still rising (low speeds: the lock is a tighter limit than the grip)
-      takes the grip of the next speed up (``lock_limited`` says where);
+      holds steadily is the limit at that speed: the smaller of the accelerometer's ay and
+      the path's ``v r`` (speed times yaw rate), both averaged over ``SMOOTH_S``, where the
+      two agree within ``STEADY_TOL`` (a yaw transient makes them differ). A ramp that
+      reaches the steering lock with the acceleration still rising (low speeds: the lock is
+      a tighter limit than the grip) takes the grip of the next speed up (``lock_limited``
+      says where); the QSS then has no minimum turning radius (the autocross's is 7.5 m);
   (b) traction: full throttle from a roll in the best gear (the gear table of
       :mod:`dil_app.driver.longitudinal`), the throttle eased when the driven wheels' slip
       exceeds the tire's peak-force slip (a driver's traction control), up to top speed or
       ``DRIVE_MAX_S``; ax(v) is the largest acceleration (dv/dt averaged over ``SMOOTH_S``)
-      within half a grid step of each speed, so shift gaps do not count;
-  (c) braking: from the end of (b), clutch down, the pedal held at the edge of lock (eased
-      when a wheel's slip passes the tire's peak-force slip: threshold braking; the car has
-      no ABS, so this is the peak before lock with the car's own brake balance), down to
-      ``BRAKE_END_SPEED``.
+      within half a grid step of each speed, samples within ``SHIFT_SETTLE_S`` of a shift
+      left out (the shift's gap and the drive line's lurch after it: the QSS does not shift);
+  (c) braking: threshold braking from above top speed, clutch down: the pedal rises
+      slowly (``BRAKE_RATE``); when a wheel passes the tire's peak-force slip the foot comes
+      off until the wheels roll again and goes back to ``BRAKE_BACKOFF`` of the pedal that
+      locked. A sample counts while no wheel is past the peak and the pedal has been on
+      ``BRAKE_SETTLE_S`` (the pitch transient of an application left out). The car has no
+      ABS: this is the peak before lock with its own brake balance (the rears lock first on
+      the shipped car with the coupling open; held by a locked coupling they cannot).
 
   Combined accelerations: a friction ellipse between the lateral limit and each
   longitudinal one (``exponent`` 2, an assumption, not measured):

@@ -99,7 +99,10 @@ def run(args: argparse.Namespace) -> int:
         what = (f"the minimum-curvature line ({margin:.2f} m from the road edges: half-track "
                 f"{track / 2:.2f} m + {LINE_ROOM:g} m; {line.length:.1f} m"
                 f"{'' if line.converged else ', NOT converged'})")
-    res = lap(course, ggv, line)
+    try:
+        res = lap(course, ggv, line)
+    except ValueError as e:  # e.g. an envelope with no drive at all: the car never moves
+        raise DilError(f"{vehicle.path}: no lap on {course.name}: {e}") from None
     print(f"laptime: {name} on {course.name} ({course.length:.0f} m, road mu {course.mu_road:g}), "
           f"Haldex command {args.coupling:g} MBengt, along {what}")
     print(f"envelope from the model (friction ellipse, exponent {ggv.exponent:g}; top speed "

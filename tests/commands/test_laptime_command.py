@@ -72,3 +72,15 @@ def test_an_output_onto_an_input_file_is_refused(tmp_path, capsys):
     assert main(["laptime", "--track", str(track), "--csv", str(track)]) == 2
     assert "overwrite an input" in capsys.readouterr().err
     assert track.read_text() == before
+
+
+def test_a_car_that_cannot_drive_off_is_one_line_not_a_traceback(monkeypatch, capsys):
+    import dil_app.analysis.laptime as laptime
+
+    def no_drive(car, coupling=0.0, mu=0.8):
+        return laptime.GGV.constant(ay=12.0, ax=0.0, brake=12.0)
+
+    monkeypatch.setattr(laptime, "envelope", no_drive)
+    assert main(["laptime", "--line", "centre"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no lap on" in err and "stands still" in err, err
