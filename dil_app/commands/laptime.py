@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from dil_app.commands.options import add_vehicle_option
+from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
 from dil_app.errors import ConfigError, DilError
 
 LINE_ROOM = 0.3  # [m] the wheel centres' distance from the road edge on the min-curvature line (chosen)
@@ -32,14 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "a controller such as YTDC has no steady state)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="write the speed trace as CSV")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="write a plot of the lap")
+    add_force_option(parser)
 
 
-def _output(path: str, inputs: tuple[str, ...], what: str) -> Path:
-    """The output path, refused when it is one of the inputs or its folder does not exist."""
-    out = Path(path)
-    for src in inputs:
-        if src and out.resolve() == Path(src).resolve():
-            raise ConfigError(path, None, f"{what}: would overwrite an input file")
+def _output(path: str, inputs: tuple[str, ...], what: str, force: bool, others=()) -> Path:
+    """The output path (:func:`~dil_app.commands.outputs.check_output`), refused also when its folder does not exist."""
+    out = check_output(path, inputs=inputs, force=force, what=what, others=others)
     if not out.parent.is_dir():
         raise ConfigError(path, None, f"{what}: folder {out.parent} does not exist")
     return out
@@ -75,9 +74,9 @@ def run(args: argparse.Namespace) -> int:
     course = load_course(args.track)
     if not np.isfinite(args.coupling) or args.coupling < 0.0:
         raise DilError(f"--coupling: must be a finite command >= 0 MBengt, got {args.coupling}")
-    inputs = (str(vehicle.path), str(course.path))
-    csv_path = _output(args.csv, inputs, "--csv") if args.csv else None
-    png_path = _output(args.plot, inputs, "--plot") if args.plot else None
+    inputs = (*vehicle_inputs(vehicle), str(course.path))
+    csv_path = _output(args.csv, inputs, "--csv", args.force) if args.csv else None
+    png_path = _output(args.plot, inputs, "--plot", args.force, others=(csv_path,)) if args.plot else None
     if png_path is not None and png_path.suffix.lower() != ".png":
         raise ConfigError(args.plot, None, "--plot: must end in .png")
     car = Car.from_vehicle(vehicle)

@@ -69,9 +69,19 @@ def test_an_output_onto_an_input_file_is_refused(tmp_path, capsys):
                      "  - straight: {length: 50}\n  - turn_left: {radius: 10, angle: 90}\n"
                      "  - straight: {length: 50}\n")
     before = track.read_text()
-    assert main(["laptime", "--track", str(track), "--csv", str(track)]) == 2
-    assert "overwrite an input" in capsys.readouterr().err
+    assert main(["laptime", "--track", str(track), "--csv", str(track), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "--csv" in err and "is an input of this command" in err and err.count("\n") == 1, err
     assert track.read_text() == before
+
+
+def test_an_existing_trace_needs_force(tmp_path, capsys):
+    out = tmp_path / "trace.csv"
+    out.write_text("mine\n")
+    assert main(["laptime", "--csv", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--csv" in err and "--force" in err, err
+    assert out.read_text() == "mine\n"
 
 
 def test_a_car_that_cannot_drive_off_is_one_line_not_a_traceback(monkeypatch, capsys):
