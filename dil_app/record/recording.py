@@ -25,6 +25,7 @@ import json
 import logging
 import math
 import os
+import stat
 import sys
 from collections.abc import Iterable
 from contextlib import contextmanager
@@ -251,6 +252,9 @@ def read_lap(path: str | Path, course=None) -> RecordedLap:
     p = Path(path)
     if not p.exists():
         raise RecordingError(p, "file not found")
+    if not p.is_file():  # a named pipe would block the read, a folder fail inside asammdf
+        raise RecordingError(p, "is a named pipe, not a lap file" if stat.S_ISFIFO(p.stat().st_mode)
+                             else "is not a regular file (a lap file is .mf4 or .partial)")
     if p.suffix == PARTIAL_SUFFIX:
         lap = read_partial(p)
         _check_course(p, lap.meta, course)

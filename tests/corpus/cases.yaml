@@ -960,3 +960,27 @@
   - '{corpus}/v_deep.yaml'
   says:
   - v_deep.yaml
+- id: r_named_pipe_lap
+  args:
+  - info
+  - '{tmp}/lap_01.mf4'
+  says:
+  - lap_01.mf4
+  - named pipe
+  fifo: lap_01.mf4
+- id: r_named_pipe_export
+  args:
+  - export
+  - '{tmp}/lap_01.mf4'
+  - --csv
+  - '{tmp}/out.csv'
+  says:
+  - lap_01.mf4
+  - named pipe
+  fifo: lap_01.mf4
+- id: r_folder_as_lap
+  args:
+  - replay
+  - '{tmp}'
+  says:
+  - not a regular file
