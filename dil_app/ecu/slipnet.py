@@ -82,12 +82,40 @@ def _forward(x, ints, flt, buf):
     for layer in range(nl):
         nout = ints[2 + layer]
         last = layer == nl - 1
-        for j in range(nout):
+        row = nin + 1
+        j = 0
+        # four neurons at a time: each sum keeps its own order (bias, then inputs 0, 1, ...), so
+        # the result is bit for bit the one-at-a-time loop's, but the four chains of dependent
+        # additions overlap in the CPU (one chain waits ~4 cycles per add: ~0.7 us a tick for
+        # the shipped 7-20-20-1 network, measured on the session benchmark)
+        while j + 4 <= nout:
+            o0 = off
+            o1 = off + row
+            o2 = off + 2 * row
+            o3 = off + 3 * row
+            s0 = flt[o0]
+            s1 = flt[o1]
+            s2 = flt[o2]
+            s3 = flt[o3]
+            for i in range(nin):
+                b = buf[src + i]
+                s0 += flt[o0 + 1 + i] * b
+                s1 += flt[o1 + 1 + i] * b
+                s2 += flt[o2 + 1 + i] * b
+                s3 += flt[o3 + 1 + i] * b
+            buf[dst + j] = s0 if last else math.tanh(s0)
+            buf[dst + j + 1] = s1 if last else math.tanh(s1)
+            buf[dst + j + 2] = s2 if last else math.tanh(s2)
+            buf[dst + j + 3] = s3 if last else math.tanh(s3)
+            off += 4 * row
+            j += 4
+        while j < nout:
             s = flt[off]
             for i in range(nin):
                 s += flt[off + 1 + i] * buf[src + i]
-            off += nin + 1
+            off += row
             buf[dst + j] = s if last else math.tanh(s)
+            j += 1
         src, dst = dst, src
         nin = nout
     return buf[src] * flt[0]
