@@ -247,8 +247,11 @@ def test_a_remote_browser_may_control_only_with_the_token_in_its_url(network_ses
     for page_url, allowed in ((url.partition("/?websocket=")[0], False), (url, True)):
         ctx, page = _open(browser, page_url)
         assert _wait(lambda: v.clients == 1), "the browser never connected"
+        # viser lists a client before our connect handler has admitted it (a race a loaded
+        # machine lost once): wait for the handler too
+        assert _wait(lambda: bool(v._views) and v.access.known(max(v._views))), "the client was never admitted"
         cid = max(v._views)
-        assert v.access.known(cid) and v.access.allowed(cid) == allowed
+        assert v.access.allowed(cid) == allowed
         if not allowed:
             page.get_by_text("View only").first.wait_for(timeout=60000)  # [ms] it is told so
         ctx.close()
