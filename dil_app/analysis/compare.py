@@ -520,9 +520,95 @@ def maneuver_table(c: Comparison) -> tuple[list[str], list[list[Any]]]:
     return headers, rows
 
 
-def write_report(c: Comparison, out: str | Path) -> Path:
-    """The HTML report with its PNG plots in ``out``; returns the ``index.html`` path."""
-    from dil_app.analysis.report import Report, figure
+def _sectors(c: Comparison) -> list[tuple[str, float, float]]:
+    """(name, from, to) [m] of the course's sectors on the grid's distance (the toolbar's zoom buttons)."""
+    if c.course is None:
+        return []
+    co = c.course
+    lines = [co.start_s, *co.sectors, co.finish_s if not co.closed else co.start_s + co.length]
+    s0, s1 = float(c.aligned.s[0]), float(c.aligned.s[-1])
+    out = []
+    for k, (a, b) in enumerate(zip(lines[:-1], lines[1:])):
+        a, b = max(a, s0), min(b, s1)
+        if b > a:
+            out.append((f"S{k + 1}", a, b))
+    return out
+
+
+def _time_grid(laps: Sequence[Any], step: float = 0.01) -> np.ndarray:
+    """A common time grid [s] over every lap's own time (maneuvers are overlaid against time)."""
+    t0 = min(float(lap.t[0]) for lap in laps)
+    t1 = max(float(lap.t[-1]) for lap in laps)
+    return t0 + step * np.arange(max(2, math.floor((t1 - t0) / step) + 1))
+
+
+def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
+    """The interactive charts of the report (delta time, then :data:`PLOTS`) and the track map (None for maneuvers).
+
+    Course laps: every chart on the distance grid (decimated to at most
+    :data:`dil_app.analysis.html_report.MAX_POINTS` points), one shared cursor and zoom, sector
+    lines dashed. Maneuvers: the delta against the distance travelled, the channels against
+    time on a common 10 ms grid, each with a cursor of its own axis.
+    """
+    from dil_app.analysis import html_report as H
+
+    al = c.aligned
+    keep = H.thin(len(al.s))
+    s = al.s[keep]
+    marks = [b for _n, _a, b in _sectors(c)[:-1]]
+    dist = "lap" if c.course is not None else "dist"
+    out = [H.Chart("Delta time to the reference", f"{al.axis} [m]", "delta time [s] (+ behind)", s,
+                   [H.Series(al.labels[i], d[keep], H.color(i), width=1.0 if i == al.ref else 1.4)
+                    for i, d in enumerate(al.delta)], sync=dist, marks=marks,
+                   caption=f"t(s) - t_ref(s) against {al.axis}; above zero = behind {al.labels[al.ref]}",
+                   png="delta_time.png" if png else "")]
+    t_grid = None if c.course is not None else _time_grid(al.laps)
+    for name, title, chans, ylabel in PLOTS:
+        series, missing = [], []
+        for i, lap in enumerate(al.laps):
+            for ch, scale, suffix in chans:
+                if c.course is not None:
+                    v = al.values(i, ch)
+                    v = None if v is None else v[keep]
+                else:
+                    tv = channel(lap, ch)
+                    v = None if tv is None else H.on_grid(t_grid, *tv)
+                if v is None:
+                    missing.append(f"{al.labels[i]}: {ch}")
+                    continue
+                series.append(H.Series(al.labels[i] + suffix, scale * v, H.color(i), dash=scale < 0))
+        if not series:
+            continue
+        x = s if c.course is not None else t_grid
+        out.append(H.Chart(title, f"{al.axis} [m]" if c.course is not None else "time [s]", ylabel, x, series,
+                           sync=dist if c.course is not None else "time", marks=marks if c.course is not None else (),
+                           caption="missing: " + ", ".join(missing) if missing else "",
+                           png=f"{name}.png" if png else ""))
+    if c.course is None:
+        return out, None
+    smp = c.course.sample(1.0)
+    laps = []
+    for i, lap in enumerate(al.laps):
+        v = al.values(i, "speed")
+        speed = 3.6 * (v if v is not None else np.gradient(al.s, al.t_abs[i]))
+        laps.append(H.MapLap(al.labels[i], al.values(i, "x")[keep], al.values(i, "y")[keep], al.delta[i][keep],
+                             speed[keep], H.color(i)))
+    first = next((i for i in range(len(laps)) if i != al.ref), al.ref)
+    tmap = H.TrackMap(laps, [(smp[k][:, 0], smp[k][:, 1]) for k in ("left_edge", "right_edge")], sync=dist,
+                      lap=first, caption="each lap's line on the course, coloured by its delta time to the reference "
+                                         f"({al.labels[al.ref]}) or by its speed; the markers follow the cursor")
+    return out, tmap
+
+
+def write_report(c: Comparison, out: str | Path, png: bool = False) -> Path:
+    """The report in ``out``: one self-contained interactive ``index.html``; with ``png`` also the PNG figures.
+
+    The page holds the lap and sector table, the delta-time chart, the track map and the
+    overlaid channels (:func:`charts`), all zoomable with one linked cursor. ``png`` adds the
+    matplotlib figures of the same plots (``delta_time.png``, ``path.png``, one per
+    :data:`PLOTS`) beside it, for papers, each linked under its chart. Returns the ``index.html`` path.
+    """
+    from dil_app.analysis.report import Report
 
     al = c.aligned
     rep = Report(out, "dil compare: " + ", ".join(al.labels))
@@ -541,7 +627,29 @@ def write_report(c: Comparison, out: str | Path) -> Path:
         h, rows = maneuver_table(c)
         rep.table(h, rows)
 
-    rep.section("Delta time to the reference")
+    chs, tmap = charts(c, png)
+    rep.section("Delta time and the track" if tmap is not None else "Delta time to the reference")
+    rep.toolbar("lap" if c.course is not None else "dist", _sectors(c))
+    rep.chart(chs[0])
+    if tmap is not None:
+        rep.track_map(tmap)
+    rep.section("Channels" + (f" against {al.axis}" if c.course is not None else " against time"))
+    if c.course is None:
+        rep.toolbar("time")
+    for ch in chs[1:]:
+        rep.chart(ch)
+    if png:
+        _write_pngs(c, rep)
+        rep.section("PNG figures (--png)")
+        rep.links([p.name for p in rep.plots])
+    return rep.write()
+
+
+def _write_pngs(c: Comparison, rep) -> None:
+    """The matplotlib figures of the report (``--png``), saved beside ``index.html``."""
+    from dil_app.analysis.report import figure
+
+    al = c.aligned
     fig, ax = figure(9, 3.5)
     for i, d in enumerate(al.delta):
         ax.plot(al.s, d, label=al.labels[i], lw=1.0 if i != al.ref else 0.8)
@@ -550,7 +658,7 @@ def write_report(c: Comparison, out: str | Path) -> Path:
     ax.set_ylabel("delta time [s] (+ behind)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    rep.plot(fig, "delta_time", f"t(s) - t_ref(s) against {al.axis}; above zero = behind {al.labels[al.ref]}")
+    rep.save_png(fig, "delta_time")
 
     if c.course is not None:
         fig, ax = figure(6, 6)
@@ -563,12 +671,10 @@ def write_report(c: Comparison, out: str | Path) -> Path:
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.legend(fontsize=7)
-        rep.plot(fig, "path", "paths driven, with the road edges")
+        rep.save_png(fig, "path")
 
-    rep.section("Channels" + (f" against {al.axis}" if c.course is not None else " against time"))
     for name, title, chans, ylabel in PLOTS:
         fig, ax = figure(9, 3.2)
-        missing = []
         for i, lap in enumerate(al.laps):
             for ch, scale, suffix in chans:
                 if c.course is not None:
@@ -578,7 +684,6 @@ def write_report(c: Comparison, out: str | Path) -> Path:
                     tv = channel(lap, ch)
                     xs, v = (None, None) if tv is None else tv
                 if v is None:
-                    missing.append(f"{al.labels[i]}: {ch}")
                     continue
                 ax.plot(xs, scale * v, lw=0.9, label=al.labels[i] + suffix,
                         color=f"C{i % 10}", ls="-" if scale >= 0 else "--")
@@ -588,5 +693,4 @@ def write_report(c: Comparison, out: str | Path) -> Path:
         ax.grid(alpha=0.3)
         if ax.lines:
             ax.legend(fontsize=7)
-        rep.plot(fig, name, title + (f" (missing: {', '.join(missing)})" if missing else ""))
-    return rep.write()
+        rep.save_png(fig, name)

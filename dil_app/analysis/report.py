@@ -1,8 +1,10 @@
-"""A small HTML report writer: sections, paragraphs, tables and PNG plots (matplotlib, Agg).
+"""A small HTML report writer: sections, paragraphs, tables, interactive charts and PNG plots.
 
-The report is an adapter at the edge: the analysis code hands it finished numbers and
-matplotlib figures; it writes ``index.html`` and one PNG per plot into one folder, and
-knows every plot it listed (:attr:`Report.plots`), so a test can check that each exists.
+The report is an adapter at the edge: the analysis code hands it finished numbers, charts
+(:class:`dil_app.analysis.html_report.Chart`, :class:`~dil_app.analysis.html_report.TrackMap`:
+uPlot and the data inlined, so ``index.html`` stands alone and opens offline) and matplotlib
+figures; it writes ``index.html`` and one PNG per figure into one folder, and knows every PNG
+it wrote (:attr:`Report.plots`), so a test can check that each exists.
 Figures are made with :func:`figure` (a ``matplotlib.figure.Figure`` on the Agg canvas,
 no pyplot state, safe in worker processes and on a headless machine).
 """
@@ -82,6 +84,8 @@ class Report:
         self.title = title
         self._body: list[str] = []
         self.plots: list[Path] = []  # every PNG this report references, in order
+        self.charts: list = []  # (html_report.Chart, element id), in page order
+        self.maps: list = []  # (html_report.TrackMap, element id)
 
     def section(self, title: str, level: int = 2) -> None:
         """Add a heading of ``level`` (``<h2>`` by default)."""
@@ -105,22 +109,61 @@ class Report:
         self._body.append("\n".join(out))
 
     def plot(self, fig, name: str, caption: str = "") -> Path:
-        """Save ``fig`` as ``<name>.png`` and reference it; returns the PNG path."""
+        """Save ``fig`` as ``<name>.png`` and show it in the page; returns the PNG path."""
+        path = self.save_png(fig, name)
+        cap = f"<figcaption>{html.escape(caption)}</figcaption>" if caption else ""
+        self._body.append(f'<figure><img src="{html.escape(path.name)}" alt="{html.escape(name)}">{cap}</figure>')
+        return path
+
+    def save_png(self, fig, name: str) -> Path:
+        """Save ``fig`` as ``<name>.png`` beside the page without showing it (a chart links it); returns the path."""
         path = self.folder / f"{_slug(name)}.png"
         if path in self.plots:
             raise ValueError(f"plot name {name!r} used twice in one report")
         fig.tight_layout()
         fig.savefig(path)
         self.plots.append(path)
-        cap = f"<figcaption>{html.escape(caption)}</figcaption>" if caption else ""
-        self._body.append(f'<figure><img src="{html.escape(path.name)}" alt="{html.escape(name)}">{cap}</figure>')
         return path
+
+    def links(self, names: Sequence[str]) -> None:
+        """Add a line of links to files beside the page (the PNG figures)."""
+        self._body.append("<p>" + " · ".join(f'<a href="{html.escape(n)}">{html.escape(n)}</a>' for n in names)
+                          + "</p>")
+
+    def chart(self, chart) -> str:
+        """Add an interactive chart (:class:`dil_app.analysis.html_report.Chart`); returns its element id."""
+        from dil_app.analysis.html_report import chart_block
+
+        cid = f"chart{len(self.charts)}"
+        self.charts.append((chart, cid))
+        self._body.append(chart_block(chart, cid))
+        return cid
+
+    def track_map(self, track_map) -> str:
+        """Add a track map (:class:`dil_app.analysis.html_report.TrackMap`); returns its element id."""
+        from dil_app.analysis.html_report import map_block
+
+        mid = f"map{len(self.maps)}"
+        self.maps.append((track_map, mid))
+        self._body.append(map_block(track_map, mid))
+        return mid
+
+    def toolbar(self, sync: str, sectors: Sequence[tuple[str, float, float]] = ()) -> None:
+        """Add the pan / zoom / reset / sector buttons of the charts of ``sync``."""
+        from dil_app.analysis.html_report import toolbar
+
+        self._body.append(toolbar(sync, sectors))
 
     def write(self) -> Path:
         """Write ``index.html`` (to a temporary name, then rename) and return its path."""
-        page = ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\">"
-                f"<title>{html.escape(self.title)}</title><style>{CSS}</style></head><body>\n"
-                f"<h1>{html.escape(self.title)}</h1>\n" + "\n".join(self._body) + "\n</body></html>\n")
+        head = tail = ""
+        if self.charts or self.maps:
+            from dil_app.analysis.html_report import page_assets
+
+            head, tail = page_assets(self.charts, self.maps)
+        page = ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><link rel=\"icon\" href=\"data:,\">"
+                f"<title>{html.escape(self.title)}</title><style>{CSS}</style>{head}</head><body>\n"
+                f"<h1>{html.escape(self.title)}</h1>\n" + "\n".join(self._body) + f"\n{tail}\n</body></html>\n")
         path = self.folder / "index.html"
         tmp = path.with_suffix(".html.tmp")
         tmp.write_text(page, encoding="utf-8")

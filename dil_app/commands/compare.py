@@ -1,4 +1,4 @@
-"""``dil compare LAP... [--ref LAP]``: laps aligned by distance, overlaid, with delta time, in an HTML report."""
+"""``dil compare LAP... [--ref LAP] [--png]``: laps aligned by distance, overlaid, with delta time, in an interactive HTML report."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from dil_app.errors import DilError
 
 
 def run(args: argparse.Namespace) -> int:
-    """Align laps by distance along the course; HTML report with overlaid plots, delta time, lap/sector times."""
+    """Align laps by distance along the course; an interactive HTML report (overlays, delta time, track map, sector times)."""
     from dil_app.analysis import compare as C
     from dil_app.analysis.report import text_table
     from dil_app.config.course_file import load_course
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         h, rows = C.maneuver_table(cmp)
         print()
         print(text_table(h, rows, title="maneuver figures"))
-    index = C.write_report(cmp, args.out)
+    index = C.write_report(cmp, args.out, png=args.png)
     print(f"report -> {index}" + (f" ({len(cmp.skipped)} file(s) skipped)" if cmp.skipped else ""))
     return 0
 
@@ -66,4 +66,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ds", type=float, default=1.0, help="distance grid step [m] (default 1)")
     parser.add_argument("--out", default="runs/compare",
                         help="report folder (default runs/compare; replacing a report there needs --force)")
+    parser.add_argument("--png", action="store_true",
+                        help="also write each plot as a PNG beside the report (matplotlib), for papers")
     add_force_option(parser)
