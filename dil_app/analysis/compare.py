@@ -542,8 +542,11 @@ def _time_grid(laps: Sequence[Any], step: float = 0.01) -> np.ndarray:
     return t0 + step * np.arange(max(2, math.floor((t1 - t0) / step) + 1))
 
 
-def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
-    """The interactive charts of the report (delta time, then :data:`PLOTS`) and the track map (None for maneuvers).
+def charts(c: Comparison, png: bool = False) -> tuple[list, Any, list[str]]:
+    """The interactive charts of the report (delta time, then :data:`PLOTS`), the track map and the plots left out.
+
+    The track map is None for maneuvers; a plot none of the laps has a channel of is left out
+    (its title in the third list).
 
     Course laps: every chart on the distance grid (decimated to at most
     :data:`dil_app.analysis.html_report.MAX_POINTS` points), one shared cursor and zoom, sector
@@ -563,6 +566,7 @@ def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
                    caption=f"t(s) - t_ref(s) against {al.axis}; above zero = behind {al.labels[al.ref]}",
                    png="delta_time.png" if png else "")]
     t_grid = None if c.course is not None else _time_grid(al.laps)
+    absent = []
     for name, title, chans, ylabel in PLOTS:
         series, missing = [], []
         for i, lap in enumerate(al.laps):
@@ -578,6 +582,7 @@ def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
                     continue
                 series.append(H.Series(al.labels[i] + suffix, scale * v, H.color(i), dash=scale < 0))
         if not series:
+            absent.append(title)
             continue
         x = s if c.course is not None else t_grid
         out.append(H.Chart(title, f"{al.axis} [m]" if c.course is not None else "time [s]", ylabel, x, series,
@@ -585,7 +590,7 @@ def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
                            caption="missing: " + ", ".join(missing) if missing else "",
                            png=f"{name}.png" if png else ""))
     if c.course is None:
-        return out, None
+        return out, None, absent
     smp = c.course.sample(1.0)
     laps = []
     for i, lap in enumerate(al.laps):
@@ -597,7 +602,7 @@ def charts(c: Comparison, png: bool = False) -> tuple[list, Any]:
     tmap = H.TrackMap(laps, [(smp[k][:, 0], smp[k][:, 1]) for k in ("left_edge", "right_edge")], sync=dist,
                       lap=first, caption="each lap's line on the course, coloured by its delta time to the reference "
                                          f"({al.labels[al.ref]}) or by its speed; the markers follow the cursor")
-    return out, tmap
+    return out, tmap, absent
 
 
 def write_report(c: Comparison, out: str | Path, png: bool = False) -> Path:
@@ -627,13 +632,15 @@ def write_report(c: Comparison, out: str | Path, png: bool = False) -> Path:
         h, rows = maneuver_table(c)
         rep.table(h, rows)
 
-    chs, tmap = charts(c, png)
+    chs, tmap, absent = charts(c, png)
     rep.section("Delta time and the track" if tmap is not None else "Delta time to the reference")
     rep.toolbar("lap" if c.course is not None else "dist", _sectors(c))
     rep.chart(chs[0])
     if tmap is not None:
         rep.track_map(tmap)
     rep.section("Channels" + (f" against {al.axis}" if c.course is not None else " against time"))
+    if absent:
+        rep.text("Not recorded in any of these laps: " + ", ".join(absent) + ".", note=True)
     if c.course is None:
         rep.toolbar("time")
     for ch in chs[1:]:

@@ -200,15 +200,20 @@ def test_recording_from_another_course_by_its_metadata():
 def test_report_contains_every_plot_it_lists(tmp_path):
     course = bend()
     cmp = C.compare([lap_on(course, 12.0, name="a"), lap_on(course, 14.0, name="b")], course, ref=1)
-    index = C.write_report(cmp, tmp_path / "rep")
+    index = C.write_report(cmp, tmp_path / "rep", png=True)  # --png: the figures for papers too
     page = index.read_text()
     pngs = sorted((tmp_path / "rep").glob("*.png"))
     names = {p.stem for p in pngs}
     assert {name for name, *_ in C.PLOTS} | {"delta_time", "path"} <= names
     for p in pngs:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-        assert f'src="{p.name}"' in page
-    assert "Lap and sector times" in page and "missing" in page  # the synthetic laps lack most channels
+        assert f'href="{p.name}"' in page
+    assert "Lap and sector times" in page
+    # the synthetic laps have x, y, speed and beta only: the other plots are named as not recorded
+    assert "Not recorded in any of these laps: Throttle and brake, Steering-wheel angle, Gear" in page
+    charts, tmap, absent = C.charts(cmp)
+    assert [ch.title for ch in charts] == ["Delta time to the reference", "Speed", "Body slip angle"]
+    assert tmap is not None and len(absent) == len(C.PLOTS) - 2
 
 
 def test_cli_compare_goes_on_with_the_laps_it_can_read(lap_files, tmp_path, capsys):
