@@ -950,6 +950,144 @@ def _best_laps_figure(res: StudyResult):
     return fig
 
 
+# ----------------------------------------------------------------------------- the interactive charts
+
+# matplotlib's "tab:" colours as the page's CSS colours, so the charts and the --png figures agree
+HEX = {"tab:gray": "#7f7f7f", "tab:blue": "#1f77b4", "tab:olive": "#bcbd22", "tab:brown": "#8c564b",
+       "tab:red": "#d62728", "tab:green": "#2ca02c", "tab:purple": "#9467bd"}
+STEP = 0.01  # [s] the charts' common time grid (the runs' rows are at 100 Hz)
+
+
+def _hex(c: str) -> str:
+    return HEX.get(COLORS.get(c, ""), "#333333")
+
+
+def _figure_name(spec: FigureSpec, side: str) -> str:
+    return f"fig_{spec.number.replace('.', '_')}" + (f"_{side}" if side else "")
+
+
+def chart_of(spec: FigureSpec, side: str, res: StudyResult, png: bool = False):
+    """The interactive chart of ``spec`` for one side: what :func:`draw` draws, on one x grid.
+
+    The runs of a maneuver share a time grid (:data:`STEP`) over the thesis's window; its
+    charts share a cursor (``sync`` = the maneuver and side). Figure 5.6 (lateral deviation
+    against position) has an axis of its own, as does figure 5.15 (the autocross corner).
+    None if there is nothing to draw.
+    """
+    from dil_app.analysis import html_report as H
+
+    title = f"Figure {spec.number}: {spec.title}" + (f" ({side})" if side else "")
+    name = _figure_name(spec, side) + ".png" if png else ""
+    truth_est = ("Slip Angle Velocity", "Slip Angle Velocity Estimate")
+    if spec.maneuver == "autocross":
+        c = next(c for c in spec.configs if res.sessions.get(c) and res.sessions[c].corner)
+        k = res.sessions[c].corner
+        t = np.asarray(k["t"], float)
+        return H.Chart(title, "Time (s)", spec.ylabel, t,
+                       [H.Series(truth_est[0], np.asarray(k["truth"], float), "#000000", width=1.6),
+                        H.Series(truth_est[1], np.asarray(k["est"], float), "#d62728")],
+                       sync="autocross_corner", png=name,
+                       caption=f"{CONFIGS[c].name}, lap {k['number']}, s {k['s'][0]:.0f}-{k['s'][1]:.0f} m")
+    runs = [(c, res.maneuvers[(c, f"{spec.maneuver}_{side}")]) for c in spec.configs
+            if _rows(res.maneuvers.get((c, f"{spec.maneuver}_{side}"))) is not None]
+    if not runs:
+        return None
+    t0, t1 = _window(spec, [r for _c, r in runs])
+    grid = t0 + STEP * np.arange(max(2, math.floor((t1 - t0) / STEP + 1e-9) + 1))
+    sync = f"{spec.maneuver}_{side}"
+    if spec.quantity == "estimate":
+        from dil_app.analysis.estimator_eval import series
+
+        _c, run = runs[0]
+        if run.result.ecu is None:
+            return None
+        t, est, truth, _g = series(run.result.rows, run.result.ecu)
+        return H.Chart(title, "Time (s)", spec.ylabel, grid,
+                       [H.Series(truth_est[0], H.on_grid(grid, t, truth), "#000000", width=1.6),
+                        H.Series(truth_est[1], H.on_grid(grid, t, est), "#d62728")], sync=sync, png=name)
+    lines, spans = [], []
+    xs = None
+    if spec.quantity == "lateral":  # against the position along the sine's start heading, on a 0.05 m grid
+        paths = []
+        for c, run in runs:
+            t, along, lat = _lateral(run, side)
+            m = (t >= t0) & (t <= t1)
+            paths.append((c, run, along[m], lat[m]))
+        lo = min((float(a[0]) for _c, _r, a, _l in paths if len(a)), default=0.0)
+        hi = max((float(a[-1]) for _c, _r, a, _l in paths if len(a)), default=1.0)
+        xs = lo + 0.05 * np.arange(max(2, math.floor((hi - lo) / 0.05) + 1))
+        for c, run, a, lat in paths:
+            order = np.argsort(a, kind="stable")
+            lines.append((c, run, H.on_grid(xs, a[order], lat[order])))
+        sync = f"{spec.maneuver}_{side}_position"
+    else:
+        xs = grid
+        for c, run in runs:
+            t, y = _series(run, spec.quantity)
+            v = H.on_grid(grid, t, y)
+            lines.append((c, run, v))
+            if run.result.status == "completed" and np.isfinite(v).any():
+                spans.append((float(np.nanmin(v)), float(np.nanmax(v))))
+    y_range = None
+    if spans and len(spans) < len(runs):  # a run that spun would flatten the others to a line
+        lo, hi = min(a for a, _b in spans), max(b for _a, b in spans)
+        pad = 0.25 * (hi - lo) or 0.1
+        y_range = (lo - pad, hi + pad)
+    series = [H.Series(CONFIGS[c].label + ("" if run.result.status == "completed" else f" ({run.result.status})"),
+                       v, _hex(c), dash=STYLES.get(c) == "--") for c, run, v in lines]
+    return H.Chart(title, "Position (m)" if spec.quantity == "lateral" else "Time (s)", spec.ylabel, xs, series,
+                   sync=sync, y_range=y_range, png=name)
+
+
+def _progression_chart(res: StudyResult, png: bool = False):
+    from dil_app.analysis import html_report as H
+
+    cfgs = [c for c in res.plan.session_configs if res.sessions.get(c) and res.sessions[c].laps]
+    n = max([len(res.sessions[c].laps) for c in cfgs] + [len(TR.TABLE_B2.get(TR.thesis_key(c)) or ()) for c in cfgs])
+    laps = np.arange(1, n + 1, dtype=float)
+    series = []
+    for c in cfgs:
+        v = np.full(n, np.nan)
+        for x in res.sessions[c].laps:
+            if x["finished"] and 1 <= x["number"] <= n:
+                v[x["number"] - 1] = x["total"]
+        series.append(H.Series(f"{CONFIGS[c].name} ours", v, _hex(c), dash=STYLES.get(c) == "--"))
+        th = TR.TABLE_B2.get(TR.thesis_key(c))
+        if th and c != "svc-oracle":
+            w = np.full(n, np.nan)
+            w[:len(th)] = th
+            series.append(H.Series(f"{CONFIGS[c].name} thesis (B.2)", w, _hex(c), dash=True, width=1.0))
+    return H.Chart("Autocross learning: lap-time progression (ours solid, thesis table B.2 dashed)", "lap",
+                   "lap time incl. penalties [s]", laps, series, sync="laps", height=300,
+                   png="lap_progression.png" if png else "")
+
+
+def _best_laps_charts(res: StudyResult, png: bool = False) -> list:
+    """Delta time and speed of each configuration's best lap against the fastest, by distance (two linked charts)."""
+    from dil_app.analysis import html_report as H
+    from dil_app.analysis.compare import LapTrace, align
+    from dil_app.config.course_file import load_course
+
+    course = load_course(res.plan.course)
+    cfgs = [c for c in res.plan.session_configs if res.sessions.get(c) and res.sessions[c].best]
+    laps = [LapTrace(Path(c), {"label": CONFIGS[c].name}, res.sessions[c].best["t"],
+                     {k: res.sessions[c].best[k] for k in ("x", "y", "speed", "beta", "ay")}) for c in cfgs]
+    totals = [res.sessions[c].best_lap()["total"] for c in cfgs]
+    ref = int(np.argmin(totals))
+    al = align(laps, course, ds=1.0, ref=ref)
+    keep = H.thin(len(al.s))
+    labels = [f"{CONFIGS[c].name} (lap {res.sessions[c].best['number']})" for c in cfgs]
+    x = al.s[keep]
+    return [H.Chart("Best laps aligned by distance: delta time", "distance along the course [m]",
+                    f"delta to {CONFIGS[cfgs[ref]].name} [s]", x,
+                    [H.Series(lb, al.delta[i][keep], _hex(c), dash=STYLES.get(c) == "--")
+                     for i, (c, lb) in enumerate(zip(cfgs, labels))], sync="best", marks=course.sectors,
+                    png="best_laps_delta.png" if png else ""),
+            H.Chart("Best laps aligned by distance: speed", "distance along the course [m]", "speed [km/h]", x,
+                    [H.Series(lb, 3.6 * al.values(i, "speed")[keep], _hex(c), dash=STYLES.get(c) == "--")
+                     for i, (c, lb) in enumerate(zip(cfgs, labels))], sync="best", marks=course.sectors)]
+
+
 # ----------------------------------------------------------------------------- the report
 
 
@@ -960,8 +1098,13 @@ def _load() -> str:
         return "n/a"
 
 
-def write_report(res: StudyResult, out: str | Path) -> Path:
-    """The study's HTML report with every figure as PNG in ``out``; returns ``index.html``."""
+def write_report(res: StudyResult, out: str | Path, png: bool = False) -> Path:
+    """The study's report in ``out``: one self-contained interactive ``index.html``; returns its path.
+
+    Every figure is an interactive chart (zoom, pan, a cursor linked across the figures of
+    one maneuver and side: :mod:`dil_app.analysis.html_report`); ``png`` also writes each
+    figure as a PNG beside it (matplotlib, the thesis's look, for papers), linked under its chart.
+    """
     from dil_app import __version__
     from dil_app.analysis.report import Report
 
@@ -1004,10 +1147,16 @@ def write_report(res: StudyResult, out: str | Path) -> Path:
                                f"that differ only by the autopilot's learning rate, nudged by "
                                f"{100 * REPEAT_NUDGE:g} % each (run 1 is the one above). A lap-time difference "
                                "between configurations smaller than the spread is not resolved by one session.")
-        rep.plot(_progression_figure(res), "lap_progression", "Lap-time progression, ours and table B.2")
+        if any(r.laps for r in res.sessions.values()):
+            rep.chart(_progression_chart(res, png))
+            if png:
+                rep.save_png(_progression_figure(res), "lap_progression")
         if sum(1 for c in res.sessions.values() if c.best) >= 1:
-            rep.plot(_best_laps_figure(res), "best_laps_delta", "Best laps of each configuration, delta time "
-                                                                "and speed against distance")
+            rep.toolbar("best")
+            for ch in _best_laps_charts(res, png):
+                rep.chart(ch)
+            if png:
+                rep.save_png(_best_laps_figure(res), "best_laps_delta")
 
     if res.maneuvers:
         rep.section("Maneuvers: the thesis's numbers beside ours (5.1.1-5.1.3)")
@@ -1023,13 +1172,27 @@ def write_report(res: StudyResult, out: str | Path) -> Path:
         rep.text("Time axes are the thesis's; for the lane change the axis is anchored at the sine's start, "
                  "4.5 s as in the thesis (our maneuver file now starts it there too). "
                  "Dashed: SVC with the oracle estimate.", note=True)
-        for spec, side in figs:
+        rep.text("Drag across a chart to zoom; the wheel zooms, shift + drag or shift + wheel pans, a double "
+                 "click shows all. The cursor is shared by the figures of one maneuver and side.", note=True)
+        group = None
+        order = {m: k for k, m in enumerate((*MANEUVERS, "autocross"))}  # grouped by maneuver and side
+        for spec, side in sorted(figs, key=lambda f: (order.get(f[0].maneuver, 9), f[1])):
+            ch = chart_of(spec, side, res, png)
+            if ch is None:
+                continue
             note = TR.ESTIMATOR_NOTES.get(spec.maneuver) if spec.quantity == "estimate" else None
-            cap = f"Figure {spec.number}" + (f" ({side})" if side else "") + f": {spec.title}"
             if note:
-                cap += f". Thesis ({note[0]}): {note[1]}."
-            rep.plot(draw(spec, side, res), f"fig_{spec.number.replace('.', '_')}" + (f"_{side}" if side else ""),
-                     cap)
+                ch.caption = (ch.caption + ". " if ch.caption else "") + f"Thesis ({note[0]}): {note[1]}."
+            if (spec.maneuver, side) != group:
+                group = (spec.maneuver, side)
+                rep.section(f"{spec.maneuver.replace('_', ' ')}" + (f", {side}" if side else ""), level=3)
+                rep.toolbar(ch.sync)
+            rep.chart(ch)
+            if png:
+                rep.save_png(draw(spec, side, res), _figure_name(spec, side))
+    if png and rep.plots:
+        rep.section("PNG figures (--png)")
+        rep.links([p.name for p in rep.plots])
 
     if res.sessions:
         rep.section("Lap-time progression: table B.2 equivalent")

@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
         res = S.load_results(args.from_results)
         check_output_folder(args.out, files=("index.html",), inputs=(args.from_results,), force=args.force)
         print(S.format_tables(res))
-        print(f"\nreport -> {S.write_report(res, args.out)} (from {args.from_results}; "
+        print(f"\nreport -> {S.write_report(res, args.out, png=args.png)} (from {args.from_results}; "
               f"study wall time {res.wall:.1f} s on {res.workers} workers)")
         return 0
     if args.workers is not None and args.workers < 1:
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             return 1
     print()
     print(S.format_tables(res))
-    index = S.write_report(res, args.out)
+    index = S.write_report(res, args.out, png=args.png)
     S.save_results(res, Path(args.out) / "results.pkl")
     failed = sum(1 for r in (*res.maneuvers.values(), *res.sessions.values()) if r.error)
     print(f"\nreport -> {index}; study wall time {res.wall:.1f} s on {res.workers} workers"
@@ -68,6 +68,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dil study``."""
     parser.add_argument("--out", default="runs/study",
                         help="report folder (default runs/study; replacing a report there needs --force)")
+    parser.add_argument("--png", action="store_true",
+                        help="also write each figure as a PNG beside the report (matplotlib), for papers")
     add_force_option(parser)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: the machine's cores)")
     parser.add_argument("--quick", action="store_true",

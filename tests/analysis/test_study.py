@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import re
 
@@ -82,13 +83,20 @@ def test_bad_options_are_one_line(capsys):
 def test_small_study_report_contains_every_plot_it_lists(tmp_path, capsys):
     out = tmp_path / "study"
     rc = main(["study", "--quick", "--maneuvers", "step_steer", "--configs", "ytdc,svc-net", "--laps", "2",
-               "--workers", "2", "--out", str(out)])
+               "--workers", "2", "--png", "--out", str(out)])
     text = capsys.readouterr().out
     assert rc == 0, text
     page = (out / "index.html").read_text()
-    listed = re.findall(r'<img src="([^"]+)"', page)
+    listed = sorted(set(re.findall(r'<a href="([^"]+\.png)"', page)))
     on_disk = sorted(p.name for p in out.glob("*.png"))
-    assert sorted(listed) == on_disk  # every plot it lists exists, and it lists every plot it wrote
+    assert listed == on_disk  # every PNG it links exists, and it links every PNG it wrote (--png)
+    data = json.loads(re.search(r'id="dil-report-data">(.*?)</script>', page, re.S).group(1))
+    titles = [c["title"] for c in data["charts"]]  # the same figures, interactive
+    for number in ("5.8", "5.9", "5.10", "5.13"):
+        (chart,) = [c for c in data["charts"] if c["title"].startswith(f"Figure {number}:")]
+        assert chart["sync"] == "step_steer_left"  # one cursor for the step steer's figures
+        assert all(sum(v is not None for v in s["values"]) > 100 for s in chart["series"])
+    assert any(t.startswith("Figure 5.15:") for t in titles) and any("lap-time progression" in t for t in titles)
     for name in on_disk:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (out / name).stat().st_size > 5000  # a drawn figure, not an empty canvas
@@ -105,7 +113,9 @@ def test_small_study_report_contains_every_plot_it_lists(tmp_path, capsys):
     # the report rebuilds from the saved results without running anything
     again = tmp_path / "again"
     assert main(["study", "--from-results", str(out / "results.pkl"), "--out", str(again)]) == 0
-    assert sorted(p.name for p in again.glob("*.png")) == on_disk
+    assert list(again.glob("*.png")) == []  # no --png: the interactive page alone
+    assert json.loads(re.search(r'id="dil-report-data">(.*?)</script>', (again / "index.html").read_text(),
+                                re.S).group(1))["charts"] == data["charts"]
     assert main(["study", "--from-results", str(out / "results.pkl"), "--out", str(again)]) == 2  # a report there
     assert "index.html exists; add --force" in capsys.readouterr().err
     assert main(["study", "--from-results", str(out / "index.html"), "--out", str(again), "--force"]) == 2
