@@ -306,9 +306,10 @@ SCRIPT = r"""
     interact(u);
   }
 
-  // colour scales: speed low (blue) to high (yellow); delta ahead (blue) - level (grey) - behind (red)
+  // colour scales: speed low (purple-blue) to high (yellow); delta ahead (blue) - level (yellow) - behind (red),
+  // no grey in either: grey is the other laps' lines
   var SPEED = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
-  var DELTA = [[33, 102, 172], [146, 197, 222], [210, 210, 210], [244, 165, 130], [178, 24, 43]];
+  var DELTA = [[33, 102, 172], [103, 169, 207], [240, 200, 80], [239, 138, 98], [178, 24, 43]];
   function ramp(stops, f) {
     f = Math.max(0, Math.min(1, f)) * (stops.length - 1);
     var i = Math.min(stops.length - 2, Math.floor(f)), t = f - i, a = stops[i], b = stops[i + 1];
@@ -364,7 +365,7 @@ SCRIPT = r"""
         M.segments++;
       }
       scaleEl.textContent = M.by === "delta"
-        ? "blue: ahead of the reference, red: behind (" + num(lo) + " .. " + num(hi) + " s)"
+        ? "blue: ahead of the reference, yellow: level, red: behind (" + num(lo) + " .. " + num(hi) + " s)"
         : "blue: slow, yellow: fast (" + num(lo) + " .. " + num(hi) + " km/h)";
       M.range = [lo, hi];
       render();
