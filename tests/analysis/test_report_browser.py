@@ -125,3 +125,33 @@ def test_the_map_colours_by_speed_on_the_toggle(page):
     lo, hi = page.evaluate("dilReport.maps[0].range")
     assert lo == pytest.approx(0.7 * 12.0 * 3.6, rel=0.02) and hi == pytest.approx(12.0 * 3.6, rel=0.02)  # km/h
     assert page.evaluate("dilReport.maps[0].segments") > 100
+
+
+def test_study_figures_share_a_cursor_per_maneuver(tmp_path):
+    """A small study's page (the step steer, YTDC and SVC): figures 5.8-5.10 and 5.13 with data, one cursor."""
+    from dil_app.cli import main
+
+    out = tmp_path / "study"
+    assert main(["study", "--quick", "--maneuvers", "step_steer", "--configs", "ytdc,svc-net", "--no-sessions",
+                 "--workers", "1", "--out", str(out)]) == 0
+    assert list(out.glob("*.png")) == []  # no --png
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            pg = browser.new_page(viewport={"width": 1100, "height": 800})
+            console = []
+            pg.on("console", lambda m: console.append((m.type, m.text)))
+            pg.on("pageerror", lambda e: console.append(("pageerror", str(e))))
+            pg.goto((out / "index.html").as_uri())
+            pg.wait_for_function("window.dilReport && window.dilReport.ready === true", timeout=WAIT)
+            titles = pg.evaluate("dilReport.plots.map(u => u.root.querySelector('.u-title').textContent)")
+            assert [t.split(":")[0] for t in titles] == ["Figure 5.8", "Figure 5.9", "Figure 5.10", "Figure 5.13"]
+            sizes = pg.evaluate("dilReport.plots.map(u => u.data.slice(1).map(s => s.filter(v => v != null).length))")
+            assert [len(s) for s in sizes] == [2, 2, 2, 2] and min(min(s) for s in sizes) > 100, sizes
+            _hover(pg, 0, 0.5)
+            pg.wait_for_function("dilReport.plots.every(u => u.cursor.idx != null)", timeout=WAIT)
+            at = pg.evaluate("dilReport.plots.map(u => u.data[0][u.cursor.idx])")
+            assert max(at) - min(at) < 0.02  # the same time on every figure of the maneuver (their grids differ)
+            assert [m for m in console if m[0] in ("error", "pageerror", "warning")] == []
+        finally:
+            browser.close()
