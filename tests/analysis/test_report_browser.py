@@ -26,22 +26,34 @@ WAIT = 30_000  # [ms] for the page's script on a loaded machine
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory):
-    """The report of two synthetic laps open in Chromium, with every console message and request kept."""
-    index = C.write_report(report_laps.comparison(), tmp_path_factory.mktemp("report") / "rep")
+def chromium():
+    """One headless Chromium for the module (playwright's sync API allows one driver at a time)."""
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        pg = browser.new_page(viewport={"width": 1100, "height": 800})
-        pg.dil_console, pg.dil_requests = [], []
-        pg.on("console", lambda m: pg.dil_console.append((m.type, m.text)))
-        pg.on("pageerror", lambda e: pg.dil_console.append(("pageerror", str(e))))
-        pg.on("request", lambda r: pg.dil_requests.append(r.url))
-        pg.goto(index.as_uri())
-        pg.wait_for_function("window.dilReport && window.dilReport.ready === true", timeout=WAIT)
-        yield pg
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        pg.screenshot(path=str(SHOTS / "compare_report.png"), full_page=True)
+        yield browser
         browser.close()
+
+
+def _open(browser, index: Path):
+    """``index`` in a new page, once its script is done, with every console message and request kept."""
+    pg = browser.new_page(viewport={"width": 1100, "height": 800})
+    pg.dil_console, pg.dil_requests = [], []
+    pg.on("console", lambda m: pg.dil_console.append((m.type, m.text)))
+    pg.on("pageerror", lambda e: pg.dil_console.append(("pageerror", str(e))))
+    pg.on("request", lambda r: pg.dil_requests.append(r.url))
+    pg.goto(index.as_uri())
+    pg.wait_for_function("window.dilReport && window.dilReport.ready === true", timeout=WAIT)
+    return pg
+
+
+@pytest.fixture(scope="module")
+def page(chromium, tmp_path_factory):
+    """The report of two synthetic laps open in Chromium."""
+    pg = _open(chromium, C.write_report(report_laps.comparison(), tmp_path_factory.mktemp("report") / "rep"))
+    yield pg
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    pg.screenshot(path=str(SHOTS / "compare_report.png"), full_page=True)
+    pg.close()
 
 
 def _cursors(pg) -> list:
@@ -127,7 +139,7 @@ def test_the_map_colours_by_speed_on_the_toggle(page):
     assert page.evaluate("dilReport.maps[0].segments") > 100
 
 
-def test_study_figures_share_a_cursor_per_maneuver(tmp_path):
+def test_study_figures_share_a_cursor_per_maneuver(chromium, tmp_path):
     """A small study's page (the step steer, YTDC and SVC): figures 5.8-5.10 and 5.13 with data, one cursor."""
     from dil_app.cli import main
 
@@ -135,23 +147,17 @@ def test_study_figures_share_a_cursor_per_maneuver(tmp_path):
     assert main(["study", "--quick", "--maneuvers", "step_steer", "--configs", "ytdc,svc-net", "--no-sessions",
                  "--workers", "1", "--out", str(out)]) == 0
     assert list(out.glob("*.png")) == []  # no --png
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        try:
-            pg = browser.new_page(viewport={"width": 1100, "height": 800})
-            console = []
-            pg.on("console", lambda m: console.append((m.type, m.text)))
-            pg.on("pageerror", lambda e: console.append(("pageerror", str(e))))
-            pg.goto((out / "index.html").as_uri())
-            pg.wait_for_function("window.dilReport && window.dilReport.ready === true", timeout=WAIT)
-            titles = pg.evaluate("dilReport.plots.map(u => u.root.querySelector('.u-title').textContent)")
-            assert [t.split(":")[0] for t in titles] == ["Figure 5.8", "Figure 5.9", "Figure 5.10", "Figure 5.13"]
-            sizes = pg.evaluate("dilReport.plots.map(u => u.data.slice(1).map(s => s.filter(v => v != null).length))")
-            assert [len(s) for s in sizes] == [2, 2, 2, 2] and min(min(s) for s in sizes) > 100, sizes
-            _hover(pg, 0, 0.5)
-            pg.wait_for_function("dilReport.plots.every(u => u.cursor.idx != null)", timeout=WAIT)
-            at = pg.evaluate("dilReport.plots.map(u => u.data[0][u.cursor.idx])")
-            assert max(at) - min(at) < 0.02  # the same time on every figure of the maneuver (their grids differ)
-            assert [m for m in console if m[0] in ("error", "pageerror", "warning")] == []
-        finally:
-            browser.close()
+    pg = _open(chromium, out / "index.html")
+    try:
+        titles = pg.evaluate("dilReport.plots.map(u => u.root.querySelector('.u-title').textContent)")
+        assert [t.split(":")[0] for t in titles] == ["Figure 5.8", "Figure 5.9", "Figure 5.10", "Figure 5.13"]
+        sizes = pg.evaluate("dilReport.plots.map(u => u.data.slice(1).map(s => s.filter(v => v != null).length))")
+        assert [len(s) for s in sizes] == [2, 2, 2, 2] and min(min(s) for s in sizes) > 100, sizes
+        _hover(pg, 0, 0.5)
+        pg.wait_for_function("dilReport.plots.every(u => u.cursor.idx != null)", timeout=WAIT)
+        at = pg.evaluate("dilReport.plots.map(u => u.data[0][u.cursor.idx])")
+        assert max(at) - min(at) < 0.02  # the same time on every figure of the maneuver (their grids differ)
+        assert [m for m in pg.dil_console if m[0] in ("error", "pageerror", "warning")] == []
+        assert all(u.startswith(("file:", "data:")) for u in pg.dil_requests), pg.dil_requests
+    finally:
+        pg.close()
