@@ -231,7 +231,7 @@ def test_cli_compare_goes_on_with_the_laps_it_can_read(lap_files, tmp_path, caps
     assert rc == 0
     assert "lap_01" in cap.out and "lap_02 (ref)" in cap.out  # the faster lap is the reference
     assert f"skipped {f['trunc']}: truncated" in cap.err and f"skipped {f['foreign']}" in cap.err
-    assert (out / "index.html").exists()
+    assert (out / "index.html").exists() and not list(out.glob("*.png"))  # the interactive page alone
     report = (out / "index.html").read_bytes()
     rc = main(["compare", str(f["good1"]), "--track", str(yaml), "--out", str(out)])  # a report is there
     cap = capsys.readouterr()
@@ -239,6 +239,9 @@ def test_cli_compare_goes_on_with_the_laps_it_can_read(lap_files, tmp_path, caps
     rc = main(["compare", str(f["trunc"]), str(f["foreign"]), "--track", str(yaml), "--out", str(out), "--force"])
     cap = capsys.readouterr()
     assert rc == 2 and "no lap could be read" in cap.err and "Traceback" not in cap.err
+    assert main(["compare", str(f["good1"]), str(f["good2"]), "--track", str(yaml), "--out", str(out), "--force",
+                 "--png"]) == 0  # for papers: the figures as PNG beside the page
+    assert {"delta_time.png", "path.png", "speed.png"} <= {p.name for p in out.glob("*.png")}
 
 
 # ----------------------------------------------------------------------------- real laps
