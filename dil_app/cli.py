@@ -49,8 +49,8 @@ COMMANDS = (  # in the order of ``dil --help``
     Command("net-study", "net_study",
             "Accuracy against cost of smaller slip networks and one without ax; recommends one for the ECU.", compiles=False),
     Command("calibrate", "calibrate", "walk through a wheel's / gamepad's axes and buttons and write a preset", compiles=False),
-    Command("compare", "compare", "Align laps by distance along the course; HTML report with overlaid plots, "
-                                  "delta time, lap/sector times.", compiles=False),
+    Command("compare", "compare", "Align laps by distance along the course; one offline HTML report with zoomable "
+                                  "overlaid plots on a linked cursor, a track map, delta time, lap/sector times.", compiles=False),
     Command("drive", "drive", "real-time driving: wheel or keys, browser view, engine sound, "
                               "live controller switching, blind comparison"),
     Command("latency", "latency",
