@@ -358,7 +358,7 @@ def write_ld(lap: RecordedLap, path: str | Path, rate_hz: float | None = None, d
     Args:
         lap: The lap, from :func:`dil_app.record.recording.read_lap`.
         path: The ``.ld`` file (the caller has checked it may be written:
-            :func:`dil_app.commands.outputs.check_output`).
+            the command's output check).
         rate_hz: Frequency of the vehicle channels [Hz, whole]; None: the lap's model rate
             (the ECU's channels keep the ECU's rate).
         data: The file's bytes when the caller has built them already (:func:`ld_bytes` of
