@@ -147,3 +147,46 @@ def ecu_channels() -> list[tuple[str, str, str]]:
 def ecu_mdf_name(signal: str) -> str:
     """The MDF4 channel name of an ECU signal (``yaw_acc`` -> ``ecu_yaw_acc``; ``ecu_time`` stays)."""
     return signal if signal.startswith(ECU_PREFIX) else ECU_PREFIX + signal
+
+
+# ------------------------------------------------------------------ how each output is stored (dil-lap/2)
+#
+# A lap file keeps the driver inputs (``u_*``) and the model-rate time as float64 at every model
+# step: they are what ``dil replay`` runs again, bit for bit. The car's outputs are for analysis:
+# each is stored as float32 (24-bit mantissa: 6e-8 of the value; positions relative to the lap's
+# first position, see RELATIVE_OUTPUTS) at the rate below, as a divisor of the model rate
+# (1 = every step, 10 = every 10th step = 100 Hz at the 1 ms model step). The rates were chosen
+# on a recorded 75 s autocross lap (YTDC, the shipped car): a channel is kept at 100 Hz when
+# linear interpolation between its 100 Hz samples is within 1 % of its range at the 99th
+# percentile; 200 Hz when it needs that for the same (tire slip and longitudinal forces, the
+# drivetrain's torques and the accelerations, which carry the 10-30 Hz wheel-hop and driveline
+# modes); every step for the echoes of the inputs (pedals, steering, gear, brake pressures and
+# torques, the Haldex command): they change in steps at a model step, which no lower rate holds,
+# and held values compress to almost nothing. Channels that do not change during a lap are not
+# stored as channels at all but once, exactly, in the lap's metadata (``storage.constants``), and
+# an output equal bit for bit to an input or to an output before it (``throttle`` and
+# ``u_throttle``, ``t_brake_fl`` and ``t_brake_fr``) is stored once and named in
+# ``storage.same_as``. The ECU's signals (10 ms) are float32 but ``ecu_time``.
+OUTPUT_RATE_DIVISOR = {  # by output block (corners included); absent: DEFAULT_RATE_DIVISOR
+    # every model step: step-changing echoes of the driver's and ECU's commands
+    "STEER_WHEEL": 1, "THROTTLE": 1, "BRAKE": 1, "CLUTCH": 1, "GEAR": 1,
+    "P_BRAKE_F": 1, "P_BRAKE_R": 1, "T_BRAKE": 1, "CPL_COMMAND": 1,
+    # 100 Hz like the default, named here as the steering echo: road-wheel angles follow the
+    # (smooth) steering-wheel angle, within 0.11 % of their range at the 99th percentile
+    "DELTA": 10,
+    # 200 Hz: tire slip and longitudinal force, driveline torques, accelerations
+    "AX": 5, "AZ": 5, "YAW_ACC": 5, "BETA_RATE": 5, "ENGINE_TORQUE": 5, "FX": 5, "KAPPA": 5,
+    "CPL_DW": 5, "CPL_TORQUE": 5, "CLUTCH_TORQUE": 5, "LSD_TORQUE_F": 5, "LSD_TORQUE_R": 5,
+    "AXLE_TORQUE_F": 5, "AXLE_TORQUE_R": 5,
+}
+DEFAULT_RATE_DIVISOR = 10  # 100 Hz: body motion, wheel speeds, loads, side forces, slip angles, ...
+RELATIVE_OUTPUTS = ("x", "y")  # stored as float32 offsets from the lap's first position (metadata)
+
+
+def output_rate_divisors() -> dict[str, int]:
+    """The storage rate of each output channel but ``time``, as a divisor of the model rate, by name."""
+    out = {}
+    for (name, _unit), raw in zip(L.output_columns(), L.OUTPUTS.names(), strict=True):
+        if raw != "TIME":
+            out[name] = OUTPUT_RATE_DIVISOR.get(_block(raw), DEFAULT_RATE_DIVISOR)
+    return out

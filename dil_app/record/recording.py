@@ -1,25 +1,44 @@
 """Lap recordings on disk: the MDF4 lap file, reading it back, CSV export, journal recovery.
 
-One ASAM MDF4 file per lap (``lap_NN.mf4``, written by :class:`~dil_app.record.recorder.Recorder`):
+One ASAM MDF4 file per lap (``lap_NN.mf4``, written by :class:`~dil_app.record.recorder.Recorder`),
+format ``dil-lap/2``:
 
-* channel group 0, ``vehicle``: master ``time`` [s] (the model's ``O_TIME``), every other
-  output column of :func:`dil_app.vehicle.layout.output_columns` and every driver input
-  ``u_*``, all float64 at the model rate (1 ms), each with its unit and a description
-  (:mod:`dil_app.record.channels`). float64 because a replay must reproduce them bit for bit;
-* channel group 1, ``ecu`` (when an ECU ran): master ``ecu_time`` and the ECU's signals as
-  ``ecu_<signal>`` at the ECU rate (10 ms);
+* channel group ``vehicle``: master ``time`` [s] (the model's ``O_TIME``) at the model rate (1 ms),
+  every driver input ``u_*`` as float64 (what ``dil replay`` runs again, bit for bit), and the
+  outputs that echo them (pedals, steering, gear, brake pressures and torques, the Haldex
+  command) as float32;
+* channel groups ``vehicle_200Hz`` and ``vehicle_100Hz``: the car's other outputs as float32,
+  every 5th or 10th model step (:data:`dil_app.record.channels.OUTPUT_RATE_DIVISOR` says
+  which and why); ``x`` and ``y`` as offsets from the lap's first position
+  (``storage.origin``); each channel with its unit and description
+  (:mod:`dil_app.record.channels`);
+* channel group ``ecu`` (when an ECU ran): master ``ecu_time`` and the ECU's signals as
+  ``ecu_<signal>`` at the ECU rate (10 ms), float64;
+* a channel that never changes during the lap is not a channel: its value is kept once,
+  exactly, in ``storage.constants``;
 * the run's metadata and this lap's summary as the embedded attachment ``dil_meta.json``
   (the machine-readable copy: vehicle file and sha256, course, controller, calibration files
-  and hashes, estimator weights, seed, driver, initial state, lap time, validity, ...), and a
-  human-readable digest in the header comment (``HDcomment``: TX text plus common properties
-  vehicle / course / controller / driver / lap). asammdf adds its file-history block.
+  and hashes, estimator weights, seed, driver, initial state, lap time, validity, ...; and
+  ``storage``: origin, constants, and the sha256 of the full float64 rows the lap was made of,
+  outputs and inputs, and of the ECU rows), and a human-readable digest in the header comment
+  (``HDcomment``: TX text plus common properties vehicle / course / controller / driver / lap).
+  asammdf adds its file-history block.
 
-Data blocks are deflate-compressed after transposition (asammdf compression 2): lossless.
+Data blocks are deflate-compressed after transposition (asammdf compression 2).
+
+Reading (:func:`read_lap`) gives every channel back at the model rate, as float64: channels
+stored at a lower rate are interpolated linearly between their samples (exact at them:
+:meth:`RecordedLap.samples` gives the samples as stored), constants repeated. A replay is
+checked bit for bit against the sha256 of the rows (:meth:`RecordedLap.reproduced_by`), and
+:meth:`RecordedLap.as_recorded` turns a replay's outputs into what the file holds, to compare
+like with like. Files of the first format (``dil-lap/1``: every channel float64 at the model
+rate in one group) are read as they are (the stored rows are the full ones).
 """
 
 from __future__ import annotations
 
 import gc
+import hashlib
 import io
 import json
 import logging
@@ -29,7 +48,7 @@ import stat
 import sys
 from collections.abc import Iterable
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -39,9 +58,11 @@ from dil_app.errors import DilError
 from dil_app.record import channels as CH
 from dil_app.vehicle import layout as L
 
-FORMAT = "dil-lap/1"
+FORMAT = "dil-lap/2"
+FORMAT_V1 = "dil-lap/1"  # every channel float64 at the model rate in one group (read as it is)
 META_ATTACHMENT = "dil_meta.json"
 PARTIAL_SUFFIX = ".partial"
+F32_MAX = float(np.finfo(np.float32).max)  # a value beyond it is kept float64
 COMPRESSION = 2  # asammdf: transposition + deflate (smallest files; lossless)
 
 
@@ -55,16 +76,27 @@ class RecordingError(DilError):
 
 
 @dataclass(frozen=True)
+class Stored:
+    """How one output channel sits in a ``dil-lap/2`` file: which model-rate rows, in what precision."""
+
+    index: np.ndarray  # the model-rate rows stored (ascending; the first and the last always)
+    float32: bool  # stored as float32 (else float64)
+    offset: float = 0.0  # [the channel's unit] subtracted before storing (x, y: the lap's first position)
+
+
+@dataclass(frozen=True)
 class RecordedLap:
     """One lap read back (from its .mf4 or a crash journal): metadata, model-rate channels, ECU signals."""
 
     path: Path
     meta: dict  # run metadata, this lap's summary keys at top level too (number, time, valid, ...)
     t: np.ndarray  # [s] model-rate time (O_TIME)
-    channels: dict[str, np.ndarray]  # output columns by name, inputs as u_*
+    channels: dict[str, np.ndarray]  # output columns by name, inputs as u_*, all at the model rate
     units: dict[str, str]
     ecu_t: np.ndarray | None  # [s] ECU-rate time
     ecu: dict[str, np.ndarray]  # ECU signals by ecu.SIGNALS name; empty if no ECU ran
+    stored: dict[str, Stored] = field(default_factory=dict)  # outputs stored below the model rate
+    # or as float32 (dil-lap/2); a channel not in it is as recorded at every row, in float64
 
     @property
     def summary(self) -> dict:
@@ -85,6 +117,131 @@ class RecordedLap:
         if not self.ecu:
             return None
         return np.column_stack([self.ecu[name] for name, _u, _d in CH.ecu_channels()])
+
+    def samples(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A channel's samples as stored, at their own times: ([s], values); every row if at the model rate."""
+        if name in self.stored:
+            idx = self.stored[name].index
+            return self.t[idx], self.channels[name][idx]
+        if name in self.channels:
+            return self.t, self.channels[name]
+        if name in self.ecu and self.ecu_t is not None:
+            return self.ecu_t, self.ecu[name]
+        raise KeyError(name)
+
+    def rate_hz(self, name: str) -> float:
+        """[Hz] the rate a channel is stored at (the model rate unless it is in :attr:`stored`)."""
+        t = self.t if name not in self.ecu else self.ecu_t
+        if t is None or len(t) < 2:
+            return math.nan
+        per = float(np.median(np.diff(t)))
+        if name in self.stored:
+            idx = self.stored[name].index
+            per *= float(np.median(np.diff(idx))) if len(idx) > 1 else len(self.t)
+        return 1.0 / per
+
+    def as_recorded(self, outputs: np.ndarray) -> np.ndarray:
+        """Output rows (n, O_SIZE) as this lap's file would give them back: what :meth:`outputs` is to
+        the rows that made the lap (a replay's outputs compared like with like). Identity for a
+        ``dil-lap/1`` file or a journal, whose rows are stored in full."""
+        out = np.array(outputs, dtype=float, copy=True)
+        if not any(name in self.channels for name in self.stored):
+            return out
+        col = {name: i for i, (name, _u) in enumerate(L.output_columns())}
+        groups: dict[int, list[str]] = {}
+        for name, st in self.stored.items():
+            if name in col:
+                groups.setdefault(id(st.index), []).append(name)
+        for names in groups.values():
+            idx = self.stored[names[0]].index
+            if len(out) != len(self.t):  # another length (a replay cut short): sampled the same way
+                idx = sample_index(len(out), int(np.median(np.diff(idx))) if len(idx) > 1 else 1)
+            vals = np.vstack([_stored_values(out[idx, col[n]], self.stored[n]) for n in names])
+            up = upsample(idx, vals, len(out))
+            for k, n in enumerate(names):
+                out[:, col[n]] = up[k]
+        return out
+
+    def ecu_as_recorded(self, rows: np.ndarray | None) -> np.ndarray | None:
+        """ECU rows (m, len(ecu.SIGNALS)) as this lap's file would give them back (float32 signals)."""
+        if rows is None:
+            return None
+        out = np.array(rows, dtype=float, copy=True)
+        for k, (name, _u, _d) in enumerate(CH.ecu_channels()):
+            if CH.ecu_mdf_name(name) in self.stored and k < out.shape[1]:
+                out[:, k] = out[:, k].astype(np.float32).astype(float)
+        return out
+
+    def reproduced_by(self, outputs: np.ndarray, inputs: np.ndarray, ecu: np.ndarray | None = None) -> bool:
+        """Whether ``outputs`` and ``inputs`` (and ``ecu``, when given) are this lap's rows bit for bit.
+
+        Against the sha256 of the full float64 rows kept in the metadata (``dil-lap/2``), else
+        against the rows as read (a ``dil-lap/1`` file or a journal holds them in full).
+        """
+        digests = (self.meta.get("storage") or {}).get("sha256") or {}
+        if len(outputs) != len(self.t):
+            return False
+        if digests.get("rows"):
+            same = rows_sha256(np.hstack([outputs, inputs])) == digests["rows"]
+        else:
+            same = np.array_equal(outputs, self.outputs()) and np.array_equal(inputs, self.inputs())
+        if ecu is None or not same:
+            return same
+        mine = self.ecu_rows()
+        if mine is None or len(ecu) != len(mine):
+            return False
+        if digests.get("ecu"):
+            return rows_sha256(ecu) == digests["ecu"]
+        return bool(np.array_equal(ecu, mine))
+
+
+def sample_index(n: int, divisor: int) -> np.ndarray:
+    """The rows of ``n`` a channel stored every ``divisor``-th model step keeps: 0, d, 2d, ... and the last."""
+    idx = np.arange(0, n, max(1, int(divisor)))
+    if n and idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def upsample(idx: np.ndarray, vals: np.ndarray, n: int) -> np.ndarray:
+    """Channels sampled at rows ``idx`` (``vals``: (k, len(idx))) back at every row 0..n-1.
+
+    Linear interpolation between the samples, exact at them.
+    """
+    vals = np.asarray(vals, float)
+    if len(idx) == n:
+        return vals.copy()
+    if len(idx) == 1:
+        return np.repeat(vals, n, axis=1)
+    rows = np.arange(n)
+    seg = np.minimum(np.searchsorted(idx, rows, side="right") - 1, len(idx) - 2)
+    w = (rows - idx[seg]) / (idx[seg + 1] - idx[seg])
+    a = vals[:, seg]
+    out = a + w * (vals[:, seg + 1] - a)
+    out[:, idx] = vals
+    return out
+
+
+def _to_file(v: np.ndarray, st: Stored) -> np.ndarray:
+    """Values as they are written: less the offset, in the stored precision."""
+    v = v - st.offset if st.offset else np.asarray(v, float)
+    return v.astype(np.float32) if st.float32 else v
+
+
+def _from_file(v: np.ndarray, st: Stored) -> np.ndarray:
+    """Stored values back as float64 in the channel's unit (the offset added back)."""
+    x = np.asarray(v, float)
+    return x + st.offset if st.offset else x
+
+
+def _stored_values(v: np.ndarray, st: Stored) -> np.ndarray:
+    """Values as a ``dil-lap/2`` file gives them back at its samples."""
+    return _from_file(_to_file(v, st), st)
+
+
+def rows_sha256(rows: np.ndarray) -> str:
+    """The sha256 of rows as little-endian float64, row after row (the lap's fingerprint)."""
+    return hashlib.sha256(np.ascontiguousarray(rows, dtype="<f8").data).hexdigest()
 
 
 # ------------------------------------------------------------------------------ writing
@@ -142,9 +299,64 @@ def _quiet_asammdf():
         log.setLevel(level)
 
 
+def _constant_columns(a: np.ndarray) -> np.ndarray:
+    """Which columns of ``a`` (n >= 2 rows) hold one value bit for bit (NaN and -0.0 included)."""
+    if len(a) < 2:
+        return np.zeros(a.shape[1], bool)
+    bits = np.ascontiguousarray(a, dtype="<f8").view(np.uint64)
+    maybe = np.flatnonzero(np.all(bits[::97] == bits[0], axis=0))  # candidates on every 97th row
+    out = np.zeros(a.shape[1], bool)
+    out[maybe] = np.all(bits[:, maybe] == bits[0, maybe], axis=0)
+    return out
+
+
+def _duplicate_columns(a: np.ndarray, skip: list[bool]) -> dict[int, int]:
+    """Output columns of the rows ``a`` equal bit for bit to an input column or an earlier output one.
+
+    Returns {column: the column it equals}; ``skip``: columns not to consider (constants). Inputs
+    come first (they are stored at the model rate in float64 anyway); candidates are found on
+    every 97th row and confirmed on all.
+    """
+    n_o = L.O_SIZE
+    bits = np.ascontiguousarray(a, dtype="<f8").view(np.uint64)
+    probe = np.ascontiguousarray(bits[::97].T)
+    seen: dict[bytes, list[int]] = {}
+    dup: dict[int, int] = {}
+    order = list(range(n_o, a.shape[1])) + list(range(1, n_o))  # inputs, then outputs but time
+    for c in order:
+        if skip[c]:
+            continue
+        key = probe[c].tobytes()
+        for k in seen.get(key, ()):
+            if c < n_o and np.array_equal(bits[:, c], bits[:, k]):
+                dup[c] = k
+                break
+        else:
+            seen.setdefault(key, []).append(c)
+    return dup
+
+
+def _json_exact(v: float) -> bool:
+    """Whether ``v`` survives the metadata's JSON bit for bit (repr round-trips; NaN payloads do not)."""
+    back = np.float64(json.loads(json.dumps(float(v), allow_nan=True)))
+    return bool(back.view(np.uint64) == np.float64(v).view(np.uint64))
+
+
 def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, ecu: np.ndarray | None,
                   compression: int = COMPRESSION) -> Path:
-    """Write one lap to ``path`` (an MDF4 file; the caller renames it into place)."""
+    """Write one lap to ``path`` (an MDF4 file, format ``dil-lap/2``; the caller renames it into place).
+
+    Args:
+        path: The file to write.
+        meta: The run's metadata (:func:`dil_app.record.recorder.run_metadata`).
+        summary: This lap's summary (number, time, valid, ...).
+        veh: The lap's rows, (n, O_SIZE + U_SIZE) float64: each output row, then the input row.
+        ecu: The ECU's rows at its ticks, (m, len(ecu.SIGNALS)), or None.
+        compression: asammdf's data-block compression (2: transposition + deflate).
+
+    Returns:
+        ``path``.
+    """
     from asammdf import MDF, Signal
 
     path = Path(path)
@@ -152,18 +364,64 @@ def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, 
     veh = np.asarray(veh, float)
     if veh.ndim != 2 or veh.shape[1] != n_o + n_u:
         raise ValueError(f"vehicle rows must be (n, {n_o + n_u}), got {veh.shape}")
-    cols = veh.T.copy()  # one contiguous row per channel
-    t = cols[L.O_TIME]
+    n = len(veh)
+    t = veh[:, L.O_TIME].copy()
+    const = _constant_columns(veh)
+    constants: dict[str, float] = {}
+    origin = [float(veh[0, L.O_X]), float(veh[0, L.O_Y])] if n else [0.0, 0.0]
+    offsets = dict(zip(CH.RELATIVE_OUTPUTS, origin, strict=True))
+    divisors = CH.output_rate_divisors()
+    index = {d: sample_index(n, d) for d in sorted(set(divisors.values()))}
+    sampled = {d: (veh[idx] if d != 1 else veh) for d, idx in index.items()}
+    groups: dict[int, list] = {d: [] for d in index}
     master = ("time", 1)
-    sigs = []
+    all_names = [c[0] for c in CH.output_channels()] + [c[0] for c in CH.input_channels()]
+    exact_const = [bool(c) and _json_exact(veh[0, i]) for i, c in enumerate(const)]
+    same_as = {all_names[c]: all_names[k] for c, k in _duplicate_columns(veh, exact_const).items()}
     for i, (name, unit, text) in enumerate(CH.output_channels()):
         if i == L.O_TIME:
             continue
-        sigs.append(Signal(cols[i], t, unit=unit, name=name, comment=text, master_metadata=master))
+        if exact_const[i]:
+            constants[name] = float(veh[0, i])
+            continue
+        if name in same_as:
+            continue
+        d = divisors[name]
+        v = sampled[d][:, i]
+        st = Stored(index[d], True, offsets.get(name, 0.0))
+        if np.any(np.abs(v - st.offset) > F32_MAX):  # beyond float32's range (or infinite): float64
+            st = Stored(index[d], False, st.offset)
+        v32 = _to_file(v, st)
+        groups[d].append(Signal(v32, t[index[d]], unit=unit, name=name, comment=text, master_metadata=master))
     for j, (name, unit, text) in enumerate(CH.input_channels()):
-        sigs.append(Signal(cols[n_o + j], t, unit=unit, name=name, comment=text, master_metadata=master))
-    full = {**meta, **summary, "lap": summary, "rows": int(len(veh)),
-            "ecu_rows": int(len(ecu)) if ecu is not None else 0, "format": FORMAT}
+        if exact_const[n_o + j] and (groups[1] or j < n_u - 1):
+            constants[name] = float(veh[0, n_o + j])  # (the model-rate group keeps one channel at least)
+            continue
+        groups[1].append(Signal(veh[:, n_o + j].copy(), t, unit=unit, name=name, comment=text,
+                                master_metadata=master))
+    e_sigs = []
+    if ecu is not None and len(ecu):
+        e = np.asarray(ecu, float)
+        econst = _constant_columns(e)
+        et = e[:, 0].copy()
+        emaster = (CH.ecu_mdf_name("ecu_time"), 1)
+        for k, (name, unit, text) in enumerate(CH.ecu_channels()):
+            mname = CH.ecu_mdf_name(name)
+            if k == 0:
+                continue
+            if econst[k] and _json_exact(e[0, k]) and (e_sigs or k < e.shape[1] - 1):
+                constants[mname] = float(e[0, k])
+                continue
+            v = e[:, k]
+            v32 = v.copy() if np.any(np.abs(v) > F32_MAX) else v.astype(np.float32)  # float32 if it holds
+            e_sigs.append(Signal(v32, et, unit=unit, name=mname, comment=text, master_metadata=emaster))
+    storage = {"origin": origin, "origin_channels": list(CH.RELATIVE_OUTPUTS), "constants": constants,
+               "same_as": same_as,
+               "rate_divisors": {name: d for name, d in divisors.items() if name not in constants},
+               "sha256": {"rows": rows_sha256(veh),
+                          "ecu": rows_sha256(ecu) if ecu is not None and len(ecu) else None}}
+    full = {**meta, **summary, "lap": summary, "rows": int(n),
+            "ecu_rows": int(len(ecu)) if ecu is not None else 0, "format": FORMAT, "storage": storage}
     with _quiet_asammdf():
         mdf = MDF(version="4.10")
         text, props = _digest(meta, summary)
@@ -176,16 +434,16 @@ def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, 
                 mdf.header.start_time = datetime.fromisoformat(started)
             except ValueError:
                 pass
-        mdf.append(sigs, acq_name="vehicle", comment="vehicle outputs and driver inputs at the model rate",
-                   common_timebase=True)
-        if ecu is not None and len(ecu):
-            e = np.asarray(ecu, float).T.copy()
-            et = e[0]
-            emaster = (CH.ecu_mdf_name("ecu_time"), 1)
-            esigs = [Signal(e[k], et, unit=unit, name=CH.ecu_mdf_name(name), comment=text,
-                            master_metadata=emaster)
-                     for k, (name, unit, text) in enumerate(CH.ecu_channels()) if k > 0]
-            mdf.append(esigs, acq_name="ecu", comment="ECU signals at the ECU rate", common_timebase=True)
+        for d in sorted(groups):
+            if not groups[d]:
+                continue
+            rate = 1.0 / (float((meta.get("vehicle") or {}).get("dt", 0.001) or 0.001) * d)
+            what = ("driver inputs (float64) and the outputs that echo them (float32) at the model rate"
+                    if d == 1 else f"vehicle outputs every {d} model steps (float32)")
+            mdf.append(groups[d], acq_name="vehicle" if d == 1 else f"vehicle_{rate:.0f}Hz", comment=what,
+                       common_timebase=True)
+        if e_sigs:
+            mdf.append(e_sigs, acq_name="ecu", comment="ECU signals at the ECU rate", common_timebase=True)
         blob = json.dumps(full, indent=1, allow_nan=True).encode("utf-8")
         mdf.attach(blob, file_name=META_ATTACHMENT, comment="dil-app run metadata and lap summary",
                    mime="application/json", embedded=True, compression=True)
@@ -306,14 +564,26 @@ def _read_mdf(p: Path, mdf, course: str | None) -> RecordedLap:
     if meta is None:
         raise RecordingError(p, f"not a dil-app recording (MDF4 file without the {META_ATTACHMENT} "
                                 "attachment)")
-    if not str(meta.get("format", "")).startswith("dil-lap/"):
-        raise RecordingError(p, f"unknown recording format {meta.get('format')!r}")
+    fmt = meta.get("format")
+    if fmt not in (FORMAT, FORMAT_V1):
+        raise RecordingError(p, f"unknown recording format {fmt!r} (this dil-app reads {FORMAT_V1} and {FORMAT})")
     _check_course(p, meta, course)
-    db = mdf.channels_db
-    missing = [n for n in _required() if n not in db]
+    if fmt == FORMAT_V1:
+        return _read_v1(p, mdf, meta)
+    return _read_v2(p, mdf, meta)
+
+
+def _missing(p: Path, db, names: list[str], what: str = "channels") -> None:
+    missing = [n for n in names if n not in db]
     if missing:
         more = f" and {len(missing) - 6} more" if len(missing) > 6 else ""
-        raise RecordingError(p, f"missing channels {', '.join(missing[:6])}{more}")
+        raise RecordingError(p, f"missing {what} {', '.join(missing[:6])}{more}")
+
+
+def _read_v1(p: Path, mdf, meta: dict) -> RecordedLap:
+    """A ``dil-lap/1`` file: every output and input float64 at the model rate, one group."""
+    db = mdf.channels_db
+    _missing(p, db, _required())
     names = [n for n in _required() if n != "time"]
     sigs = mdf.select([(n, db[n][0][0], db[n][0][1]) for n in names])
     t = np.asarray(sigs[0].timestamps, float)
@@ -328,26 +598,120 @@ def _read_mdf(p: Path, mdf, course: str | None) -> RecordedLap:
             raise RecordingError(p, f"channel {n}: {len(a)} of {rows} samples (truncated)")
         ch[n] = a
         units[n] = s.unit
+    ecu_t, ecu = _read_ecu(p, mdf, meta, units, {})
+    return RecordedLap(path=p, meta=meta, t=t, channels=ch, units=units, ecu_t=ecu_t, ecu=ecu)
+
+
+def _read_v2(p: Path, mdf, meta: dict) -> RecordedLap:
+    """A ``dil-lap/2`` file (the module docstring): every channel back at the model rate, float64."""
+    storage = meta.get("storage") or {}
+    constants = storage.get("constants") or {}
+    origin = dict(zip(storage.get("origin_channels") or (), storage.get("origin") or (), strict=False))
+    rows = int(meta.get("rows", 0))
+    db = mdf.channels_db
+    out_names = [n for n, _u in L.output_columns()]
+    in_names = [n for n, _u, _d in CH.input_channels()]
+    same_as = storage.get("same_as") or {}
+    names = [n for n in out_names[1:] + in_names if n not in constants and n not in same_as]
+    _missing(p, db, names)
+    sigs = mdf.select([(n, db[n][0][0], db[n][0][1]) for n in names], copy_master=False)
+    by_group: dict[int, list[tuple[str, object]]] = {}
+    for n, s in zip(names, sigs, strict=True):
+        by_group.setdefault(db[n][0][0], []).append((n, s))
+    t = None
+    for members in by_group.values():
+        if any(n in in_names for n, _s in members):
+            t = np.asarray(members[0][1].timestamps, float)
+            break
+    if t is None:
+        raise RecordingError(p, "no model-rate channel group (the driver inputs)")
+    if len(t) != rows:
+        raise RecordingError(p, f"truncated: {len(t)} of {rows} samples")
+    ch: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {"time": "s"}
+    stored: dict[str, Stored] = {}
+    for members in by_group.values():
+        ts = np.asarray(members[0][1].timestamps, float)
+        if len(ts) == rows:
+            idx = np.arange(rows)
+        else:
+            idx = np.searchsorted(t, ts)
+            if len(ts) > rows or np.any(idx >= rows) or not np.array_equal(t[np.minimum(idx, rows - 1)], ts):
+                raise RecordingError(p, f"channel {members[0][0]}: its samples are not at model steps (damaged)")
+        outs: list[tuple[str, Stored]] = []
+        vals = []
+        for n, s in members:
+            a = np.asarray(s.samples)
+            if len(a) != len(ts):
+                raise RecordingError(p, f"channel {n}: {len(a)} of {len(ts)} samples (truncated)")
+            units[n] = s.unit
+            if n in in_names:
+                ch[n] = np.asarray(a, float)
+                continue
+            st = Stored(idx, a.dtype == np.float32, float(origin.get(n, 0.0)))
+            outs.append((n, st))
+            vals.append(_from_file(a, st))
+        if outs:
+            up = upsample(idx, np.vstack(vals), rows)
+            for k, (n, st) in enumerate(outs):
+                ch[n] = up[k]
+                if st.float32 or len(idx) != rows:
+                    stored[n] = st
+    unit_of = {n: u for n, u, _d in CH.output_channels() + CH.input_channels()}
+    for n, v in constants.items():
+        if n in unit_of:
+            ch[n] = np.full(rows, float(v))
+            units[n] = unit_of[n]
+    for n, other in same_as.items():
+        if n in unit_of and other in ch:
+            ch[n] = ch[other]
+            units[n] = unit_of[n]
+            if other in stored:
+                stored[n] = stored[other]
+    ch["time"] = t
+    gone = [n for n in out_names + in_names if n not in ch]
+    if gone:
+        raise RecordingError(p, f"missing channels {', '.join(gone[:6])} (damaged storage metadata)")
+    ch = {n: ch[n] for n in out_names + in_names}  # layout order
+    ecu_t, ecu = _read_ecu(p, mdf, meta, units, constants, stored)
+    return RecordedLap(path=p, meta=meta, t=t, channels=ch, units=units, ecu_t=ecu_t, ecu=ecu, stored=stored)
+
+
+def _read_ecu(p: Path, mdf, meta: dict, units: dict[str, str], constants: dict,
+              stored: dict[str, Stored] | None = None) -> tuple[np.ndarray | None, dict[str, np.ndarray]]:
+    """The ECU group (float64 at the ECU's ticks; constants by their MDF names): (ecu_t, signals)."""
     ecu_t = None
     ecu: dict[str, np.ndarray] = {}
     n_ecu = int(meta.get("ecu_rows", 0))
-    if n_ecu:
-        enames = [name for name, _u, _d in CH.ecu_channels()]
-        mdf_names = [CH.ecu_mdf_name(x) for x in enames[1:]]
-        gone = [m for m in mdf_names if m not in db]
-        if gone:
-            raise RecordingError(p, f"missing ECU channels {', '.join(gone[:6])}")
-        es = mdf.select([(m, db[m][0][0], db[m][0][1]) for m in mdf_names])
-        ecu_t = np.asarray(es[0].timestamps, float)
-        if len(ecu_t) != n_ecu:
-            raise RecordingError(p, f"truncated: {len(ecu_t)} of {n_ecu} ECU samples")
-        ecu[enames[0]] = ecu_t
-        units[enames[0]] = "s"
-        for name, s in zip(enames[1:], es, strict=True):
-            ecu[name] = np.asarray(s.samples, float)
-            units[CH.ecu_mdf_name(name)] = s.unit  # the ECU's units, by their file names
-            units.setdefault(name, s.unit)
-    return RecordedLap(path=p, meta=meta, t=t, channels=ch, units=units, ecu_t=ecu_t, ecu=ecu)
+    if not n_ecu:
+        return ecu_t, ecu
+    db = mdf.channels_db
+    cols = CH.ecu_channels()
+    enames = [name for name, _u, _d in cols]
+    mdf_names = [CH.ecu_mdf_name(x) for x in enames[1:] if CH.ecu_mdf_name(x) not in constants]
+    _missing(p, db, mdf_names, "ECU channels")
+    es = mdf.select([(m, db[m][0][0], db[m][0][1]) for m in mdf_names], copy_master=False)
+    ecu_t = np.asarray(es[0].timestamps, float)
+    if len(ecu_t) != n_ecu:
+        raise RecordingError(p, f"truncated: {len(ecu_t)} of {n_ecu} ECU samples")
+    got = {m: s for m, s in zip(mdf_names, es, strict=True)}
+    ecu[enames[0]] = ecu_t
+    units[enames[0]] = "s"
+    for name, unit, _d in cols[1:]:
+        m = CH.ecu_mdf_name(name)
+        if m in got:
+            a = np.asarray(got[m].samples)
+            if stored is not None and a.dtype == np.float32:
+                stored[m] = Stored(np.arange(n_ecu), True)
+            ecu[name] = np.asarray(a, float)
+            if len(ecu[name]) != n_ecu:
+                raise RecordingError(p, f"channel {m}: {len(ecu[name])} of {n_ecu} samples (truncated)")
+            unit = got[m].unit
+        else:
+            ecu[name] = np.full(n_ecu, float(constants[m]))
+        units[m] = unit  # the ECU's units, by their file names
+        units.setdefault(name, unit)
+    return ecu_t, ecu
 
 
 def lap_from_arrays(path: Path, meta: dict, veh: np.ndarray, ecu: np.ndarray | None) -> RecordedLap:
@@ -632,15 +996,22 @@ def _differs(path: Path, veh: np.ndarray, ecu: np.ndarray | None, summary: dict 
         return e.problem
     if len(lap.t) != len(veh):
         return f"{len(lap.t)} of {len(veh)} rows read back"
-    rows = np.hstack([lap.outputs(), lap.inputs()])
-    if not np.array_equal(rows, veh, equal_nan=True):
+    outs, ins = veh[:, :L.O_SIZE], veh[:, L.O_SIZE:]
+    if not (np.array_equal(lap.inputs(), ins, equal_nan=True)
+            and np.array_equal(lap.outputs(), lap.as_recorded(outs), equal_nan=True)):
         return "the samples read back differ"
+    want = ((lap.meta.get("storage") or {}).get("sha256") or {}).get("rows")
+    if want is not None and want != rows_sha256(veh):
+        return "the lap's fingerprint (sha256 of its rows) differs"
     e = lap.ecu_rows()
     n_ecu = 0 if ecu is None else len(ecu)
     if (0 if e is None else len(e)) != n_ecu:
         return f"{0 if e is None else len(e)} of {n_ecu} ECU rows read back"
-    if n_ecu and not np.array_equal(e, ecu, equal_nan=True):
+    if n_ecu and not np.array_equal(e, lap.ecu_as_recorded(ecu), equal_nan=True):
         return "the ECU rows read back differ"
+    want_ecu = ((lap.meta.get("storage") or {}).get("sha256") or {}).get("ecu")
+    if n_ecu and want_ecu is not None and want_ecu != rows_sha256(ecu):
+        return "the ECU rows' fingerprint (sha256) differs"
     if summary is not None:
         def canon(d: dict) -> str:
             return json.dumps(json.loads(json.dumps(d, allow_nan=True, default=str)), sort_keys=True)
