@@ -69,3 +69,20 @@ def drive_recorded_lap(car, course, coupling, recorder, number: int, max_s: floa
             "penalty": rec.penalty if rec else 0.0, "valid": bool(rec.valid) if rec else False,
             "finished": finished, "sectors": list(rec.sectors) if rec else [],
             "cones": rec.cones_hit if rec else 0, "reason": reason}
+
+
+def holds(lap, outputs) -> bool:
+    """Whether a lap file read back holds ``outputs`` (n, O_SIZE) as a dil-lap/2 file keeps them.
+
+    Every value at its stored samples in float32, interpolated between them
+    (:meth:`~dil_app.record.recording.RecordedLap.as_recorded`); a journal's or a dil-lap/1
+    file's rows are the full ones, so for those this is plain equality.
+    """
+    return bool(np.array_equal(lap.outputs(), lap.as_recorded(outputs)))
+
+
+def same_rows(lap, rows) -> bool:
+    """Whether a lap file read back is the rows ``rows`` (n, O_SIZE + U_SIZE): its inputs exactly, its
+    outputs as the file keeps them (:func:`holds`), and the rows' sha256 the lap's own."""
+    outs, ins = rows[:, :L.O_SIZE], rows[:, L.O_SIZE:]
+    return bool(np.array_equal(lap.inputs(), ins) and holds(lap, outs) and lap.reproduced_by(outs, ins))

@@ -129,7 +129,8 @@ def _replay(args: argparse.Namespace) -> int:
         getattr(source, "close", lambda: None)()
     wall = time.perf_counter() - t0
     rec_out = lap.outputs()
-    cmp = compare_outputs(rec_out, res.outputs)
+    cmp = compare_outputs(rec_out, lap.as_recorded(res.outputs))  # like with like: as the file keeps them
+    cmp["identical"] = lap.reproduced_by(res.outputs, res.inputs)  # bit for bit: the rows' sha256
     print(f"  {len(res.outputs)} of {len(rec_out)} steps in {wall:.2f} s wall"
           + ("" if res.complete else f"; stopped: {res.message}"))
     tr = time_lap(course, car, rec_out) if course is not None else None

@@ -14,6 +14,7 @@ import pytest
 from dil_app.record.recorder import Recorder, run_metadata
 from dil_app.record.recording import read_lap
 from dil_app.vehicle import layout as L
+from recording_helpers import holds
 
 
 @pytest.mark.slow  # a spawned worker that imports asammdf: ~5 s
@@ -47,4 +48,4 @@ def test_a_ctrl_c_at_the_terminal_does_not_kill_the_worker_or_lose_the_lap(tmp_p
     finally:
         paths = rec.close()
     assert [p.name for p in paths] == ["lap_01.mf4"]
-    assert np.array_equal(read_lap(paths[0]).outputs(), np.vstack(rows))
+    assert holds(read_lap(paths[0]), np.vstack(rows))

@@ -29,6 +29,7 @@ from dil_app.record.recording import (
 )
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import coupling_inputs
+from recording_helpers import holds
 
 HERE = Path(__file__).resolve().parents[1]  # tests/
 
@@ -93,12 +94,32 @@ def test_round_trip_channels_units_metadata(recorded):
     assert not list(folder.glob("*.partial")) and not list(folder.glob("*.tmp"))
     for path, (O, U, E, summary, S0) in zip(rec.paths, truth, strict=True):
         lap = read_lap(path, course="autocross_2007")
-        # every channel, bit for bit (float64 all the way)
-        assert np.array_equal(lap.outputs(), O)
+        assert lap.meta["format"] == "dil-lap/2"
+        # what replay needs, bit for bit: the model-rate time and every input row (float64)
         assert np.array_equal(lap.inputs(), U)
         assert np.array_equal(lap.t, O[:, L.O_TIME])
-        assert np.array_equal(lap.ecu_rows(), E)
         assert np.array_equal(lap.ecu_t, E[:, 0])
+        # the outputs (float32, some at 100/200 Hz) and ECU signals (float32) exactly as the file keeps them
+        assert np.array_equal(lap.outputs(), lap.as_recorded(O))
+        assert np.array_equal(lap.ecu_rows(), lap.ecu_as_recorded(E))
+        # and the full rows' fingerprint: the lap's own rows reproduce it, one changed bit does not
+        assert lap.reproduced_by(O, U, E)
+        O2 = O.copy()
+        O2[-1, L.O_BETA] = np.nextafter(O2[-1, L.O_BETA], 1.0)
+        assert not lap.reproduced_by(O2, U) and not lap.reproduced_by(O, U, E + np.eye(*E.shape) * 1e-9)
+        # float32 holds every output: within float32's resolution at the stored samples, x and y
+        # (offsets from the lap's first position) to 0.1 mm
+        for name, st in lap.stored.items():
+            if name in lap.channels:
+                i = [c for c, _u in L.output_columns()].index(name)
+                truth = O[st.index, i]
+                np.testing.assert_allclose(lap.channels[name][st.index], truth, rtol=1.2e-7,
+                                           atol=1e-4 if name in ("x", "y") else 1e-30, err_msg=name)
+        assert lap.rate_hz("speed") == pytest.approx(100.0) and lap.rate_hz("fx_fl") == pytest.approx(200.0)
+        assert lap.rate_hz("u_steer") == pytest.approx(1000.0)
+        ts, vs = lap.samples("speed")
+        assert np.array_equal(ts, O[::10, L.O_TIME][:len(ts)] if len(O) % 10 == 1 else ts)
+        np.testing.assert_allclose(vs, O[lap.stored["speed"].index, L.O_SPEED], rtol=1.2e-7)
         assert set(lap.ecu) == set(SIGNALS)
         names = [n for n, _u in L.output_columns()] + [f"u_{n.lower()}" for n in L.INPUTS.names()]
         assert list(lap.channels) == names
@@ -217,8 +238,8 @@ def test_killed_writer_keeps_completed_laps_and_recovers_partial(tmp_path, car):
     assert skipped == [] and [lap.meta["number"] for lap in laps] == [1, 2]
     for lap in laps:
         blocks, erows, _ = expect[lap.meta["number"]]
-        assert np.array_equal(lap.outputs(), np.vstack([b[0] for b in blocks]))
-        assert np.array_equal(lap.ecu_rows(), np.vstack(erows))
+        assert holds(lap, np.vstack([b[0] for b in blocks]))
+        assert np.array_equal(lap.ecu_rows(), lap.ecu_as_recorded(np.vstack(erows)))
         assert lap.meta["valid"] is True
     assert [e["number"] for e in read_session(folder)["laps"]] == [1, 2]
     # the lap being written: up to its last flushed block
@@ -232,7 +253,7 @@ def test_killed_writer_keeps_completed_laps_and_recovers_partial(tmp_path, car):
     done = recover_folder(folder)
     assert [p.name for p, _ in done] == ["lap_03.mf4"]
     lap3 = read_lap(folder / "lap_03.mf4")
-    assert np.array_equal(lap3.outputs(), full[:flushed])
+    assert holds(lap3, full[:flushed])
     assert lap3.meta["valid"] is False and "aborted" in lap3.meta["reason"]
     assert not list(folder.glob("*.partial"))
     assert [e["number"] for e in read_session(folder)["laps"]] == [1, 2, 3]
@@ -257,7 +278,7 @@ def test_lap_finished_but_not_converted_is_recovered_whole(tmp_path, car, course
     done = recover_folder(tmp_path)
     lap = read_lap(done[0][0])
     assert lap.meta["valid"] is True and lap.meta["time"] == 61.5
-    assert np.array_equal(lap.outputs(), np.vstack([b[0] for b in blocks]))
+    assert holds(lap, np.vstack([b[0] for b in blocks]))
 
 
 def test_truncated_journal_reads_up_to_last_complete_block(tmp_path, car, course):
@@ -275,7 +296,7 @@ def test_truncated_journal_reads_up_to_last_complete_block(tmp_path, car, course
     data = p.read_bytes()
     p.write_bytes(data[:-5000])  # the last block half written
     lap = read_lap(p)
-    assert np.array_equal(lap.outputs(), np.vstack(rows)[:2000])
+    assert holds(lap, np.vstack(rows)[:2000])
     assert "cut short" in lap.meta["reason"]
 
 
@@ -406,7 +427,7 @@ def test_background_writer_finishes_every_lap_on_close(tmp_path, car, course):
     paths = rec.close()
     assert [p.name for p in paths] == ["lap_01.mf4", "lap_02.mf4", "lap_03.mf4"]
     for p, O in zip(paths, expect, strict=True):
-        assert np.array_equal(read_lap(p).outputs(), O)
+        assert holds(read_lap(p), O)
     assert not list(tmp_path.glob("*.partial"))
     assert [e["number"] for e in read_session(tmp_path)["laps"]] == [1, 2, 3]
 
@@ -438,7 +459,7 @@ def test_background_conversion_runs_in_a_worker_of_ordinary_priority(tmp_path, c
         rec.add(o, u)
     rec.end_lap({"number": 1, "time": 0.5, "valid": True, "finished": True})
     rec.close()
-    assert np.array_equal(read_lap(tmp_path / "lap_01.mf4").outputs(), np.vstack([b[0] for b in blocks]))
+    assert holds(read_lap(tmp_path / "lap_01.mf4"), np.vstack([b[0] for b in blocks]))
     assert read_lap(tmp_path / "lap_01.mf4").summary["t_end"] == pytest.approx(blocks[-1][0][-1, L.O_TIME])
     assert read_session(tmp_path)["laps"][0]["finished"] is True
     deadline = time.monotonic() + 10.0

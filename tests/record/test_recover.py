@@ -15,6 +15,7 @@ from dil_app.record.journal import MAGIC, TAG_VEH, read_journal
 from dil_app.record.recorder import Recorder, run_metadata
 from dil_app.record.recording import read_lap, read_session, recover_folder
 from dil_app.vehicle import layout as L
+from recording_helpers import same_rows
 
 ROOT = Path(__file__).resolve().parents[2]
 REC = struct.Struct("<4sIII")  # the journal's record header: tag, rows, cols, crc32(payload)
@@ -78,7 +79,7 @@ def test_recover_keeps_the_journal_when_a_block_was_skipped(damaged):
     assert line.startswith("4000 rows, aborted lap") and "1 damaged block skipped (~1000 rows)" in line
     assert "journal kept as lap_01.partial.bad" in line and "\n" not in line
     lap = read_lap(folder / "lap_01.mf4")
-    assert np.array_equal(np.hstack([lap.outputs(), lap.inputs()]), np.vstack([rows[:2000], rows[3000:]]))
+    assert same_rows(lap, np.vstack([rows[:2000], rows[3000:]]))
     assert lap.meta["valid"] is False and "damaged block" in lap.meta["reason"]
     assert (folder / "lap_01.partial.bad").read_bytes()[:8] == MAGIC  # the journal, untouched, renamed
     assert not (folder / "lap_01.partial").exists() and not list(folder.glob("*.tmp"))
@@ -92,7 +93,7 @@ def test_a_cut_short_last_block_is_recovered_and_its_journal_kept(tmp_path, car,
     path.write_bytes(data[:-5000])  # the last record half written
     done = recover_folder(tmp_path)
     lap = read_lap(tmp_path / "lap_01.mf4")
-    assert np.array_equal(np.hstack([lap.outputs(), lap.inputs()]), rows[:2000])
+    assert same_rows(lap, rows[:2000])
     assert "cut short" in done[0][1] and "journal kept as lap_01.partial.bad" in done[0][1]
     assert (tmp_path / "lap_01.partial.bad").read_bytes() == data[:-5000]
 
@@ -102,7 +103,7 @@ def test_a_whole_journal_is_removed_once_its_lap_is_verified(tmp_path, car, cour
     done = recover_folder(tmp_path)
     assert done == [(tmp_path / "lap_01.mf4", "2000 rows, aborted lap up to t = 2.000 s")]
     assert not path.exists() and not list(tmp_path.glob("*.bad"))
-    assert np.array_equal(np.hstack([read_lap(done[0][0]).outputs(), read_lap(done[0][0]).inputs()]), rows)
+    assert same_rows(read_lap(done[0][0]), rows)
 
 
 def test_the_journal_survives_when_the_recovered_lap_does_not_verify(tmp_path, car, course, monkeypatch):
