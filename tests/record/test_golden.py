@@ -54,6 +54,15 @@ def test_golden_lap_replays_bit_for_bit(golden):
     assert np.array_equal(opened.outputs, golden.outputs())
 
 
+def test_golden_is_the_first_format_and_still_reads_in_full(golden):
+    """golden_step.mf4 is a dil-lap/1 file (every channel float64 at 1 kHz): kept to pin that old laps read."""
+    assert golden.meta["format"] == "dil-lap/1" and not golden.stored
+    out = golden.outputs()
+    assert np.array_equal(golden.as_recorded(out), out)  # stored in full: nothing to round
+    assert golden.reproduced_by(out, golden.inputs(), golden.ecu_rows())
+    assert not golden.reproduced_by(out + np.eye(*out.shape) * 1e-9, golden.inputs())
+
+
 def test_golden_can_log_decodes_to_what_the_ecu_recorded(golden):
     db = cantools.database.load_file(str(DBC))
     frames: dict[str, list[tuple[float, dict]]] = {}

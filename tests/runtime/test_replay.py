@@ -60,7 +60,8 @@ def test_open_loop_replay_is_bit_exact(autocross_lap, car):
     assert lap.outputs()[:, L.O_CPL_COMMAND].max() > 100  # the ECU did command the coupling
     r = replay(lap, car)
     assert r.complete and not r.closed_loop
-    assert np.array_equal(r.outputs, lap.outputs())
+    assert lap.reproduced_by(r.outputs, r.inputs)  # bit for bit: the sha256 of the recorded rows
+    assert np.array_equal(lap.as_recorded(r.outputs), lap.outputs())  # and as the file keeps them
 
 
 def test_closed_loop_replay_through_rebuilt_ecu_is_bit_exact(autocross_lap, car):
@@ -69,8 +70,8 @@ def test_closed_loop_replay_through_rebuilt_ecu_is_bit_exact(autocross_lap, car)
     assert ecu.config.controller == "ytdc" and ecu.config.seed == 5
     r = replay(lap, car, ecu)
     assert r.closed_loop
-    assert np.array_equal(r.outputs, lap.outputs())
-    assert np.array_equal(r.ecu, lap.ecu_rows())
+    assert lap.reproduced_by(r.outputs, r.inputs, r.ecu)
+    assert np.array_equal(lap.ecu_as_recorded(r.ecu), lap.ecu_rows())
     assert np.array_equal(r.inputs, lap.inputs())
 
 
@@ -80,11 +81,13 @@ def test_other_seed_or_controller_changes_the_lap_not_the_driver(autocross_lap, 
         r = replay(lap, car, source)
         assert np.array_equal(r.inputs[:, DRIVER_COLS], lap.inputs()[:, DRIVER_COLS])  # same driver
         assert not np.array_equal(r.inputs[:, L.U_CC_CMD], lap.inputs()[:, L.U_CC_CMD])
-        c = compare_outputs(lap.outputs(), r.outputs)
+        c = compare_outputs(lap.outputs(), lap.as_recorded(r.outputs))
         assert not c["identical"] and c["channels"]["cpl_command"][0] > 100
+        assert not lap.reproduced_by(r.outputs, r.inputs)
     # the ECU's noise seed is part of what makes a replay exact
     other_seed = load_ecu(car, EcuConfig(controller="ytdc", seed=6))
-    assert not np.array_equal(replay(lap, car, other_seed).outputs, lap.outputs())
+    r = replay(lap, car, other_seed)
+    assert not lap.reproduced_by(r.outputs, r.inputs)
 
 
 def test_other_vehicle_replays_from_the_same_pose(autocross_lap, car):
@@ -101,11 +104,11 @@ def test_other_vehicle_replays_from_the_same_pose(autocross_lap, car):
 def test_replayed_lap_times_like_the_recording(acceleration_lap, car):
     lap, course, summary = acceleration_lap
     r = replay(lap, car, recorded_coupling(lap, car))  # fixed 2000, rebuilt from the metadata
-    assert np.array_equal(r.outputs, lap.outputs())
+    assert lap.reproduced_by(r.outputs, r.inputs)
     timing = time_lap(course, car, r.outputs)
     assert timing.finished and timing.time == pytest.approx(summary["time"], abs=0.011)
     faster = replay(lap, car, FixedCoupling(0.0))
-    assert not np.array_equal(faster.outputs, lap.outputs())
+    assert not lap.reproduced_by(faster.outputs, faster.inputs)
 
 
 def test_maneuver_recording_replays_exactly(tmp_path, car):
@@ -123,10 +126,10 @@ def test_maneuver_recording_replays_exactly(tmp_path, car):
     assert lap.meta["valid"] == result.completed
     assert lap.meta["figures"]["peak_beta"] == pytest.approx(result.figures.peak_beta)
     out = lap.outputs()
-    assert np.array_equal(out[9::10], result.rows)  # the runner's 100 Hz rows are among the recorded
-    assert np.array_equal(lap.ecu_rows(), result.ecu)
-    assert np.array_equal(replay(lap, car).outputs, out)
-    assert np.array_equal(replay(lap, car, recorded_coupling(lap, car)).outputs, out)
+    assert np.array_equal(lap.ecu_rows(), lap.ecu_as_recorded(result.ecu))
+    for r in (replay(lap, car), replay(lap, car, recorded_coupling(lap, car))):
+        assert lap.reproduced_by(r.outputs, r.inputs) and np.array_equal(lap.as_recorded(r.outputs), out)
+        assert np.array_equal(r.outputs[9::10], result.rows)  # the runner's 100 Hz rows, in full
 
 
 def test_sim_recording_matches_csv_and_replays(tmp_path, car):
@@ -146,7 +149,8 @@ def test_sim_recording_matches_csv_and_replays(tmp_path, car):
     assert np.array_equal(a, b)  # recording does not change what the CSV holds
     lap = read_lap(tmp_path / "run" / "lap_01.mf4")
     assert len(lap.t) == summary.steps and lap.meta["kind"] == "sim"
-    assert np.array_equal(replay(lap, car).outputs, lap.outputs())
+    r = replay(lap, car)
+    assert lap.reproduced_by(r.outputs, r.inputs)
 
 
 def _dil(*args: str) -> subprocess.CompletedProcess:
