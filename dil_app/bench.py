@@ -7,7 +7,7 @@ with start-up and JIT compilation reported separately. The last line reads
 ``real-time factor: NNNx`` (the best of ``--repeat`` runs, as timing noise only
 ever slows a run down). ``--session [--laps N]``: the session benchmark instead (physics
 alone against sessions without and with the ECU, and where a tick goes; ``bench_session``).
-``--recording [--seconds S]``: the recording benchmark instead (a lap file's size, write and
+``--recording [--seconds S] [--lap FILE]``: the recording benchmark instead (a lap file's size, write and
 read CPU time; ``bench_recording``).
 ``--can``: the ECU's CAN link instead, microseconds per 10 ms tick of its traffic (2 IMU
 frames, command, feedback) on the in-process fast path, python-can's virtual bus, and the
@@ -61,14 +61,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--laps", type=int, default=5, help="with --session: learning laps a session (default 5)")
     ap.add_argument("--recording", action="store_true",
                     help="instead: size, write and read time of a lap's MDF4 file (dil_app/bench_recording.py)")
-    ap.add_argument("--seconds", type=float, default=10.0, help="with --recording: seconds of 1 kHz rows")
+    ap.add_argument("--seconds", type=float, default=None, help="with --recording: seconds of 1 kHz rows (70)")
+    ap.add_argument("--lap", default=None, metavar="FILE",
+                    help="with --recording: a recorded lap's rows instead (a dil-lap/1 file or a journal)")
     ap.add_argument("--can", action="store_true",
                     help="instead: microseconds per 10 ms tick of the ECU's CAN link (fast path, virtual bus)")
     args = ap.parse_args(argv)
     if args.recording:
         from dil_app.bench_recording import run as run_recording
 
-        run_recording(seconds=max(0.1, args.seconds), vehicle=args.vehicle)
+        run_recording(seconds=None if args.seconds is None else max(0.1, args.seconds), vehicle=args.vehicle,
+                      lap=args.lap)
         return 0
     if args.can:
         bench_can()

@@ -58,6 +58,7 @@ import dataclasses
 import math
 import os
 import socket
+import sys
 import threading
 import time
 import multiprocessing as mp
@@ -243,7 +244,7 @@ class Recorder:
         self._procs: ProcessPoolExecutor | None = None
         if background:
             self._procs = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"),
-                                              initializer=_worker_init, initargs=child_args())
+                                              initializer=_worker_init, initargs=(*child_args(), str(self.folder)))
             self._warm = self._procs.submit(_worker_ready)  # spawned now, not at the first lap's end
         self._pending: list[Future] = []
         self._closed = False
@@ -658,7 +659,29 @@ def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: 
     return summary, None
 
 
-def _worker_init(parent: int, by_main_thread: bool) -> None:
+LOG_NAME = "recorder.log"  # in the run folder: what a library printed in the conversion worker (if anything)
+
+
+class _LogLines:
+    """A text stream whose lines become log records (the conversion worker's ``sys.stdout``)."""
+
+    def __init__(self, log) -> None:
+        self.log = log
+        self._part = ""
+
+    def write(self, text: str) -> int:
+        lines = (self._part + text).split("\n")
+        self._part = lines.pop()
+        for line in lines:
+            if line.strip():
+                self.log.info("printed: %s", line)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def _worker_init(parent: int, by_main_thread: bool, folder: str | None = None) -> None:
     """The conversion worker: ordinary scheduling (never a real-time policy inherited), lower
     priority than anything interactive (nice 10), and it exits when the recorder's process goes
     (kill -9 of ``dil autopilot`` left it running for good: :func:`dil_app.proc.child_start`).
@@ -672,10 +695,34 @@ def _worker_init(parent: int, by_main_thread: bool) -> None:
     for sig in (signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, signal.SIG_IGN)
     child_start(parent, by_main_thread, nice=10)
+    _worker_log(folder)
+
+
+def _worker_log(folder: str | None) -> None:
+    """The worker's output goes to the log, never the user's terminal (which it shares with the loop).
+
+    Its ``sys.stdout`` (asammdf's debug print, a ``print(format_exc())``) and the records of
+    :data:`~dil_app.record.recording.THIRD_PARTY_LOG`, warnings included, are appended to
+    ``<folder>/recorder.log``, a file made only when there is something to say.
+    """
+    import logging
+
+    if folder is None:
+        return
+    handler = logging.FileHandler(Path(folder) / LOG_NAME, encoding="utf-8", delay=True)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
+    for name in (R.THIRD_PARTY_LOG, "py.warnings"):
+        log = logging.getLogger(name)
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        log.propagate = False
+    logging.captureWarnings(True)
+    sys.stdout = _LogLines(logging.getLogger(R.THIRD_PARTY_LOG))
 
 
 def _worker_ready() -> bool:
-    import asammdf  # noqa: F401 - imported once, before the first lap needs it
+    with R.quiet_third_party("asammdf"):
+        import asammdf  # noqa: F401 - imported once, before the first lap needs it
 
     return True
 

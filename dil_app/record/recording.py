@@ -46,6 +46,8 @@ import math
 import os
 import stat
 import sys
+import threading
+import warnings
 from collections.abc import Iterable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -276,9 +278,73 @@ def _digest(meta: dict, summary: dict) -> tuple[str, dict[str, object]]:
     return text, props
 
 
+THIRD_PARTY_LOG = "dil_app.third_party"  # what a library printed during our calls, as log records
+
+
+class _ThreadStdout(io.TextIOBase):
+    """``sys.stdout`` while a quiet block runs: the writes of a thread inside one go to its buffer, the
+    others' to the real stdout (the viewer, the loop and our own lines are not swallowed)."""
+
+    def __init__(self, real) -> None:
+        self.real = real
+        self.buffers: dict[int, list[str]] = {}
+
+    def write(self, text: str) -> int:
+        buf = self.buffers.get(threading.get_ident())
+        if buf is None:
+            return self.real.write(text)
+        buf.append(text)
+        return len(text)
+
+    def flush(self) -> None:
+        self.real.flush()
+
+    def __getattr__(self, name: str):
+        return getattr(self.real, name)
+
+
+_STDOUT_LOCK = threading.Lock()
+
+
+@contextmanager
+def quiet_third_party(library: str = "asammdf"):
+    """Keep a library's prints, warnings and log lines off the user's terminal: into the log instead.
+
+    During the block, what this thread writes to ``sys.stdout`` (asammdf's debug print in
+    ``blocks/mdf_v4.py`` when reading a data block takes over 10 s, its ``print(format_exc())``
+    on a bad header comment or attachment), the warnings raised and asammdf's own log records
+    below CRITICAL are kept, and logged after it on :data:`THIRD_PARTY_LOG` (INFO; the
+    recorder's conversion worker writes them to its run folder's ``recorder.log``).
+    """
+    ident = threading.get_ident()
+    with _STDOUT_LOCK:
+        proxy = sys.stdout if isinstance(sys.stdout, _ThreadStdout) else _ThreadStdout(sys.stdout)
+        sys.stdout = proxy
+        outer = ident in proxy.buffers
+        buf = proxy.buffers.setdefault(ident, [])
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            yield
+    finally:
+        with _STDOUT_LOCK:
+            if not outer:
+                proxy.buffers.pop(ident, None)
+                if not proxy.buffers and sys.stdout is proxy:
+                    sys.stdout = proxy.real
+        log = logging.getLogger(THIRD_PARTY_LOG)
+        text = "".join(buf).strip() if not outer else ""
+        if text:
+            log.info("%s printed: %s", library, text)
+        for w in caught:
+            log.info("%s warned: %s", library, warnings.formatwarning(w.message, w.category, w.filename, w.lineno,
+                                                                        None).strip())
+
+
 @contextmanager
 def _quiet_asammdf():
-    """Silence asammdf's log and the errors its half-built objects raise when collected.
+    """Silence asammdf: its prints and warnings into the log (:func:`quiet_third_party`), its log
+    records, and the errors its half-built objects raise when collected.
 
     Opening a damaged file makes asammdf log, and its ``MDF4.__del__`` fail on the object it
     abandoned; the user gets our one line instead of either.
@@ -293,7 +359,8 @@ def _quiet_asammdf():
 
     sys.unraisablehook = quiet
     try:
-        yield
+        with quiet_third_party("asammdf"):
+            yield
     finally:
         sys.unraisablehook = hook
         log.setLevel(level)
@@ -346,6 +413,8 @@ def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, 
                   compression: int = COMPRESSION) -> Path:
     """Write one lap to ``path`` (an MDF4 file, format ``dil-lap/2``; the caller renames it into place).
 
+    What asammdf prints or warns meanwhile goes to the log (:func:`quiet_third_party`).
+
     Args:
         path: The file to write.
         meta: The run's metadata (:func:`dil_app.record.recorder.run_metadata`).
@@ -357,6 +426,13 @@ def write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, 
     Returns:
         ``path``.
     """
+    with _quiet_asammdf():
+        return _write_lap_mdf(path, meta, summary, veh, ecu, compression)
+
+
+def _write_lap_mdf(path: str | Path, meta: dict, summary: dict, veh: np.ndarray, ecu: np.ndarray | None,
+                   compression: int = COMPRESSION) -> Path:
+    """:func:`write_lap_mdf` inside its quiet block."""
     from asammdf import MDF, Signal
 
     path = Path(path)
@@ -517,8 +593,6 @@ def read_lap(path: str | Path, course=None) -> RecordedLap:
         lap = read_partial(p)
         _check_course(p, lap.meta, course)
         return lap
-    from asammdf import MDF
-
     with open(p, "rb") as f:
         magic = f.read(8)
     if not magic.startswith(b"MDF "):
@@ -526,6 +600,8 @@ def read_lap(path: str | Path, course=None) -> RecordedLap:
     problem = ""
     lap = None
     with _quiet_asammdf():  # errors are turned into text inside, raised outside (see _quiet_asammdf)
+        from asammdf import MDF
+
         try:
             mdf = MDF(p)
         except Exception as e:  # noqa: BLE001 - asammdf raises many kinds for damaged files
