@@ -89,16 +89,15 @@ def _layout_file(path: Path, rows: np.ndarray, ecu: np.ndarray | None, *, out32:
     first = rows[0]
     groups: dict[int, list] = {}
     seen: set[bytes] = set()
-    for i, name in enumerate(names):
-        if i == L.O_TIME:
-            continue
+    for i in list(range(L.O_SIZE, len(names))) + list(range(1, L.O_SIZE)):  # inputs first, as the writer
+        name = names[i]
         col = rows[:, i]
-        if once:  # constants and duplicates stored once
+        is_out = i < L.O_SIZE
+        if once:  # constants stored once; an output equal to an input or an output before it too
             key = col.tobytes()
-            if np.all(col == first[i]) or key in seen:
+            if np.all(col == first[i]) or (is_out and key in seen):
                 continue
             seen.add(key)
-        is_out = i < L.O_SIZE
         d = div[name] if (rates and is_out) else 1
         idx = sample_index(n, d)
         v = col[idx] - (first[i] if (is_out and out32 and name in CH.RELATIVE_OUTPUTS) else 0.0)

@@ -382,25 +382,31 @@ def _duplicate_columns(a: np.ndarray, skip: list[bool]) -> dict[int, int]:
 
     Returns {column: the column it equals}; ``skip``: columns not to consider (constants). Inputs
     come first (they are stored at the model rate in float64 anyway); candidates are found on
-    every 97th row and confirmed on all.
+    every 13th row and confirmed on all, in one pass over the rows.
     """
     n_o = L.O_SIZE
     bits = np.ascontiguousarray(a, dtype="<f8").view(np.uint64)
-    probe = np.ascontiguousarray(bits[::97].T)
-    seen: dict[bytes, list[int]] = {}
-    dup: dict[int, int] = {}
+    probe = np.ascontiguousarray(bits[::13].T)
+    seen: dict[bytes, int] = {}
+    pairs: list[tuple[int, int]] = []
     order = list(range(n_o, a.shape[1])) + list(range(1, n_o))  # inputs, then outputs but time
     for c in order:
         if skip[c]:
             continue
         key = probe[c].tobytes()
-        for k in seen.get(key, ()):
-            if c < n_o and np.array_equal(bits[:, c], bits[:, k]):
-                dup[c] = k
-                break
+        if key in seen and c < n_o:
+            pairs.append((c, seen[key]))
         else:
-            seen.setdefault(key, []).append(c)
-    return dup
+            seen.setdefault(key, c)
+    if not pairs:
+        return {}
+    cols = np.array([c for c, _k in pairs])
+    like = np.array([k for _c, k in pairs])
+    same = np.ones(len(pairs), bool)
+    for r in range(0, len(bits), 8192):  # row blocks: each row's bytes read once for every pair
+        blk = bits[r:r + 8192]
+        same &= np.all(blk[:, cols] == blk[:, like], axis=0)
+    return {int(c): int(k) for c, k, ok in zip(cols, like, same, strict=True) if ok}
 
 
 def _json_exact(v: float) -> bool:
