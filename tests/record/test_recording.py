@@ -26,6 +26,7 @@ from dil_app.record.recording import (
     read_laps,
     read_session,
     recover_folder,
+    write_lap_mdf,
 )
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import coupling_inputs
@@ -161,6 +162,47 @@ def test_mdf_carries_comments_header_and_session_file(recorded):
     assert [(e["number"], e["file"], e["valid"]) for e in s["laps"]] == [(1, "lap_01.mf4", True),
                                                                         (2, "lap_02.mf4", False)]
     assert s["laps"][0]["time"] == 11.0
+
+
+def test_mdf_layout_rates_precision_constants_and_duplicates(recorded):
+    """dil-lap/2 as an MDF4 tool sees it: inputs float64 at 1 kHz, outputs float32 at their rates,
+    a never-changing channel only in the metadata, a duplicate stored once."""
+    from asammdf import MDF
+
+    folder, rec, meta, truth = recorded
+    O, U, E, _summary, _S0 = truth[0]
+    mdf = MDF(rec.paths[0])
+    try:
+        names = set(mdf.channels_db)
+        groups = {g.channel_group.acq_name: g for g in mdf.groups}
+        assert set(groups) == {"vehicle", "vehicle_200Hz", "vehicle_100Hz", "ecu"}
+        steer, speed, fx = mdf.get("u_steer"), mdf.get("speed"), mdf.get("fx_fl")
+        assert steer.samples.dtype == np.float64 and len(steer.timestamps) == len(O)
+        assert speed.samples.dtype == np.float32 and np.array_equal(speed.timestamps, O[::10, L.O_TIME])
+        assert fx.samples.dtype == np.float32 and np.array_equal(fx.timestamps, O[::5, L.O_TIME])
+        x = mdf.get("x")  # offsets from the lap's first position
+        assert x.samples[0] == 0.0 and x.samples.dtype == np.float32
+        assert mdf.get("ecu_yaw_ref").samples.dtype == np.float32
+    finally:
+        mdf.close()
+    storage = read_lap(rec.paths[0]).meta["storage"]
+    assert storage["origin"] == [O[0, L.O_X], O[0, L.O_Y]]
+    # u_mu_* (0.8 all lap) are metadata, exactly; throttle echoes u_throttle bit for bit: one channel
+    assert {"u_mu_fl", "mu_road_rr"} <= set(storage["constants"]) and not {"u_mu_fl", "mu_road_rr"} & names
+    assert storage["constants"]["u_mu_fl"] == 0.8
+    assert storage["same_as"]["throttle"] == "u_throttle" and "throttle" not in names
+    assert np.array_equal(O[:, L.O_THROTTLE], U[:, L.U_THROTTLE])
+
+
+def test_a_70_s_lap_is_at_most_3_mb(tmp_path):
+    """The issue's bound: a 70 s lap driven hard (steering, throttle, brake, gears, YTDC) in at most 3 MB."""
+    from dil_app.bench_recording import driven_rows
+
+    rows, ecu, meta = driven_rows(70.0)
+    path = write_lap_mdf(tmp_path / "lap_01.mf4", meta, {"number": 1}, rows, ecu)
+    assert path.stat().st_size <= 3_000_000
+    lap = read_lap(path)
+    assert lap.reproduced_by(rows[:, :L.O_SIZE], rows[:, L.O_SIZE:], ecu)
 
 
 def test_memory_bounded_and_flush_cadence(tmp_path, car, course):
