@@ -64,6 +64,7 @@ import time
 import multiprocessing as mp
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -641,6 +642,11 @@ def _convert_lap(jpath: str | Path, final: str | Path, meta: dict, compression: 
     """Journal -> ``final.tmp`` -> ``final`` (in the worker process, or inline). Returns the lap's
     summary (with t_start / t_end) and None, or the reason the file could not be written."""
     jpath, final = Path(jpath), Path(final)
+    with _folder_log(final.parent):
+        return _convert(jpath, final, meta, compression)
+
+
+def _convert(jpath: Path, final: Path, meta: dict, compression: int) -> tuple[dict, str | None]:
     c = read_journal(jpath)
     summary = dict(c.summary or {})
     if len(c.veh):
@@ -681,6 +687,27 @@ class _LogLines:
         pass
 
 
+@contextmanager
+def _folder_log(folder: Path):
+    """While a lap is converted inline, what a library printed goes to ``<folder>/recorder.log`` too
+    (the conversion worker has that handler for good: :func:`_worker_log`)."""
+    import logging
+
+    log = logging.getLogger(R.THIRD_PARTY_LOG)
+    if log.handlers:
+        yield
+        return
+    handler = logging.FileHandler(folder / LOG_NAME, encoding="utf-8", delay=True)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
+    handler.handleError = lambda record: None  # a full disk: the log line is lost, no traceback
+    log.addHandler(handler)
+    try:
+        yield
+    finally:
+        log.removeHandler(handler)
+        handler.close()
+
+
 def _worker_init(parent: int, by_main_thread: bool, folder: str | None = None) -> None:
     """The conversion worker: ordinary scheduling (never a real-time policy inherited), lower
     priority than anything interactive (nice 10), and it exits when the recorder's process goes
@@ -711,6 +738,7 @@ def _worker_log(folder: str | None) -> None:
         return
     handler = logging.FileHandler(Path(folder) / LOG_NAME, encoding="utf-8", delay=True)
     handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
+    handler.handleError = lambda record: None  # a full disk: the log line is lost, no traceback
     for name in (R.THIRD_PARTY_LOG, "py.warnings"):
         log = logging.getLogger(name)
         log.addHandler(handler)

@@ -333,6 +333,8 @@ def quiet_third_party(library: str = "asammdf"):
                 if not proxy.buffers and sys.stdout is proxy:
                     sys.stdout = proxy.real
         log = logging.getLogger(THIRD_PARTY_LOG)
+        if log.level == logging.NOTSET:
+            log.setLevel(logging.INFO)  # kept for a handler (a run folder's recorder.log), never the terminal
         text = "".join(buf).strip() if not outer else ""
         if text:
             log.info("%s printed: %s", library, text)

@@ -80,6 +80,20 @@ def test_asammdf_prints_go_to_the_log_not_stdout(tmp_path, noisy_asammdf, capsys
     assert logged and all(m.startswith("asammdf printed: ") for m in logged) and NOISE in logged[0]
 
 
+def test_an_inline_recorders_conversion_logs_into_its_run_folder(tmp_path, noisy_asammdf, capsys, car):
+    from dil_app.record.recorder import LOG_NAME, Recorder, run_metadata
+
+    rec = Recorder(tmp_path, run_metadata(car=car, driver="script: test", kind="sim"))
+    rec.begin_lap(1, initial_state=car.initial_state(gear=1))
+    rows = _rows()
+    rec.add(rows[:, :L.O_SIZE], rows[:, L.O_SIZE:])
+    rec.end_lap({"number": 1, "reason": "finished"})
+    rec.close()
+    assert noisy_asammdf and read_lap(tmp_path / "lap_01.mf4").reproduced_by(rows[:, :L.O_SIZE], rows[:, L.O_SIZE:])
+    assert capsys.readouterr().out == ""
+    assert NOISE in (tmp_path / LOG_NAME).read_text()
+
+
 def test_only_the_quiet_threads_output_is_captured(capsys, caplog):
     """Another thread's lines (the loop's, the viewer's) still reach stdout during a quiet block."""
     caplog.set_level(logging.INFO, logger=THIRD_PARTY_LOG)
