@@ -5,7 +5,7 @@ recorder's own writer, format ``dil-lap/2``) and reads it back
 (:func:`~dil_app.record.recording.read_lap`), and prints the file size and the CPU time
 (``time.process_time``: this process's CPU seconds, not wall time, so a loaded machine
 shows less in it) of the write and of the read, each the best of three after a first
-untimed round (asammdf's import and first-call costs are printed apart). The rows are a
+round printed apart (asammdf imported before, as the recorder's conversion worker has it). The rows are a
 recorded lap's (``--lap FILE``: a lap file of either format, its rows written again) or, by
 default, ``S`` seconds (70: a lap of the shipped autocross) of the full model driven with
 sweeping steering, throttle, brake and gear changes, with the YTDC ECU in the loop.
