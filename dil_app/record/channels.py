@@ -156,11 +156,12 @@ def ecu_mdf_name(signal: str) -> str:
 # each is stored as float32 (24-bit mantissa: 6e-8 of the value; positions relative to the lap's
 # first position, see RELATIVE_OUTPUTS) at the rate below, as a divisor of the model rate
 # (1 = every step, 10 = every 10th step = 100 Hz at the 1 ms model step). The rates were chosen
-# on a recorded 75 s autocross lap (YTDC, the shipped car): a channel is kept at 100 Hz when
-# linear interpolation between its 100 Hz samples is within 1 % of its range at the 99th
-# percentile; 200 Hz when it needs that for the same (tire slip and longitudinal forces, the
-# drivetrain's torques and the accelerations, which carry the 10-30 Hz wheel-hop and driveline
-# modes); every step for the echoes of the inputs (pedals, steering, gear, brake pressures and
+# on a recorded 75 s autocross lap (``dil drive``, YTDC, the shipped car): a channel is kept at
+# 100 Hz when linear interpolation between its 100 Hz samples is within 1 % of its range at the
+# 99th percentile (yaw acceleration 0.85 %, coupling and front axle torque 0.98 %, front LSD
+# 0.78 %, side forces 0.05-0.1 %, loads 0.3 %); 200 Hz when it needs that for the same (tire slip
+# and longitudinal forces, the rear driveline's torques and the accelerations, which carry the
+# 10-30 Hz wheel-hop and driveline modes); every step for the echoes of the inputs (pedals, steering, gear, brake pressures and
 # torques, the Haldex command): they change in steps at a model step, which no lower rate holds,
 # and held values compress to almost nothing. Channels that do not change during a lap are not
 # stored as channels at all but once, exactly, in the lap's metadata (``storage.constants``), and
@@ -174,10 +175,12 @@ OUTPUT_RATE_DIVISOR = {  # by output block (corners included); absent: DEFAULT_R
     # 100 Hz like the default, named here as the steering echo: road-wheel angles follow the
     # (smooth) steering-wheel angle, within 0.11 % of their range at the 99th percentile
     "DELTA": 10,
-    # 200 Hz: tire slip and longitudinal force, driveline torques, accelerations
-    "AX": 5, "AZ": 5, "YAW_ACC": 5, "BETA_RATE": 5, "ENGINE_TORQUE": 5, "FX": 5, "KAPPA": 5,
-    "CPL_DW": 5, "CPL_TORQUE": 5, "CLUTCH_TORQUE": 5, "LSD_TORQUE_F": 5, "LSD_TORQUE_R": 5,
-    "AXLE_TORQUE_F": 5, "AXLE_TORQUE_R": 5,
+    # 200 Hz: what 100 Hz misses by more than 1 % of its range at the 99th percentile on that lap
+    # (ax 1.9 %, az 1.4 %, engine torque 7 %, fx 1.5-1.8 %, kappa 0.7-1.1 %, coupling slip speed
+    # 1.0 %, clutch 2.4 %, rear LSD 1.4 %, rear axle 2.1 %: 0.3-1.0 % at 200 Hz), and beta_rate
+    # (0.2 %, but its peaks are chapter 5's peak slip-angle velocity: 9 % off at 100 Hz, 4 % at 200)
+    "AX": 5, "AZ": 5, "BETA_RATE": 5, "ENGINE_TORQUE": 5, "FX": 5, "KAPPA": 5,
+    "CPL_DW": 5, "CLUTCH_TORQUE": 5, "LSD_TORQUE_R": 5, "AXLE_TORQUE_R": 5,
 }
 DEFAULT_RATE_DIVISOR = 10  # 100 Hz: body motion, wheel speeds, loads, side forces, slip angles, ...
 RELATIVE_OUTPUTS = ("x", "y")  # stored as float32 offsets from the lap's first position (metadata)
