@@ -153,7 +153,7 @@ def test_autopilot_on_a_full_disk_stops_with_one_line_and_prints_only_durable_la
 @pytest.mark.slow
 def test_sim_to_dev_full_is_one_line_and_exit_2(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-m", "dil_app.cli", "sim", "--out", "/dev/full", "--no-record"],
+    r = subprocess.run([sys.executable, "-m", "dil_app.cli", "sim", "--out", "/dev/full", "--force", "--no-record"],
                        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert r.stderr.strip().splitlines() == ["dil: error: /dev/full: cannot write output: No space left on device"]
