@@ -93,7 +93,7 @@ def _report(args, car, result, rec, window) -> int:
             raise DilError(f"--balance: {e} (the run is {result.rows[-1, L.O_TIME]:.2f} s long)") from None
         print(format_balance(b))
     if rec is not None:
-        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
+        print(f"recorded (MDF4) -> {rec.folder}/")
     if args.out:
         extra, data = None, result.rows
         if result.ecu is not None:

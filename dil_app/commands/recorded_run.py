@@ -7,7 +7,7 @@
     with RecordedRun(folder, lambda: maneuver_metadata(car, maneuver, source), source=source) as rec:
         result = run_maneuver(car, maneuver, source, recorder=rec)         # rec None: not recorded
     if rec is not None:                                                    # closed: the files are there
-        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
+        print(f"recorded (MDF4) -> {rec.folder}/")
 
 ``dil drive`` orders its clean-up by hand (the lap in progress ends, then the recorder closes,
 then ``stats.json``): it calls :meth:`RecordedRun.close` where the recorder must be closed.

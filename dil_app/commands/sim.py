@@ -66,5 +66,5 @@ def _report(args, vehicle, script, summary, rec, wall: float) -> int:
           f"peak |ay| {abs(data[:, col['ay']]).max() / 9.81:.2f} g, "
           f"peak braking {-data[:, col['ax']].min() / 9.81:.2f} g")
     if rec is not None:
-        print(f"recorded (MDF4, 1 kHz) -> {rec.folder}/")
+        print(f"recorded (MDF4) -> {rec.folder}/")
     return 0

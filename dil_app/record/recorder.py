@@ -45,7 +45,7 @@ Background mode (``background=True``, what the paced loop and ``dil autopilot`` 
 journal's writes and fsyncs run in a thread of their own (an fsync can take 10-20 ms), and
 the MDF4 conversion of a finished lap runs in a *process* of its own (:func:`_convert_lap`,
 one spawned worker, started with the Recorder so that it exists before the loop is paced
-and takes none of its scheduling). Measured in a thread, the ~1.25 CPU-s conversion of a
+and takes none of its scheduling). Measured in a thread, the ~1.25 CPU-s conversion (of the first format) of a
 66 s lap stalled the paced loop by up to ~100 ms at every lap end: numpy's and asammdf's
 long calls hold the interpreter lock for longer than the loop's 2 ms block. Only a path
 and the run's metadata cross to the worker (it reads the lap from the journal on disk); the
