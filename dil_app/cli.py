@@ -57,6 +57,7 @@ COMMANDS = (  # in the order of ``dil --help``
             "how late this machine wakes a real-time loop (the floor under dil drive's figures)"),
     Command("replay", "replay",
             "Replay a recorded lap's driver inputs; exact with the same car, or what a change does."),
+    Command("view", "view", "Show recorded laps in the browser view: play, pause, speed, scrub; ghosts by distance."),
     Command("export", "export", "Export a recorded lap as CSV (MoTeC i2 layout, or --plain for one header row) and/or a MoTeC .ld file.", compiles=False),
     Command("info", "info", "Print a recording's metadata and channels (a lap file, a .partial journal, "
                             "or a run folder).", compiles=False),

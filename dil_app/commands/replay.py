@@ -1,4 +1,8 @@
-"""``dil replay LAP``: a recorded lap's driver inputs replayed, bit for bit or through a change."""
+"""``dil replay LAP``: a recorded lap's driver inputs replayed, bit for bit or through a change.
+
+``dil replay LAP [LAP2 ...] --view`` simulates nothing: it shows the recordings themselves in the
+browser view, the others as ghosts (``dil view``, :mod:`dil_app.commands.view`).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,8 @@ from dil_app.errors import DilError
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``dil replay``."""
-    parser.add_argument("lap", help="a lap file (lap_NN.mf4) or crash journal (lap_NN.partial)")
+    parser.add_argument("lap", nargs="+", help="a lap file (lap_NN.mf4) or crash journal (lap_NN.partial); "
+                                                "several only with --view (the others as ghosts)")
     parser.add_argument("--vehicle", default=None, help="vehicle file or shipped name (default: the recorded one)")
     parser.add_argument("--controller", default=None, type=controller_option,
                         help="replay through the ECU with this controller (ytc ydc ytdc svc ..., module:Class)")
@@ -29,17 +34,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--closed-loop", action="store_true",
                         help="rebuild the recorded ECU and run it in the loop (instead of the recorded command)")
     parser.add_argument("--record", default=None, metavar="DIR", help="record the replayed lap under DIR")
+    parser.add_argument("--view", action="store_true",
+                        help="show the recording itself in the browser view (play, pause, speed, scrub; "
+                             "further laps as ghosts); nothing is simulated")
+    from dil_app.commands.view import add_view_options
+
+    add_view_options(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     """Replay a recorded lap's driver inputs; exact with the same car, or what a change does."""
     from dil_app.commands.stopping import StopOnSignal
 
+    if args.view:
+        return _view(args)
+    if len(args.lap) > 1:
+        raise DilError(f"replay: one lap at a time ({len(args.lap)} given); several only with --view")
+    args.lap = args.lap[0]
     # one lap's replay takes well under a second: a signal lets it finish and its recording
     # close, then one line and exit 128 + signum
     with StopOnSignal("replay", where=args.record or None) as stop:
         stop.at = "after the lap"
         return _replay(args)
+
+
+# the options that change the simulated replay: --view simulates nothing
+_SIMULATION_ONLY = (("vehicle", None), ("controller", None), ("trust_plugin", False), ("force", False),
+                    ("estimator", None), ("coupling", None), ("closed_loop", False), ("record", None))
+
+
+def _view(args: argparse.Namespace) -> int:
+    """``--view``: the recordings in the browser view (``dil view``)."""
+    from dil_app.commands import view
+
+    given = [f"--{k.replace('_', '-')}" for k, off in _SIMULATION_ONLY if getattr(args, k) != off]
+    if given:
+        raise DilError(f"replay --view shows the recording itself, nothing is simulated: {', '.join(given)} "
+                       f"not used (leave out --view to replay the inputs)")
+    args.laps = args.lap
+    return view.run(args)
 
 
 def _replay(args: argparse.Namespace) -> int:

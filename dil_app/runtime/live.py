@@ -29,6 +29,7 @@ class LapClock:
     distance_m: float = 0.0  # [m] along the course's centre line
     valid: bool = True  # no cone / off-course so far this lap
     sectors: tuple[float, ...] = ()  # [s] this lap's sector times so far
+    delta_label: str = "delta to best"  # what delta_s is (a replay: "ghost - lead")
 
 
 @dataclass(frozen=True)
@@ -105,5 +106,27 @@ class Rate:
     overall: int
 
 
+@dataclass(frozen=True)
+class SetSpeed:
+    """A replay: play at ``factor`` replay seconds per wall second (0.25..4)."""
+
+    factor: float
+
+
+@dataclass(frozen=True)
+class Seek:
+    """A replay: jump to ``value`` along the lead lap, by ``time`` [s] into it or ``distance`` [m]."""
+
+    value: float
+    by: str = "time"
+
+
+@dataclass(frozen=True)
+class SelectGhost:
+    """A replay: show the lap labelled ``name`` as the ghost ("(none)": no ghost)."""
+
+    name: str
+
+
 # KeyDrive and Shift, the commands the loop hands to its driver, are the driver's (driver/controls.py)
-UiCommand = SelectController | SetGain | KeyDrive | Shift | Reset | Pause | Rate
+UiCommand = SelectController | SetGain | KeyDrive | Shift | Reset | Pause | Rate | SetSpeed | Seek | SelectGhost

@@ -6,6 +6,6 @@ dashboard, the controller panel, live plots and keyboard/mouse driving; the pure
 modules and import no viser.
 """
 
-from dil_app.adapters.viewer.viewer import Viewer, check_port
+from dil_app.adapters.viewer.viewer import ReplayPanel, Viewer, check_port
 
-__all__ = ["Viewer", "check_port"]
+__all__ = ["Viewer", "ReplayPanel", "check_port"]

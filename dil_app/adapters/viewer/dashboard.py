@@ -143,7 +143,7 @@ def dashboard_html(frame: LiveFrame, scale: DashScale) -> str:
         f'<div style="text-align:right;font-size:16px;font-weight:700">{fmt_lap(lap.current_s)}</div>'
         f'<div><span style="color:#9aa">last</span> {fmt_lap(lap.last_s)}</div>'
         f'<div style="text-align:right"><span style="color:#9aa">best</span> {fmt_lap(lap.best_s)}</div>'
-        '<div><span style="color:#9aa">delta to best</span></div>'
+        f'<div><span style="color:#9aa">{html.escape(lap.delta_label)}</span></div>'
         f'<div style="text-align:right;font-size:16px;font-weight:700;color:{d_col}">{d_txt}</div></div>'
         f'<div {row}><span {lab}>throttle</span><div style="flex:1">{_bar(thr, "#40c057")}</div>'
         f'<span {val}>{thr * 100:.0f} %</span></div>'

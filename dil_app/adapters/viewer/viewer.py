@@ -34,7 +34,8 @@ from dil_app.adapters.viewer.dashboard import DashScale, dashboard_html
 from dil_app.adapters.viewer.panel import CommandQueue, HeldControls, blind_names, gain_spec
 from dil_app.adapters.viewer.plots import PLOTS, PlotBuffer, frame_values
 from dil_app.errors import DilError
-from dil_app.runtime.live import LiveFrame, Pause, Rate, Reset, SelectController, SetGain, Shift, UiCommand
+from dil_app.runtime.live import (LiveFrame, Pause, Rate, Reset, Seek, SelectController, SelectGhost, SetGain,
+                                  SetSpeed, Shift, UiCommand)
 from dil_app.vehicle import layout as L
 
 # a browser closing mid-frame: viser warns once per queued message until its disconnect
@@ -54,6 +55,27 @@ class GuiInput:
 
 
 RATING_ASPECTS = ("stability", "turn_in", "predictability", "overall")
+
+
+@dataclass(frozen=True)
+class ReplayPanel:
+    """A replay's controls (``dil view``): the lead lap's extent, the ghost menu, the speeds.
+
+    With one, the viewer shows a Replay folder (play/pause, speed, a time and a distance
+    slider, the ghost) instead of the driving and controller tabs; its controls queue
+    :class:`~dil_app.runtime.live.Pause`, ``SetSpeed``, ``Seek`` and ``SelectGhost``.
+    """
+
+    duration_s: float  # [s] the lead lap's time slider range
+    length_m: float  # [m] the lead lap's distance slider range
+    ghosts: tuple[str, ...] = ("(none)",)  # the ghost menu (lap labels and "(none)"), first shown first
+    speed: float = 1.0  # [-] the speed shown first
+    speeds: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)  # [-] the speed menu
+
+
+def speed_label(x: float) -> str:
+    """The speed menu's text for a factor: ``0.25x``."""
+    return f"{x:g}x"
 
 # hotkeys (viser command palette): key -> driving control, and one-shot actions
 DRIVE_KEYS = {"W": "throttle", "arrowup": "throttle", "S": "brake", "arrowdown": "brake",
@@ -151,11 +173,13 @@ class Viewer:
     def __init__(self, course, car, *, host: str = "127.0.0.1", port: int = 8080,
                  controllers: list[str] | None = None, gains: dict[str, dict[str, float]] | None = None,
                  title: str = "dil drive", gui_hz: float = 10.0, plot_hz: float = 5.0,
-                 clock: Callable[[], float] = time.monotonic, token: str | None = None) -> None:
+                 clock: Callable[[], float] = time.monotonic, token: str | None = None,
+                 replay: ReplayPanel | None = None) -> None:
         import viser  # the browser is an adapter: only this module needs viser
 
         check_port(host, port)
         self._clock = clock
+        self._replay = replay
         self.course = course
         self.geom = sc.CarGeometry.from_car(car)
         self.scale = DashScale.from_car(car)
@@ -373,7 +397,40 @@ class Viewer:
             submit = self._buttons["Submit rating"] = gui.add_button("Submit rating", color="green")
             self._bind("Submit rating", submit, "click", lambda _e: self._submit_rating())
         self._dash = gui.add_html(dashboard_html(self._blank_frame(), self.scale), order=2)
+        if self._replay is not None:
+            self._build_replay_gui(gui, self._replay)
         tabs = gui.add_tab_group(order=3)
+        if self._replay is None:
+            self._build_drive_tabs(gui, tabs)
+        self._build_info_tabs(gui, tabs)
+        cmd = self._hotkeys["P"] = gui.add_command("pause / resume", hotkey="P")
+        self._bind("key P", cmd, "trigger", lambda _e: self._toggle_pause())
+        cmd = self._hotkeys["C"] = gui.add_command("next camera", hotkey="C")
+        self._bind("key C", cmd, "trigger", self._next_camera, control=False)  # each client's own view
+
+    def _build_replay_gui(self, gui, rp: ReplayPanel) -> None:
+        """The Replay folder: play/pause, speed, time and distance sliders, the ghost."""
+        with gui.add_folder("Replay", order=2.5):
+            self._pause = self._buttons["Play"] = gui.add_button("Play", color="green")
+            self._bind("Play", self._pause, "click", lambda _e: self._toggle_pause())
+            labels = [speed_label(x) for x in rp.speeds]
+            first = speed_label(rp.speed) if speed_label(rp.speed) in labels else labels[0]
+            self._speed = gui.add_dropdown("speed", options=labels, initial_value=first)
+            self._bind("speed", self._speed, "update",
+                       lambda e: self.queue.put(SetSpeed(float(str(e.value).rstrip("x")))))
+            self._time_slider = gui.add_slider("time [s]", min=0.0, max=max(rp.duration_s, 0.01), step=0.01,
+                                               initial_value=0.0, hint="time into the lead lap")
+            self._bind("time [s]", self._time_slider, "update", lambda e: self.queue.put(Seek(float(e.value), "time")))
+            self._dist_slider = gui.add_slider("distance [m]", min=0.0, max=max(rp.length_m, 0.1), step=0.1,
+                                               initial_value=0.0, hint="distance along the course from the lead lap's start")
+            self._bind("distance [m]", self._dist_slider, "update",
+                       lambda e: self.queue.put(Seek(float(e.value), "distance")))
+            ghosts = list(rp.ghosts) or ["(none)"]
+            self._ghost_menu = gui.add_dropdown("ghost", options=ghosts, initial_value=ghosts[0])
+            self._bind("ghost", self._ghost_menu, "update", lambda e: self.queue.put(SelectGhost(str(e.value))))
+
+    def _build_drive_tabs(self, gui, tabs) -> None:
+        """The live session's Drive and Controller tabs and its driving hotkeys."""
         with tabs.add_tab("Drive"):
             gui.add_markdown("Hold to drive, or keys **W A S D** / arrows; **E**/**Q** shift, "
                              "**R** reset, **T** back on course here, **P** pause.")
@@ -409,6 +466,15 @@ class Viewer:
                         self._bind(f"{cname} gains/{gname}", sl, "update",
                                    lambda e, g=gname: self.queue.put(SetGain(g, float(e.value))))
                         self._gain_sliders[cname][gname] = sl
+        for key, control in DRIVE_KEYS.items():
+            cmd = self._hotkeys[key] = gui.add_command(f"drive: {control}", hotkey=key)
+            self._bind(f"key {key}", cmd, "trigger", lambda _e, c=control: self.keys.press(c, self._clock(), "key"))
+        for key, (label, ui) in ACTION_KEYS.items():
+            cmd = self._hotkeys[key] = gui.add_command(label, hotkey=key)
+            self._bind(f"key {key}", cmd, "trigger", lambda _e, u=ui: self.queue.put(u))
+
+    def _build_info_tabs(self, gui, tabs) -> None:
+        """The Plots and Course tabs (live and replay)."""
         with tabs.add_tab("Plots"):
             self._plots = []
             for p in PLOTS:
@@ -424,17 +490,6 @@ class Viewer:
                 f"margins {c.margin_width:.1f} m each side, mu {c.mu_margin:.2f} (sand)  \n"
                 f"outside mu {c.mu_outside:.2f} (grass)  \n"
                 "start: white line; finish: chequered; sectors: yellow")
-        # hotkeys
-        for key, control in DRIVE_KEYS.items():
-            cmd = self._hotkeys[key] = gui.add_command(f"drive: {control}", hotkey=key)
-            self._bind(f"key {key}", cmd, "trigger", lambda _e, c=control: self.keys.press(c, self._clock(), "key"))
-        for key, (label, ui) in ACTION_KEYS.items():
-            cmd = self._hotkeys[key] = gui.add_command(label, hotkey=key)
-            self._bind(f"key {key}", cmd, "trigger", lambda _e, u=ui: self.queue.put(u))
-        cmd = self._hotkeys["P"] = gui.add_command("pause / resume", hotkey="P")
-        self._bind("key P", cmd, "trigger", lambda _e: self._toggle_pause())
-        cmd = self._hotkeys["C"] = gui.add_command("next camera", hotkey="C")
-        self._bind("key C", cmd, "trigger", self._next_camera, control=False)  # each client's own view
 
     def _series(self, p, ecu: bool) -> tuple[dict, ...]:
         return ({"label": "t [s]"},) + tuple(
@@ -585,9 +640,12 @@ class Viewer:
         if text != self._dash_text:
             self._dash_text = text
             self._dash.content = text
-        label = "Resume" if frame.paused else "Pause"
+        label = ("Play" if self._replay is not None else "Resume") if frame.paused else "Pause"
         if self._pause.label != label:
             self._pause.label = label
+        if self._replay is not None:
+            self._update_replay(frame)
+            return
         cur = frame.controller
         if cur in self._ctrl.options and self._ctrl.value != cur:
             self._ctrl.value = cur  # its echo has no client: ignored (_bind)
@@ -598,6 +656,13 @@ class Viewer:
             if sl is not None and abs(float(sl.value) - float(v)) > 1e-9 * max(1.0, abs(float(v))):
                 spec = self._gain_specs[cur][g]
                 sl.value = min(max(float(v), spec.lo), spec.hi)
+
+    def _update_replay(self, frame: LiveFrame) -> None:
+        """Move the replay's sliders to the frame shown (their echoes have no client: ignored)."""
+        for sl, v in ((self._time_slider, frame.lap.current_s), (self._dist_slider, frame.lap.distance_m)):
+            v = min(max(float(v), float(sl.min)), float(sl.max))
+            if abs(float(sl.value) - v) >= 0.5 * float(sl.step):
+                sl.value = v
 
     def _update_plots(self, frame: LiveFrame) -> None:
         t, v = self._plot_buf.window()
@@ -660,4 +725,4 @@ class Viewer:
             self.server.stop()
 
 
-__all__ = ["Viewer", "check_port", "DRIVE_KEYS", "ACTION_KEYS", "RATING_ASPECTS"]
+__all__ = ["Viewer", "ReplayPanel", "speed_label", "check_port", "DRIVE_KEYS", "ACTION_KEYS", "RATING_ASPECTS"]
