@@ -73,6 +73,11 @@ class ReplayPanel:
     speeds: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)  # [-] the speed menu
 
 
+def _slider_max(extent: float, step: float) -> float:
+    """A slider's end: ``extent`` rounded up to its ``step`` (at least one step), as the browser shows it."""
+    return round(max(math.ceil(extent / step - 1e-9), 1) * step, 6)
+
+
 def speed_label(x: float) -> str:
     """The speed menu's text for a factor: ``0.25x``."""
     return f"{x:g}x"
@@ -418,10 +423,10 @@ class Viewer:
             self._speed = gui.add_dropdown("speed", options=labels, initial_value=first)
             self._bind("speed", self._speed, "update",
                        lambda e: self.queue.put(SetSpeed(float(str(e.value).rstrip("x")))))
-            self._time_slider = gui.add_slider("time [s]", min=0.0, max=max(rp.duration_s, 0.01), step=0.01,
+            self._time_slider = gui.add_slider("time [s]", min=0.0, max=_slider_max(rp.duration_s, 0.01), step=0.01,
                                                initial_value=0.0, hint="time into the lead lap")
             self._bind("time [s]", self._time_slider, "update", lambda e: self.queue.put(Seek(float(e.value), "time")))
-            self._dist_slider = gui.add_slider("distance [m]", min=0.0, max=max(rp.length_m, 0.1), step=0.1,
+            self._dist_slider = gui.add_slider("distance [m]", min=0.0, max=_slider_max(rp.length_m, 0.1), step=0.1,
                                                initial_value=0.0, hint="distance along the course from the lead lap's start")
             self._bind("distance [m]", self._dist_slider, "update",
                        lambda e: self.queue.put(Seek(float(e.value), "distance")))

@@ -1,0 +1,145 @@
+"""``dil view`` in headless Chromium: recorded frames reach the page, the scrub moves the car, the ghost is drawn (issue 17)."""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run",
+        "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]  # software WebGL, no GPU here
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
+]
+playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
+
+from dil_app.cli import main  # noqa: E402
+from dil_app.record.recording import read_lap  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+GOLDEN = ROOT / "tests" / "data"
+VIEW_W, VIEW_H = 960, 560  # small: software WebGL on a loaded 2-core machine
+PANEL_W = 345  # the control panel floats at the right; the WebGL notice covers the top left
+SCENE = (slice(160, VIEW_H), slice(0, VIEW_W - PANEL_W))
+
+
+def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _stamp(p: Path) -> tuple[str, int]:
+    return hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns
+
+
+def _pixels(page):
+    """(red body, translucent blue ghost) pixel masks of the 3D view (scene.COLOURS as three.js renders them)."""
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(page.screenshot(timeout=90000))).convert("RGB")).astype(int)[SCENE]
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 100) & (g < 0.5 * r) & (b < 0.55 * r), (b > r + 40) & (g > r + 15)
+
+
+@pytest.fixture(scope="module")
+def laps(tmp_path_factory):
+    """The golden step steer to the left (the lead) and the same step to the right at 0 MBengt (the ghost)."""
+    d = tmp_path_factory.mktemp("view")
+    lead = d / "lead.mf4"
+    shutil.copy2(GOLDEN / "golden_step.mf4", lead)
+    right = d / "golden_step_right.yaml"
+    right.write_text((GOLDEN / "golden_step.yaml").read_text().replace("direction: left", "direction: right"))
+    assert main(["maneuver", str(right), "--coupling", "0", "--record", str(d / "rec")]) == 0
+    ghost = d / "ghost.mf4"
+    shutil.move(str(next((d / "rec").glob("*/lap_01.mf4"))), ghost)
+    return lead, ghost
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield browser
+        browser.close()
+
+
+def test_a_recorded_lap_plays_scrubs_and_shows_its_ghost_in_the_browser(laps, chromium):
+    from dil_app.commands.view import ViewSession
+
+    before = [_stamp(p) for p in laps]
+    rec, grec = read_lap(laps[0]), read_lap(laps[1])
+    s = ViewSession.open(list(laps), port=0)  # what `dil view lead.mf4 ghost.mf4 --port 0 --paused` serves
+    v, player = s.viewer, s.player
+    stop = threading.Event()
+    th = threading.Thread(target=s.serve, args=(stop.is_set,), kwargs={"play": False}, daemon=True)
+    th.start()
+    ctx = chromium.new_context(viewport={"width": VIEW_W, "height": VIEW_H})
+    try:
+        page = ctx.new_page()
+        page.goto(s.url)
+        assert _wait(lambda: v.clients == 1), "the browser never connected"
+        play = page.get_by_role("button", name="Play", exact=True)
+        play.wait_for(timeout=90000)  # [ms]
+        time_slider = page.get_by_role("slider").nth(0)
+        assert time_slider.get_attribute("aria-valuemax") == "1.5"  # the lead lap's 1.5 s
+        assert _wait(lambda: _pixels(page)[0].mean() > 0.01, 90.0), "no red car in the chase view"
+
+        # play at 0.25x from the browser: frames arrive, the car moves, the page's slider follows
+        page.locator("select").filter(has_text="0.25x").select_option("0.25x")
+        assert _wait(lambda: player.clock.speed == 0.25, 30.0), "the speed menu never reached the replay"
+        start = v._car.position.copy()
+        play.click()
+        assert _wait(lambda: float(time_slider.get_attribute("aria-valuenow")) > 0.0, 60.0), "no frame reached the page"
+        assert _wait(lambda: np.hypot(*(v._car.position[:2] - start[:2])) > 1.0, 30.0), "the car never moved"
+        page.get_by_role("button", name="Pause", exact=True).click()
+        assert _wait(lambda: not player.clock.playing, 30.0), "Pause never reached the replay"
+
+        # the scrub: a click at 70 % of the time slider puts the car where it was recorded then
+        track = page.locator(".mantine-Slider-root").nth(0)
+        track.scroll_into_view_if_needed()
+        bb = track.bounding_box()
+        page.mouse.click(bb["x"] + 0.7 * bb["width"], bb["y"] + bb["height"] / 2)
+        assert _wait(lambda: abs(player.clock.at(0.0) - 1.05) < 0.1, 30.0), player.clock
+        t = player.clock.at(0.0)
+        i = int(np.searchsorted(rec.t - rec.t[0], t, side="right") - 1)
+        want = np.array([rec.channels["x"][i], rec.channels["y"][i]])
+        assert _wait(lambda: np.allclose(v._car.position[:2], want, atol=1e-6), 10.0), (v._car.position, want)
+        assert abs(float(time_slider.get_attribute("aria-valuenow")) - t) < 0.011
+
+        # the ghost: at the lead's distance, where the right-hand step was; drawn, and gone with "(none)"
+        s_lead = float(player.lead.s[i])
+        tg = player.ghost.time_at(s_lead)
+        gx, gy = np.interp(tg, grec.t - grec.t[0], grec.channels["x"]), np.interp(tg, grec.t - grec.t[0],
+                                                                                   grec.channels["y"])
+        assert v._ghost_node.visible and np.allclose(v._ghost_node.position[:2], [gx, gy], atol=1e-6)
+        assert gy < -1.0 < 1.0 < v._car.position[1]  # one turned left, the other right
+        page.get_by_text("ghost - lead").first.wait_for(timeout=30000)  # the dashboard's delta
+        page.locator("select").filter(has_text="overhead").select_option("overhead")  # both cars in view
+        time.sleep(3.0)
+        assert _wait(lambda: _pixels(page)[1].sum() > 150, 60.0), "no ghost drawn"
+        with_ghost = _pixels(page)[1].sum()
+        page.locator("select").filter(has_text="(none)").select_option("(none)")
+        assert _wait(lambda: not v._ghost_node.visible, 30.0), "the ghost menu never reached the view"
+        time.sleep(3.0)
+        assert _wait(lambda: _pixels(page)[1].sum() < 0.2 * with_ghost, 60.0), "the ghost stays drawn"
+    finally:
+        ctx.close()
+        stop.set()
+        th.join(10.0)
+        s.close()
+    assert [_stamp(p) for p in laps] == before  # a replay never writes into what it reads
