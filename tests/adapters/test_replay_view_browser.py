@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
 import threading
 import time
@@ -30,6 +31,7 @@ GOLDEN = ROOT / "tests" / "data"
 VIEW_W, VIEW_H = 960, 560  # small: software WebGL on a loaded 2-core machine
 PANEL_W = 345  # the control panel floats at the right; the WebGL notice covers the top left
 SCENE = (slice(160, VIEW_H), slice(0, VIEW_W - PANEL_W))
+SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
 
 
 def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
@@ -41,19 +43,32 @@ def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core ma
     return False
 
 
+CAMERA, SPEED, GHOST = range(3)  # the page's menus (comboboxes), top to bottom
+
+
+def _choose(page, menu: int, option: str) -> None:
+    """Pick ``option`` in the page's ``menu``-th menu, as a user does: open it, click the option."""
+    page.get_by_role("combobox").nth(menu).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
 def _stamp(p: Path) -> tuple[str, int]:
     return hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns
 
 
 def _pixels(page):
-    """(red body, translucent blue ghost) pixel masks of the 3D view (scene.COLOURS as three.js renders them)."""
+    """(red car body, translucent blue ghost) pixel masks of the 3D view (scene.COLOURS as three.js renders them)."""
     import io
 
     from PIL import Image
 
-    img = np.asarray(Image.open(io.BytesIO(page.screenshot(timeout=90000))).convert("RGB")).astype(int)[SCENE]
+    png = page.screenshot(timeout=90000)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    (SHOTS / "replay_view.png").write_bytes(png)  # the last one looked at, for a failure
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)[SCENE]
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    return (r > 100) & (g < 0.5 * r) & (b < 0.55 * r), (b > r + 40) & (g > r + 15)
+    return (r > 100) & (r > g + 40) & (r > b + 30), (g >= r + 10) & (b >= r + 25)  # red (pink under the
+    # ghost); the ghost (90, 180, 255) at opacity 0.35 over the grey pad (105, 109, 125) renders about (136, 150, 167)
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +115,7 @@ def test_a_recorded_lap_plays_scrubs_and_shows_its_ghost_in_the_browser(laps, ch
         assert _wait(lambda: _pixels(page)[0].mean() > 0.01, 90.0), "no red car in the chase view"
 
         # play at 0.25x from the browser: frames arrive, the car moves, the page's slider follows
-        page.locator("select").filter(has_text="0.25x").select_option("0.25x")
+        _choose(page, SPEED, "0.25x")
         assert _wait(lambda: player.clock.speed == 0.25, 30.0), "the speed menu never reached the replay"
         start = v._car.position.copy()
         play.click()
@@ -129,11 +144,11 @@ def test_a_recorded_lap_plays_scrubs_and_shows_its_ghost_in_the_browser(laps, ch
         assert v._ghost_node.visible and np.allclose(v._ghost_node.position[:2], [gx, gy], atol=1e-6)
         assert gy < -1.0 < 1.0 < v._car.position[1]  # one turned left, the other right
         page.get_by_text("ghost - lead").first.wait_for(timeout=30000)  # the dashboard's delta
-        page.locator("select").filter(has_text="overhead").select_option("overhead")  # both cars in view
+        _choose(page, CAMERA, "overhead")  # both cars in view
         time.sleep(3.0)
         assert _wait(lambda: _pixels(page)[1].sum() > 150, 60.0), "no ghost drawn"
         with_ghost = _pixels(page)[1].sum()
-        page.locator("select").filter(has_text="(none)").select_option("(none)")
+        _choose(page, GHOST, "(none)")
         assert _wait(lambda: not v._ghost_node.visible, 30.0), "the ghost menu never reached the view"
         time.sleep(3.0)
         assert _wait(lambda: _pixels(page)[1].sum() < 0.2 * with_ghost, 60.0), "the ghost stays drawn"
