@@ -60,9 +60,14 @@ def _load(paths, track: str | None):
     from dil_app.config.course_file import load_course
 
     files = C.expand(paths)
-    first = C.read_one(files[0]) if files else None  # the lead: its error is the command's
-    if first is None:
+    if not files:
         raise DilError("view: no lap given")
+    try:
+        first = C.read_one(files[0])  # the lead: its error is the command's
+    except DilError:
+        raise
+    except Exception as e:  # noqa: BLE001 - a foreign file may break any parser: one line
+        raise DilError(f"{files[0]}: unreadable ({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
     maneuver = C.is_maneuver(first)
     rcourse = (first.meta or {}).get("course") or {}
     if track:
@@ -78,11 +83,13 @@ def _load(paths, track: str | None):
 class ViewSession:
     """A viewer and a replay player, and the loop between them (:meth:`serve`)."""
 
-    def __init__(self, player, viewer, course, skipped=(), clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, player, viewer, course, skipped=(), clock: Callable[[], float] = time.monotonic,
+                 notes=()) -> None:
         """Tie ``player`` to ``viewer``; see :meth:`open`."""
         from dil_app.runtime.live import Pause, Seek, SelectGhost, SetSpeed
 
         self.player, self.viewer, self.course, self.skipped = player, viewer, course, list(skipped)
+        self.notes = list(notes)
         self.clock = clock
         self.frames = 0
         p = player
@@ -110,15 +117,17 @@ class ViewSession:
         player = ReplayPlayer(laps, course, speed=speed)
         lead = laps[0]
         vpath = ((lead.meta or {}).get("vehicle") or {}).get("path") or "fs_racecar"
+        notes = []
         try:
             car = Car.from_vehicle(load_vehicle(vpath))
-        except DilError:
-            car = Car.from_vehicle(load_vehicle("fs_racecar"))  # the view needs only the car's shape
+        except DilError as e:  # the view needs only the car's shape: say so and show the shipped one
+            notes.append(f"note: the car is drawn as the shipped fs_racecar ({e})")
+            car = Car.from_vehicle(load_vehicle("fs_racecar"))
         shown = course if course is not None else load_course("test_area")
         panel = ReplayPanel(duration_s=player.lead.duration, length_m=player.lead.length,
                             ghosts=tuple(player.ghost_names), speed=speed)
         viewer = Viewer(shown, car, host=host, port=port, title="dil view", replay=panel, clock=clock)
-        return cls(player, viewer, course, skipped, clock)
+        return cls(player, viewer, course, skipped, clock, notes)
 
     @property
     def url(self) -> str:
@@ -132,7 +141,7 @@ class ViewSession:
             role = "lead " if i == 0 else "ghost"
             t = f"{lp.time_s:.3f} s" if lp.time_s == lp.time_s else f"{lp.duration:.3f} s recorded"
             lines.append(f"{role} {lp.label}: {t}, {lp.length:.0f} m, {lp.controller or '-'}")
-        lines += [f"skipped {p}: {why}" for p, why in self.skipped]
+        lines += [f"skipped {p}: {why}" for p, why in self.skipped] + self.notes
         return lines
 
     def step(self) -> None:

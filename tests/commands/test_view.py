@@ -136,3 +136,19 @@ def test_dil_view_prints_the_url_ends_cleanly_on_ctrl_c_and_writes_nothing(two_l
     assert proc.returncode == 0, err
     assert err == ""
     assert sorted((p.name, _stamp(p)) for p in a.parent.iterdir()) == before  # nothing written, nothing changed
+
+
+def test_a_file_that_is_no_lap_is_skipped_with_its_reason_and_the_lead_still_shown(two_laps, tmp_path):
+    from dil_app.commands.view import ViewSession
+
+    a, _ = two_laps
+    junk = tmp_path / "notes.mf4"
+    junk.write_text("not a recording\n")
+    s = ViewSession.open([a, junk], port=0)
+    try:
+        lines = s.describe()
+        assert lines[0].startswith("lead  run/lap_01: 1.500 s, 16 m, svc")
+        assert lines[1:] == [f"skipped {junk}: not an MDF4 file (no MDF identification block)"]
+        assert s.player.ghost is None and s.player.ghost_names == ["(none)"]
+    finally:
+        s.close()
