@@ -922,10 +922,9 @@ def _progression_figure(res: StudyResult):
     return fig
 
 
-def _best_laps_figure(res: StudyResult):
-    """Delta time of each configuration's best lap against the fastest, aligned by distance."""
+def _aligned_best_laps(res: StudyResult):
+    """(course, configurations with a best lap, their best laps aligned by distance, index of the fastest)."""
     from dil_app.analysis.compare import LapTrace, align
-    from dil_app.analysis.report import figure
     from dil_app.config.course_file import load_course
 
     course = load_course(res.plan.course)
@@ -934,7 +933,14 @@ def _best_laps_figure(res: StudyResult):
                      {k: res.sessions[c].best[k] for k in ("x", "y", "speed", "beta", "ay")}) for c in cfgs]
     totals = [res.sessions[c].best_lap()["total"] for c in cfgs]
     ref = int(np.argmin(totals))
-    al = align(laps, course, ds=1.0, ref=ref)
+    return course, cfgs, align(laps, course, ds=1.0, ref=ref), ref
+
+
+def _best_laps_figure(res: StudyResult):
+    """Delta time of each configuration's best lap against the fastest, aligned by distance."""
+    from dil_app.analysis.report import figure
+
+    course, cfgs, al, ref = _aligned_best_laps(res)
     fig, (a1, a2) = figure(9, 5.5, rows=2)
     for i, c in enumerate(cfgs):
         kw = {"color": COLORS.get(c), "ls": STYLES.get(c, "-"), "lw": 1.0}
@@ -1065,16 +1071,8 @@ def _progression_chart(res: StudyResult, png: bool = False):
 def _best_laps_charts(res: StudyResult, png: bool = False) -> list:
     """Delta time and speed of each configuration's best lap against the fastest, by distance (two linked charts)."""
     from dil_app.analysis import html_report as H
-    from dil_app.analysis.compare import LapTrace, align
-    from dil_app.config.course_file import load_course
 
-    course = load_course(res.plan.course)
-    cfgs = [c for c in res.plan.session_configs if res.sessions.get(c) and res.sessions[c].best]
-    laps = [LapTrace(Path(c), {"label": CONFIGS[c].name}, res.sessions[c].best["t"],
-                     {k: res.sessions[c].best[k] for k in ("x", "y", "speed", "beta", "ay")}) for c in cfgs]
-    totals = [res.sessions[c].best_lap()["total"] for c in cfgs]
-    ref = int(np.argmin(totals))
-    al = align(laps, course, ds=1.0, ref=ref)
+    course, cfgs, al, ref = _aligned_best_laps(res)
     keep = H.thin(len(al.s))
     labels = [f"{CONFIGS[c].name} (lap {res.sessions[c].best['number']})" for c in cfgs]
     x = al.s[keep]
