@@ -11,17 +11,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import browser_helpers
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run",
-        "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]  # software WebGL, no GPU here
-
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
-]
+pytestmark = browser_helpers.MARKS
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
 
 from dil_app.cli import main  # noqa: E402
@@ -88,10 +81,8 @@ def laps(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def chromium():
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield browser
-        browser.close()
+    with browser_helpers.browser(playwright, browser_helpers.WEBGL_ARGS) as b:
+        yield b
 
 
 def test_a_recorded_lap_plays_scrubs_and_shows_its_ghost_in_the_browser(laps, chromium):

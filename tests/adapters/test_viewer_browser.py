@@ -8,17 +8,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import browser_helpers
 import pytest
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run",
-        "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]  # software WebGL, no GPU here
-
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
-]
+pytestmark = browser_helpers.MARKS
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
 
 from dil_app.adapters.viewer import Viewer  # noqa: E402
@@ -41,10 +34,8 @@ SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
 @pytest.fixture(scope="module")
 def chromium():
     """One headless Chromium for the module (playwright's sync API allows one driver at a time)."""
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield browser
-        browser.close()
+    with browser_helpers.browser(playwright, browser_helpers.WEBGL_ARGS) as b:
+        yield b
 
 
 def _served(make_viewer, hz: float, browser):

@@ -6,17 +6,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import browser_helpers
 import pytest
 import report_laps
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]
-
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (Debian package 'chromium')"),
-]
+pytestmark = browser_helpers.MARKS
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright (python) is not installed")
 
 from dil_app.analysis import compare as C  # noqa: E402
@@ -28,10 +22,8 @@ WAIT = 30_000  # [ms] for the page's script on a loaded machine
 @pytest.fixture(scope="module")
 def chromium():
     """One headless Chromium for the module (playwright's sync API allows one driver at a time)."""
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield browser
-        browser.close()
+    with browser_helpers.browser(playwright, browser_helpers.ARGS) as b:
+        yield b
 
 
 def _open(browser, index: Path):
