@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     def meta() -> dict:
         return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")
 
-    # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 2 s simulated),
+    # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 10 s simulated, ~40 ms wall),
     # the recorder closes, one line and exit 128 + signum on leaving the outer block
     with StopOnSignal("autopilot session", where=folder) as stop:
         status = _session(args, car, course, source, folder, meta, what, stop)

@@ -57,7 +57,7 @@ from dil_app.vehicle.pack import Car
 
 SPIN_BETA = 1.2  # [rad] body slip that, below SPIN_SPEED, ends a run as "spun" (autopilot sessions)
 SPIN_SPEED = 3.0  # [m/s]
-STOP_POLL_BLOCKS = 200  # [blocks] between two asks of run_lap's stop (2 s simulated headless, a few ms wall)
+STOP_POLL_BLOCKS = 1000  # [blocks] between two asks of run_lap's stop: 10 s simulated headless, ~40 ms wall; one compiled call (fastloop.CHUNK_BLOCKS) each, as without a stop (200 blocks made the packing around each call cost ~5 % of a session)
 
 
 class Observer(Protocol):

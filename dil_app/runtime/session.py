@@ -51,7 +51,7 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
     journal's end record fsync'd): the loop drives on meanwhile, and reports the laps that
     became durable between blocks and at the end.
 
-    ``stop`` is asked between laps and every 2 s simulated within one
+    ``stop`` is asked between laps and every 10 s simulated within one
     (:data:`~dil_app.runtime.loop.STOP_POLL_BLOCKS`): when it says so, the lap in progress
     ends "interrupted" (reported, recorded as such) and the session ends there. A recorder
     whose write failed (its ``error`` set) ends the session the same way, and a lap it could

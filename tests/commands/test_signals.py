@@ -95,7 +95,7 @@ def test_every_command_ends_on_a_signal_with_one_line(monkeypatch, capsys):
 
 
 def test_a_stopped_learning_session_ends_its_lap_interrupted(car, course):
-    """The session asks between laps and every 2 s simulated; the lap in progress ends "interrupted"."""
+    """The session asks between laps and every 10 s simulated; the lap in progress ends "interrupted"."""
     from dil_app.runtime.session import learning_session
 
     class StopInLap2:
@@ -105,7 +105,7 @@ def test_a_stopped_learning_session_ends_its_lap_interrupted(car, course):
             if not self.armed:
                 return False
             self.calls += 1
-            return self.calls > 2  # lap 2's start, its check at 2 s, then at 4 s: stop
+            return self.calls > 2  # lap 2's start, its check at 10 s, then at 20 s: stop
 
     stop = StopInLap2()
     seen = []
