@@ -3,6 +3,7 @@ marks every browser test module carries, and one browser per module through Play
 
 from __future__ import annotations
 
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -28,3 +29,14 @@ def browser(playwright, args=WEBGL_ARGS):
             yield b
         finally:
             b.close()
+
+
+def wait_until(cond, timeout: float = 60.0, poll: float = 0.1) -> bool:
+    """True once ``cond()`` is, False after ``timeout`` [s] (generous by default: software WebGL
+    on a loaded 2-core machine)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(poll)
+    return False

@@ -28,13 +28,7 @@ SCENE = (slice(160, VIEW_H), slice(0, VIEW_W - PANEL_W))
 SHOTS = Path(os.environ.get("DIL_VIEWER_SHOTS", "/tmp/dil_viewer_shots"))
 
 
-def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.1)
-    return False
+_wait = browser_helpers.wait_until
 
 
 CAMERA, SPEED, GHOST = range(3)  # the page's menus (comboboxes), top to bottom

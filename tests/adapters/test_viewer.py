@@ -7,6 +7,7 @@ import socket
 
 import numpy as np
 import pytest
+from browser_helpers import wait_until
 
 from dil_app.adapters.viewer import Viewer, check_port
 from dil_app.adapters.viewer import scene as sc
@@ -443,14 +444,7 @@ def _send(ws, message) -> None:
 
 
 def _wait(cond, timeout=30.0) -> bool:
-    import time as _time
-
-    end = _time.monotonic() + timeout
-    while _time.monotonic() < end:
-        if cond():
-            return True
-        _time.sleep(0.02)
-    return False
+    return wait_until(cond, timeout, poll=0.02)
 
 
 def test_real_connections_are_admitted_by_address_and_token(net_viewer, monkeypatch):

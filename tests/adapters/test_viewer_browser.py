@@ -76,13 +76,7 @@ def session(chromium):
                                                    gains={"ytdc": {"gain": 5000.0}}), 20.0, chromium)
 
 
-def _wait(cond, timeout=60.0):  # generous: software WebGL on a loaded 2-core machine
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.1)
-    return False
+_wait = browser_helpers.wait_until
 
 
 def _open(browser, url):
