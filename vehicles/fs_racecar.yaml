@@ -140,6 +140,15 @@ steering:                   # 4.2.7
   rack_to_wheel: 19.07      # [rad/m] road-wheel angle per rack travel (overall 4.85), 4.2.7
   max_angle: 100.0          # [deg] +-100 deg of steering-wheel travel (200 deg in all, 3.2.1)
   ackermann: 0.0            # [-] 0 = parallel steer: the thesis's linear model (4.2.7)
+  # What the driver feels (force feedback only; the model does not read these, so the car's
+  # motion is unchanged). The thesis models the steering as a pure ratio (4.2.7) and gives no
+  # geometry: every value below is estimated, mid-range for an FSAE car of this era.
+  caster_angle: 5.0         # [deg] estimated, FSAE 3-7 deg (light steering with some self-centring)
+  kingpin_inclination: 6.0  # [deg] estimated, FSAE 4-8 deg (an upright inside a 13 in wheel)
+  mechanical_trail: 0.015   # [m] estimated, FSAE 10-25 mm (5 deg caster, little spindle offset)
+  scrub_radius: 0.020       # [m] estimated, FSAE 0-40 mm (a 13 in wheel leaves little room inboard)
+  friction_torque: 0.5      # [N m] estimated at the steering wheel, 0.2-1.0 (rack bushes, column U-joints)
+  damping: 0.05             # [N m s/rad] estimated at the steering wheel, 0.02-0.15 (no damper fitted)
 
 aero:                       # disabled as in 4.2.9; set drag_area / lift_area to enable
   drag_area: 0.0            # [m^2] 4.2.9: off

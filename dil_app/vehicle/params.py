@@ -226,7 +226,8 @@ class Brakes:
 
 @dataclass(frozen=True)
 class Steering:
-    """Steering: rack ratios [rad/m], steering-wheel travel [deg] and Ackermann fraction [-]."""
+    """Steering: rack ratios [rad/m], steering-wheel travel [deg], Ackermann fraction [-], and what the
+    driver feels through it: the steering axis's geometry, friction and damping (force feedback only)."""
 
     # FSAE 92.6 and 19.07 rad/m (4.2.7); a road car's rack ~50 mm/rev (126 rad/m) and ~8 rad/m
     rack_ratio: float = quantity("rad/m", ge=1.0, le=1000.0, doc="steering-wheel angle per rack travel")
@@ -234,6 +235,24 @@ class Steering:
     max_angle: float = quantity("deg", gt=0.0, le=1080.0,
                                 doc="steering-wheel travel each way: FSAE 100 deg, a road car ~540")
     ackermann: float = quantity("-", ge=0.0, le=1.0, default=0.0)
+    # The geometry and the friction below are felt, not driven: only force feedback reads them
+    # (dil_app/vehicle/steering_feel.py); the model (pack.py) does not, so they never change
+    # the car's motion. The thesis (4.2.7) gives none: 0 (an old file) = not felt.
+    # FSAE cars: 3-7 deg caster, 4-8 deg kingpin inclination; a road car 3-10 / 10-15 deg
+    caster_angle: float = quantity("deg", ge=-10.0, le=20.0, default=0.0,
+                                   doc="steering axis tilted back (top rearward), side view")
+    kingpin_inclination: float = quantity("deg", ge=-5.0, le=25.0, default=0.0,
+                                          doc="steering axis tilted in (top inboard), front view")
+    # FSAE 10-25 mm trail and 0-40 mm scrub; a road car's trail ~20-40 mm, scrub -20..+20 mm
+    mechanical_trail: float = quantity("m", ge=-0.1, le=0.2, default=0.0,
+                                       doc="ground point of the steering axis ahead of the contact patch")
+    scrub_radius: float = quantity("m", ge=-0.1, le=0.2, default=0.0,
+                                   doc="contact patch outboard of the steering axis's ground point")
+    # at the steering wheel: rack, column joints and seals; a manual FSAE rack ~0.2-1 N m, a road car's EPS ~1-3
+    friction_torque: float = quantity("N m", ge=0.0, le=20.0, default=0.0,
+                                      doc="Coulomb friction of the steering system at the steering wheel")
+    damping: float = quantity("N m s/rad", ge=0.0, le=5.0, default=0.0,
+                              doc="viscous damping of the steering system on steering-wheel speed")
 
     @property
     def overall_ratio(self) -> float:
