@@ -1,74 +1,95 @@
-"""Force feedback: the steering torque of the simulated front tires, as a constant force on the wheel.
+"""Force feedback: what the driver feels of the simulated front tires, on the wheel.
 
-:func:`steering_torque` is pure physics of the output row. The torque about each front
-kingpin is the tire's aligning moment plus its lateral force times the mechanical trail
-(caster trail), M_k = Mz - t_m Fy (ISO 8855, z up: a positive moment turns the road wheel
-left). The vehicle file has no caster or mechanical trail (thesis 4.2.7 models the steering
-as a pure ratio), so ``t_m`` is 0 there and only Mz, the pneumatic trail of the MF 5.2 tire,
-is felt; a ``steering.mechanical_trail`` [m] field, if the vehicle params ever carry one, is
-used. Through the rack (``rack_to_wheel`` 19.07 rad/m) and the pinion (``rack_ratio``
-92.6 rad/m) virtual work gives the steering-wheel torque: T_sw d(theta_sw) = M_k d(delta)
-with delta = theta_sw / (92.6 / 19.07), so T_sw = (M_k,FL + M_k,FR) / 4.856, the model's
-``P_STEER_RATIO`` (how ``model.py`` turns the steering-wheel angle into the road-wheel
-angle). In a left turn Fy > 0 and Mz < 0 on the front tires, so the torque is negative,
+The torque is :mod:`dil_app.vehicle.steering_feel` (pure physics of the output row and the
+vehicle's steering params): the front tires' aligning moments, their side forces times the
+mechanical trail and their drive/brake forces times the scrub radius, all about the steering
+axis and through the steering ratio, with the steering system's Coulomb friction and viscous
+damping on the steering-wheel speed (:class:`TorqueModel` takes the speed from successive rows).
+A vehicle file without the geometry (an old one) gives only the aligning moments (``NO_GEOMETRY``
+notice). In a left turn Fy > 0 and Mz < 0 on the front tires, so the torque is negative,
 towards the right: self-aligning.
 
-:class:`ForceFeedback` is the device adapter (python-evdev, Linux): it finds the wheel's
-``/dev/input/event*`` with EV_FF and FF_CONSTANT, turns the wheel's own spring
-(FF_AUTOCENTER) off, uploads one FF_CONSTANT effect of infinite length and, at each
-:meth:`update`, re-uploads it with the new level: level = round(32767 clip(gain T_sw /
-max_torque, -1, 1)), direction 0x4000. Linux's ff.rst gives the direction of 0x4000 as
-"left", so a positive level pushes the rim to the left, the sign of T_sw; ``invert`` flips it
-for a driver that does the opposite (not checked on hardware here: no wheel on this machine).
-Missing evdev, no such device, no write permission or a wheel that vanishes: ``available``
-False with a one-line ``message``, never an exception into the loop.
+Two device backends, tried in the order of ``BACKENDS`` by :class:`WheelForceFeedback`, which
+follows the wheel's hot-plug:
+
+* ``sdl`` (:mod:`dil_app.adapters.haptic_sdl`, PySDL2): the default on every platform; Windows
+  (DirectInput), Linux and macOS; constant force, the wheel's damper where it has one;
+* ``evdev`` (:class:`ForceFeedback`, python-evdev, Linux only): kept for one thing SDL cannot
+  do: say why. SDL's Linux backend skips an event node it may not open for writing and reports
+  the wheel as having no force feedback; evdev names the node and the permission (add a udev
+  rule or the input group). It also drives the wheel when PySDL2 or its SDL library is missing.
+
+evdev's effect: it finds the wheel's ``/dev/input/event*`` with EV_FF and FF_CONSTANT, turns the
+wheel's own spring (FF_AUTOCENTER) off, uploads one FF_CONSTANT effect of infinite length and,
+at each :meth:`ForceFeedback.update`, re-uploads it with the new level: level = round(32767
+clip(gain T_sw / max_torque, -1, 1)), direction 0x4000 (Linux's ff.rst: "left", the direction
+SDL's SDL_HAPTIC_STEERING_AXIS gives on Linux too), so a positive level pushes the rim to the
+left, the sign of T_sw; ``invert`` flips it for a driver that does the opposite (not checked on
+hardware here: no wheel on this machine). Missing library, no such device, no write permission
+or a wheel that vanishes: ``available`` False with a one-line ``message``, never an exception
+into the loop.
 """
 
 from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from dil_app.adapters.haptic_sdl import SdlHaptic, level_for
 from dil_app.vehicle import layout as L
+from dil_app.vehicle.steering_feel import NO_GEOMETRY, SteeringFeel, SteeringRate, has_geometry, steering_feel
 
 LEVEL_MAX = 32767  # int16 level of an FF_CONSTANT effect (linux/input.h struct ff_constant_effect)
 DIRECTION_LEFT = 0x4000  # linux ff.rst: 0x4000 = 90 deg = left
 DEFAULT_MAX_TORQUE = 2.5  # [N m] peak torque of a Logitech G25/G27 (presets/g25.yaml)
-NO_TRAIL = ("the vehicle params have no mechanical (caster) trail: force feedback uses the tires' "
-            "aligning moments only")
 
 
-def mechanical_trail(car: Any) -> float:
-    """[m] caster trail of the front wheels from the vehicle params, 0 if they have none."""
-    steering = getattr(getattr(getattr(car, "vehicle", None), "params", None), "steering", None)
-    trail = getattr(steering, "mechanical_trail", None)
-    return float(trail) if trail is not None else 0.0
+def _steering(car: Any) -> Any:
+    return car.vehicle.params.steering
 
 
-def steering_torque(out_row: np.ndarray, car: Any) -> float:
-    """[N m] at the steering wheel, + = towards the left (ISO 8855), from one output row."""
-    t_m = mechanical_trail(car)
-    m_k = 0.0
-    for i in (0, 1):  # FL, FR
-        m_k += float(out_row[L.O_MZ + i]) - t_m * float(out_row[L.O_FY + i])
-    return m_k / float(car.P[L.P_STEER_RATIO])
+def steering_torque(out_row: np.ndarray, car: Any, sw_rate: float = 0.0) -> float:
+    """[N m] at the steering wheel, + = towards the left (ISO 8855), from one output row.
+
+    ``sw_rate`` [rad/s]: the steering-wheel speed the friction and damping oppose.
+    """
+    return steering_feel(out_row, _steering(car), sw_rate, ratio=float(car.P[L.P_STEER_RATIO])).total
+
+
+class TorqueModel:
+    """The steering-wheel torque of successive output rows: :func:`steering_feel` with the
+    steering-wheel speed from the rows' angle and time; ``feel`` is the last one by source."""
+
+    def __init__(self, car: Any) -> None:
+        self.steering = _steering(car)
+        self.ratio = float(car.P[L.P_STEER_RATIO])
+        self.rate = SteeringRate()
+        self.feel = SteeringFeel(0.0, 0.0, 0.0, 0.0, 0.0)
+        self.note = "" if has_geometry(self.steering) else NO_GEOMETRY
+
+    def __call__(self, out_row: np.ndarray, damping_in_device: bool = False) -> float:
+        """[N m] of this row; without the damping term where the wheel's firmware damps."""
+        self.feel = f = steering_feel(out_row, self.steering, self.rate.update(out_row), ratio=self.ratio)
+        return f.total - f.damping if damping_in_device else f.total
 
 
 def torque_level(torque: float, gain: float, max_torque: float, invert: bool = False) -> int:
     """FF_CONSTANT level for a steering-wheel torque [N m]: gain, clipped at the device's peak."""
-    x = min(max(gain * torque / max_torque, -1.0), 1.0)
-    level = round(LEVEL_MAX * x)
-    return -level if invert else level
+    return level_for(torque, gain, max_torque, invert)
 
 
 class ForceFeedback:
     """A constant-force effect on the wheel that follows :func:`steering_torque`."""
 
+    backend = "evdev"
+
     def __init__(self, car: Any, device: str | None = None, *, gain: float = 1.0, evdev_module: Any = None,
-                 max_torque: float = DEFAULT_MAX_TORQUE, invert: bool = False) -> None:
+                 max_torque: float = DEFAULT_MAX_TORQUE, invert: bool = False,
+                 torque_model: TorqueModel | None = None) -> None:
         """``device``: a substring of the wheel's evdev name ("G25") or a /dev/input/event path;
         None = the first device with FF_CONSTANT. ``max_torque`` [N m]: the device's peak
         (a preset's ``ffb.max_torque``), ``invert``: a preset's ``ffb.invert``."""
@@ -80,7 +101,7 @@ class ForceFeedback:
         self.message = ""
         self.torque = 0.0  # [N m] last steering-wheel torque
         self.level = 0  # last level written
-        self.trail_note = "" if mechanical_trail(car) else NO_TRAIL
+        self.torque_model = torque_model or TorqueModel(car)
         self._dev: Any = None
         self._effect: Any = None
         self._ev: Any = None
@@ -90,12 +111,14 @@ class ForceFeedback:
             self._fail(f"force feedback off: {e}")
 
     @classmethod
-    def for_preset(cls, car: Any, preset: Any, *, gain: float = 1.0, evdev_module: Any = None) -> ForceFeedback:
-        """The wheel a device preset describes: found by its ``match`` names, its ``ffb`` peak and sign."""
+    def for_preset(cls, car: Any, preset: Any, *, gain: float = 1.0, evdev_module: Any = None,
+                   torque_model: TorqueModel | None = None) -> ForceFeedback:
+        """The wheel a device preset describes: found by its ``match`` names, its ``ffb`` peak, gain
+        (times ``gain``) and sign."""
         fb = None
         for pattern in (*preset.match, None):  # by name first; else any constant-force device
-            fb = cls(car, pattern, gain=gain, evdev_module=evdev_module, max_torque=preset.ffb.max_torque,
-                     invert=preset.ffb.invert)
+            fb = cls(car, pattern, gain=gain * preset.ffb.gain, evdev_module=evdev_module,
+                     max_torque=preset.ffb.max_torque, invert=preset.ffb.invert, torque_model=torque_model)
             if fb.available or "permission" in fb.message or "not installed" in fb.message:
                 return fb
         return fb
@@ -182,7 +205,7 @@ class ForceFeedback:
     # ------------------------------------------------------------------ public
     def update(self, out_row: np.ndarray) -> None:
         """Set the effect to the torque of this output row (call at <= 100 Hz); never raises."""
-        self.torque = steering_torque(out_row, self.car)
+        self.torque = self.torque_model(out_row)
         if not self.available:
             return
         level = torque_level(self.torque, self.gain, self.max_torque, self.invert)
@@ -223,17 +246,23 @@ class WheelForceFeedback:
     :meth:`poll_message`.
     """
 
-    def __init__(self, car: Any, wheel: Any, *, gain: float = 1.0, evdev_module: Any = None,
-                 retry_calls: int = 200, retries: int = 5) -> None:
+    def __init__(self, car: Any, wheel: Any, *, gain: float = 1.0, evdev_module: Any = None, sdl_module: Any = None,
+                 backends: tuple[str, ...] | None = None, retry_calls: int = 200, retries: int = 5) -> None:
         self.car = car
         self.wheel = wheel
         self.gain = float(gain)
         self._evdev = evdev_module
+        self._sdl = sdl_module
+        self.backends = tuple(BACKENDS) if backends is None else tuple(backends)
+        unknown = [b for b in self.backends if b not in BACKENDS]
+        if unknown:
+            raise ValueError(f"force feedback backend {unknown[0]!r}: unknown; known: {', '.join(BACKENDS)}")
         self.retry_calls = int(retry_calls)
         self.retries = int(retries)
         self.torque = 0.0
-        self._fb: ForceFeedback | None = None
-        self._key: tuple = (False, None)  # (connected, preset) the current effect was opened for
+        self.torque_model = TorqueModel(car)
+        self._fb: Any = None  # the open SdlHaptic or ForceFeedback
+        self._key: tuple = (False, None, None)  # (connected, preset, joystick) the current effect was opened for
         self._thread: threading.Thread | None = None
         self._calls = 0
         self._tries = 0
@@ -254,20 +283,50 @@ class WheelForceFeedback:
 
     @property
     def level(self) -> int:
-        """The last FF_CONSTANT level written (0 without an open effect)."""
+        """The last constant-force level written (0 without an open effect)."""
         fb = self._fb
         return fb.level if fb is not None else 0
 
+    @property
+    def backend(self) -> str:
+        """Which backend drives the wheel ('SDL', 'evdev'), '' without an open effect."""
+        return self._fb.backend if self.available else ""
+
     def _wheel_key(self) -> tuple:
-        return bool(self.wheel.connected), self.wheel.preset
+        return bool(self.wheel.connected), self.wheel.preset, getattr(self.wheel, "joystick_id", None)
 
     def _say(self, msg: str) -> None:
         self.message = msg
         self._messages.append(msg)
 
-    def _open_for(self, key: tuple) -> ForceFeedback:
+    def _open_for(self, key: tuple) -> Any:
+        """The first backend that opens the wheel; else the last one tried, its message naming every reason."""
+        reasons, fb = [], None
+        for name in self.backends:
+            fb = BACKENDS[name](self, key)
+            if fb.available:
+                return fb
+            why = fb.message.removeprefix("force feedback off: ").removeprefix("force feedback (SDL) off: ")
+            reasons.append(f"{fb.backend}: {why}")
+            fb.close()
+        if fb is not None:
+            fb.message = "force feedback off: " + "; ".join(reasons)
+            fb.available = False
+        return fb
+
+    def _open_sdl(self, key: tuple) -> SdlHaptic:
+        preset, joystick = key[1], key[2]
+        ffb = getattr(preset, "ffb", None)
+        damping = float(self.torque_model.steering.damping)
+        kw = {"gain": self.gain, "sdl_module": self._sdl, "damping": damping}
+        if ffb is not None:
+            kw.update(gain=self.gain * ffb.gain, max_torque=ffb.max_torque, invert=ffb.invert,
+                      damper_speed=ffb.damper_speed)
+        return SdlHaptic(self.torque_model, joystick, **kw)
+
+    def _open_evdev(self, key: tuple) -> ForceFeedback:
         preset = key[1]
-        kw = {"gain": self.gain, "evdev_module": self._evdev}
+        kw = {"gain": self.gain, "evdev_module": self._evdev, "torque_model": self.torque_model}
         if preset is not None and getattr(preset, "ffb", None) is not None:
             return ForceFeedback.for_preset(self.car, preset, **kw)
         return ForceFeedback(self.car, None, **kw)
@@ -301,7 +360,7 @@ class WheelForceFeedback:
         """
         fb = None if self._opening() else self._fb
         if fb is None:
-            self.torque = steering_torque(out_row, self.car)  # nothing to write to (yet)
+            self.torque = self.torque_model(out_row)  # nothing to write to (yet)
             return
         was = fb.available
         fb.update(out_row)
@@ -339,20 +398,35 @@ class WheelForceFeedback:
             fb.close()
 
 
+# backend name -> opener(WheelForceFeedback, key): tried in this order, the first that opens wins
+BACKENDS: dict[str, Callable[[WheelForceFeedback, tuple], Any]] = {
+    "sdl": WheelForceFeedback._open_sdl,
+    "evdev": WheelForceFeedback._open_evdev,
+}
+
+
 def _check_sign() -> None:  # pragma: no cover - documentation aid: python -m dil_app.adapters.ffb
-    """Print the torque of a steady left turn: negative (towards the right) = self-aligning."""
+    """Print the torque of steady left turns by source: negative (towards the right) = self-aligning;
+    it rises with the steering angle, then falls as the front tires pass their peak (lightening)."""
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.vehicle.pack import Car
 
     car = Car.from_vehicle(load_vehicle())
-    S = car.initial_state(speed=12.0, gear=2)
-    U = car.inputs(2000)
-    U[:, L.U_STEER] = math.radians(30.0)
-    U[:, L.U_GEAR] = 2
-    U[:, L.U_THROTTLE] = 0.25
-    out = car.run(S, U, every=2000)[-1]
-    print(f"left turn, yaw rate {out[L.O_YAW_RATE]:+.3f} rad/s: Mz FL {out[L.O_MZ]:+.1f} FR {out[L.O_MZ + 1]:+.1f} N m, "
-          f"steering-wheel torque {steering_torque(out, car):+.2f} N m; {NO_TRAIL if not mechanical_trail(car) else ''}")
+    st = _steering(car)
+    print("steady left turns at 12 m/s, 3 s, 2nd gear, 25 % throttle: steering-wheel torque [N m] by source")
+    print(" sw deg  yaw rad/s  alpha_FL deg  aligning  trail  kickback  total")
+    for deg in (5.0, 10.0, 15.0, 20.0, 30.0, 40.0, 60.0, 80.0, 100.0):
+        S = car.initial_state(speed=12.0, gear=2)
+        U = car.inputs(3000)
+        U[:, L.U_STEER] = math.radians(deg)
+        U[:, L.U_GEAR] = 2
+        U[:, L.U_THROTTLE] = 0.25
+        out = car.run(S, U, every=3000)[-1]
+        f = steering_feel(out, st, ratio=float(car.P[L.P_STEER_RATIO]))
+        print(f"{deg:7.0f} {out[L.O_YAW_RATE]:+10.3f} {math.degrees(out[L.O_ALPHA]):+13.2f} {f.aligning:+9.2f} "
+              f"{f.trail:+6.2f} {f.kickback:+9.2f} {f.total:+6.2f}")
+    if not has_geometry(st):
+        print(NO_GEOMETRY)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -102,10 +102,17 @@ class Buttons:
 
 @dataclass(frozen=True)
 class FfbSpec:
-    """Force-feedback settings of a preset: the device's peak torque [N m] and the sign."""
+    """Force-feedback settings of a preset: the device's peak torque [N m], the gain from the car's
+    steering-wheel torque to the wheel's, the sign, and the firmware damper's scale."""
 
+    # belt/gear wheels 2-3.5 N m (Logitech ~2.2-2.5), direct drives 5-25
     max_torque: float = quantity("N m", gt=0.0, le=50.0, default=2.5, doc="device peak torque")
+    # an FSAE car's steering-wheel torque is several times a desk wheel's peak: < 1 so it is not clipped
+    gain: float = quantity("-", gt=0.0, le=10.0, default=1.0, doc="wheel torque per car steering-wheel torque")
     invert: bool = False
+    # 0 = the steering's damping in the constant force; Logitech firmware dampers ~3-20 rad/s (estimated)
+    damper_speed: float = quantity("rad/s", ge=0.0, le=100.0, default=0.0,
+                                   doc="wheel speed at which the device's full damper coefficient gives its peak")
 
 
 @dataclass(frozen=True)
@@ -307,6 +314,7 @@ class WheelInput:
             pg.JOYDEVICEADDED: self._on_added, pg.JOYDEVICEREMOVED: self._on_removed,
         }
         self._js: Any = None
+        self._index = -1  # the open joystick's device index
         self._preset: DevicePreset | None = None
         self._iid: int | None = None
         self._raw: dict[int, float] = {}
@@ -332,6 +340,21 @@ class WheelInput:
     def connected(self) -> bool:
         """Whether a device is open."""
         return self._js is not None
+
+    @property
+    def joystick_id(self) -> Any:
+        """The open joystick's name, GUID and device index (a ``haptic_sdl.JoystickId``), or None."""
+        js = self._js
+        if js is None:
+            return None
+        from dil_app.adapters.haptic_sdl import JoystickId
+
+        guid = ""
+        try:
+            guid = str(js.get_guid()) if hasattr(js, "get_guid") else ""
+        except Exception:  # noqa: BLE001 - a device that cannot tell: matched by name
+            guid = ""
+        return JoystickId(str(js.get_name()), guid, self._index)
 
     @property
     def preset(self) -> DevicePreset | None:
@@ -437,6 +460,7 @@ class WheelInput:
             self.message = str(e)
             return False
         self._js = js
+        self._index = index
         self._preset = preset
         self._iid = int(js.get_instance_id())
         # before the first motion event each control is at rest: pedals released, wheel centred

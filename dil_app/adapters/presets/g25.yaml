@@ -32,5 +32,12 @@ buttons:
   reset: {button: 0}             # shifter black button (estimated)
   pause: {button: 7}             # wheel button (top left, estimated)
 ffb:
-  max_torque: 2.5       # [N m] peak of the G25's dual motors (public spec tables, ~2.5 N m)
+  max_torque: 2.5       # [N m] peak of the G25's dual motors (commonly quoted ~2.5 N m; estimated, not a Logitech figure)
+  # [-] wheel torque per car steering-wheel torque: the shipped car's peak in a steady 12 m/s
+  # corner is ~11.8 N m (python -m dil_app.adapters.ffb), so 0.2 puts it at ~90 % of the
+  # wheel's peak and the lightening past the front tires' peak (to ~5 N m) is felt, not clipped
+  gain: 0.2
   invert: false
+  # [rad/s] wheel speed at which the firmware damper's full coefficient gives the peak torque:
+  # estimated (one turn a second), not checked on hardware; plausible 3-20; 0 = damping in the constant force
+  damper_speed: 6.3
