@@ -1,4 +1,4 @@
-"""Force feedback: the steering torque from the front tires' aligning moments, and the effect
+"""Force feedback: the steering torque of the front tires about the steering axes, and the effect
 values written through a fake evdev device (the ``evdev_module`` boundary)."""
 
 from __future__ import annotations
@@ -14,6 +14,10 @@ from dil_app.vehicle import layout as L
 
 RACK_RATIO = 92.6  # [rad/m] vehicles/fs_racecar.yaml steering.rack_ratio (thesis 4.2.7)
 RACK_TO_WHEEL = 19.07  # [rad/m] steering.rack_to_wheel
+# the shipped car's steering axis: 5 deg caster, 6 deg KPI -> n = sqrt(1 + tan^2 5 + tan^2 6) (estimated values)
+N_AXIS = 1.009307
+TRAIL = 0.015  # [m] its mechanical trail (estimated)
+I_N = N_AXIS * RACK_RATIO / RACK_TO_WHEEL  # [-] axis factor times steering ratio: 4.90099
 
 
 def row(mz_fl=0.0, mz_fr=0.0, fy_fl=0.0, fy_fr=0.0, mz_rear=0.0):
@@ -78,11 +82,13 @@ class FakeEvdev:
 WHEEL_FF = (ecodes.FF_CONSTANT, ecodes.FF_AUTOCENTER, ecodes.FF_GAIN, ecodes.FF_SPRING)
 
 
-def test_torque_is_the_front_aligning_moments_through_the_steering_ratio(car):
-    # hand calculation: T_sw = (Mz_FL + Mz_FR) / (rack_ratio / rack_to_wheel), no caster trail
-    expected = (-12.0 + -18.0) / (RACK_RATIO / RACK_TO_WHEEL)
-    assert steering_torque(row(-12.0, -18.0, fy_fl=900.0, fy_fr=1100.0, mz_rear=-40.0), car) == pytest.approx(expected)
-    assert expected == pytest.approx(-6.178, abs=1e-3)
+def test_torque_is_the_front_moments_about_the_axes_through_the_steering_ratio(car):
+    # hand calculation: T_sw = (Mz_FL + Mz_FR - t (Fy_FL + Fy_FR)) / (n rack_ratio / rack_to_wheel)
+    expected = (-12.0 + -18.0 - TRAIL * (900.0 + 1100.0)) / I_N
+    assert steering_torque(row(-12.0, -18.0, fy_fl=900.0, fy_fr=1100.0, mz_rear=-40.0), car) == pytest.approx(
+        expected, abs=1e-5)
+    assert expected == pytest.approx(-12.2424, abs=1e-4)
+    assert steering_torque(row(), car, sw_rate=2.0) == pytest.approx(-0.5 * math.tanh(20.0) - 0.05 * 2.0)
 
 
 def test_self_aligning_in_a_steady_left_turn(car):
@@ -109,11 +115,11 @@ def test_effect_values_written_for_a_known_aligning_moment(car):
     _, etype, direction, level = wheel.uploads[0]
     assert etype == ecodes.FF_CONSTANT and direction == 0x4000 and level == 0
     assert (ecodes.EV_FF, 0, 1) in wheel.writes  # played
-    # Mz FL -3, FR -2 N m: T_sw = -5 / (92.6 / 19.07) = -1.0297 N m; level = 32767 * 0.8 * T / 2.5
+    # Mz FL -3, FR -2 N m: T_sw = -5 / 4.90099 = -1.0202 N m; level = 32767 * 0.8 * T / 2.5
     fb.update(row(-3.0, -2.0))
-    t_sw = -5.0 / (RACK_RATIO / RACK_TO_WHEEL)
+    t_sw = -5.0 / I_N
     expected = round(32767 * 0.8 * t_sw / 2.5)
-    assert expected == -10797
+    assert expected == -10697
     assert wheel.uploads[-1] == (0, ecodes.FF_CONSTANT, 0x4000, expected)  # same effect id: an update
     assert fb.torque == pytest.approx(t_sw)
     n = len(wheel.uploads)
@@ -129,7 +135,7 @@ def test_invert_flips_the_level(car):
     wheel = FakeDevice("/dev/input/event5", "Logitech G29 Driving Force Racing Wheel", WHEEL_FF)
     fb = ForceFeedback(car, evdev_module=FakeEvdev(wheel), gain=1.0, max_torque=2.1, invert=True)
     fb.update(row(-3.0, -2.0))
-    assert wheel.uploads[-1][3] == -round(32767 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / 2.1)
+    assert wheel.uploads[-1][3] == -round(32767 * (-5.0 / I_N) / 2.1)
 
 
 def test_off_with_a_message_where_not_available(car):
@@ -171,9 +177,10 @@ def test_for_preset_finds_the_wheel_by_the_preset_names_and_uses_its_peak(car):
     other = FakeDevice("/dev/input/event4", "Some FF Joystick", WHEEL_FF)
     wheel = FakeDevice("/dev/input/event9", "Logitech G29 Driving Force Racing Wheel", WHEEL_FF)
     fb = ForceFeedback.for_preset(car, load_preset("g29"), gain=0.5, evdev_module=FakeEvdev(other, wheel))
-    assert fb.available and "event9" in fb.message and fb.max_torque == 2.1
+    assert fb.available and "event9" in fb.message and fb.max_torque == 2.2
+    assert fb.gain == pytest.approx(0.5 * 0.17)  # the caller's gain times the g29 preset's
     fb.update(row(-3.0, -2.0))
-    assert wheel.uploads[-1][3] == round(32767 * 0.5 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / 2.1)
+    assert wheel.uploads[-1][3] == round(32767 * 0.5 * 0.17 * (-5.0 / I_N) / 2.2)
     assert other.uploads == []
 
 
@@ -193,7 +200,7 @@ def test_force_feedback_follows_the_wheel_s_hot_plug(car):
     sticks = [FakeJoystick(iid=7), FakeJoystick(iid=8)]
     evdev = FakeEvdev()
     wheel = W.WheelInput(joystick_factory=lambda i: sticks[i])
-    fb = WheelForceFeedback(car, wheel, evdev_module=evdev)
+    fb = WheelForceFeedback(car, wheel, evdev_module=evdev, backends=("evdev",))
     assert not wheel.connected and not fb.available and "waiting" in fb.message
     fb.update(row(-3.0, -2.0))
     assert fb.torque < 0.0 and fb.poll_message() is None  # nothing plugged in: nothing opened
@@ -207,8 +214,8 @@ def test_force_feedback_follows_the_wheel_s_hot_plug(car):
     fb.wait()
     assert fb.available and "G25" in fb.poll_message()
     fb.update(row(-3.0, -2.0))
-    peak = wheel.preset.ffb.max_torque  # the g25 preset's device peak
-    assert dev.uploads[-1][3] == round(32767 * (-5.0 / (RACK_RATIO / RACK_TO_WHEEL)) / peak)
+    peak, gain = wheel.preset.ffb.max_torque, wheel.preset.ffb.gain  # the g25 preset's device peak and gain
+    assert dev.uploads[-1][3] == round(32767 * gain * (-5.0 / I_N) / peak)
 
     dev.fail_upload = True  # unplugged: the node is gone
     del evdev.devices[dev.path]
@@ -228,7 +235,7 @@ def test_force_feedback_follows_the_wheel_s_hot_plug(car):
     fb.wait()
     assert fb.available and "event6" in fb.poll_message()
     fb.update(row(-6.0, -2.0))
-    assert dev2.uploads[-1][3] == round(32767 * (-8.0 / (RACK_RATIO / RACK_TO_WHEEL)) / peak)
+    assert dev2.uploads[-1][3] == round(32767 * gain * (-8.0 / I_N) / peak)
     fb.close()
     assert dev2.closed and dev2.erased == [0]
     wheel.close()
@@ -243,7 +250,7 @@ def test_a_wheel_whose_node_is_not_readable_yet_is_retried(car):
         preset = None
 
     evdev = FakeEvdev(denied=["/dev/input/event5"])  # udev has not set the permissions yet
-    fb = WheelForceFeedback(car, Plugged(), evdev_module=evdev, retry_calls=3, retries=2)
+    fb = WheelForceFeedback(car, Plugged(), evdev_module=evdev, backends=("evdev",), retry_calls=3, retries=2)
     assert not fb.available and "permission" in fb.message
     dev = FakeDevice("/dev/input/event5", "Logitech G25 Racing Wheel", WHEEL_FF)
     evdev.denied.clear()
