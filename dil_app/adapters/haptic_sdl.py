@@ -6,8 +6,8 @@ library (``pysdl2-dll``'s, else the system's), a second instance beside the one 
 for the inputs, so the haptic device is found in that instance as the joystick pygame has open:
 same name and GUID (pygame's ``get_guid()``), the same device index breaking a tie between two
 identical wheels. Its own events are switched off (``SDL_JoystickEventState(SDL_IGNORE)``:
-pygame reads the wheel) and it installs no signal handlers (``SDL_HINT_NO_SIGNAL_HANDLERS``:
-``dil drive`` has its own). Each :class:`SdlHaptic` initialises the joystick and haptic
+pygame reads the wheel), it installs no signal handlers (``SDL_HINT_NO_SIGNAL_HANDLERS``:
+``dil drive`` has its own) and leaves HIDAPI and RawInput to pygame (no haptic there). Each :class:`SdlHaptic` initialises the joystick and haptic
 subsystems when it opens and quits them when it closes, so a wheel plugged in later is
 enumerated afresh.
 
@@ -137,6 +137,11 @@ class SdlHaptic:
                 return
         self._sdl = sdl
         sdl.SDL_SetHint(sdl.SDL_HINT_NO_SIGNAL_HANDLERS, b"1")
+        # this instance only looks for haptic devices: not through HIDAPI or Windows' RawInput
+        # (neither backend has SDL haptic; DirectInput and Linux's evdev have), so it does not
+        # take a wheel's HID interface away from pygame's instance
+        sdl.SDL_SetHint(sdl.SDL_HINT_JOYSTICK_HIDAPI, b"0")
+        sdl.SDL_SetHint(sdl.SDL_HINT_JOYSTICK_RAWINPUT, b"0")
         flags = sdl.SDL_INIT_JOYSTICK | sdl.SDL_INIT_HAPTIC
         if sdl.SDL_InitSubSystem(flags) != 0:
             self.message = f"force feedback (SDL) off: SDL's joystick/haptic subsystem would not start ({self._error()})"

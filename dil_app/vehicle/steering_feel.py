@@ -70,7 +70,7 @@ class SteeringFeel(NamedTuple):
 
 
 def axis_factor(steering: Steering) -> float:
-    """n = |(tan caster, tan KPI, 1)|: a vertical moment's part along the steering axis is M / n."""
+    """The axis factor n = |(tan caster, tan KPI, 1)|: a vertical moment M is M / n along the steering axis."""
     tc = math.tan(math.radians(steering.caster_angle))
     tk = math.tan(math.radians(steering.kingpin_inclination))
     return math.sqrt(1.0 + tc * tc + tk * tk)

@@ -4,7 +4,6 @@ torques and levels computed by hand."""
 
 from __future__ import annotations
 
-import ctypes
 import math
 import sys
 
@@ -169,6 +168,7 @@ def test_the_effect_for_a_known_load_by_hand(car):
                    damper_speed=6.3, sdl_module=sdl)
     assert fb.available and "SDL" in fb.message and G25 in fb.message, fb.message
     assert sdl.hints[sdl2.SDL_HINT_NO_SIGNAL_HANDLERS] == b"1" and sdl.event_state == sdl2.SDL_IGNORE
+    assert sdl.hints[sdl2.SDL_HINT_JOYSTICK_HIDAPI] == sdl.hints[sdl2.SDL_HINT_JOYSTICK_RAWINPUT] == b"0"
     assert h.gain == 100 and h.autocenter == 0  # the device's own gain and spring out of the way
     assert set(fb.features) == {"constant", "damper", "spring", "gain", "autocenter"}
     const = h.effects[0]
