@@ -237,10 +237,13 @@ class WheelForceFeedback:
     is plugged in (at start or later), dropped when it goes, and opened again on re-plug.
 
     ``wheel`` is the :class:`~dil_app.adapters.wheel.WheelInput` (read: ``connected``,
-    ``preset``). Opening a device lists and opens /dev/input nodes and uploads an effect (file
-    I/O and ioctls, a few ms): at start it is done at once, later in a short thread of its own
-    so the paced loop never waits for it; :meth:`update` (the loop, 100 Hz) only compares two
-    attributes and forwards to the open :class:`ForceFeedback`. A wheel whose event node cannot
+    ``preset``, ``joystick_id``). The ``backends`` (default every one of ``BACKENDS``, SDL first)
+    are tried in order and the first that opens the wheel drives it; if none does, ``message``
+    gives each one's reason on one line. Opening a device starts SDL's subsystems or lists and
+    opens /dev/input nodes, and uploads an effect (a few ms): at start it is done at once, later
+    in a short thread of its own so the paced loop never waits for it; :meth:`update` (the loop,
+    100 Hz) only compares three attributes and forwards to the open :class:`SdlHaptic` or
+    :class:`ForceFeedback`, which share one :class:`TorqueModel`. A wheel whose event node cannot
     be opened yet (udev still setting its permissions) is retried every ``retry_calls`` updates
     (2 s at 100 Hz), up to ``retries`` times per plug-in. Messages (on, off, why) are queued for
     :meth:`poll_message`.
@@ -407,7 +410,8 @@ BACKENDS: dict[str, Callable[[WheelForceFeedback, tuple], Any]] = {
 
 def _check_sign() -> None:  # pragma: no cover - documentation aid: python -m dil_app.adapters.ffb
     """Print the torque of steady left turns by source: negative (towards the right) = self-aligning;
-    it rises with the steering angle, then falls as the front tires pass their peak (lightening)."""
+    it rises with the steering angle, then falls as the front tires pass their peak (lightening);
+    then what one update of the torque model costs."""
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.vehicle.pack import Car
 
@@ -427,6 +431,20 @@ def _check_sign() -> None:  # pragma: no cover - documentation aid: python -m di
               f"{f.trail:+6.2f} {f.kickback:+9.2f} {f.total:+6.2f}")
     if not has_geometry(st):
         print(NO_GEOMETRY)
+    import os
+    import timeit
+
+    model = TorqueModel(car)
+
+    def tick() -> None:
+        out[L.O_TIME] += 0.01
+        model(out)
+
+    n = 20000
+    best = min(timeit.repeat(tick, number=n, repeat=5)) / n
+    load = f"{os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else "not known here"
+    print(f"the torque model per force-feedback update: {best * 1e6:.1f} us (best of 5 x {n}; "
+          f"load {load}), {best * 100 * 100:.3f} % of a core at 100 Hz")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -210,6 +210,8 @@ def run(args: argparse.Namespace) -> int:
             adapters.append(ffb)
             if not ffb.available:
                 say(ffb.message or "force feedback off")
+            if ffb.torque_model.note:  # an old vehicle file: no steering geometry
+                say(ffb.torque_model.note)
 
         # ---- the run folder, the recorder
         from dil_app.commands.recorded_run import RecordedRun
