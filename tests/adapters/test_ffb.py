@@ -262,3 +262,23 @@ def test_a_wheel_whose_node_is_not_readable_yet_is_retried(car):
     fb.wait()
     assert fb.available
     fb.close()
+
+
+def test_a_car_without_steering_geometry_feels_the_aligning_moments_with_a_notice(car):
+    import dataclasses
+
+    from dil_app.adapters.ffb import TorqueModel
+    from dil_app.vehicle.pack import Car
+    from dil_app.vehicle.steering_feel import NO_GEOMETRY
+
+    v = car.vehicle
+    bare = dataclasses.replace(v.params.steering, caster_angle=0.0, kingpin_inclination=0.0, mechanical_trail=0.0,
+                               scrub_radius=0.0, friction_torque=0.0, damping=0.0)
+    old = Car.from_vehicle(dataclasses.replace(v, params=dataclasses.replace(v.params, steering=bare)))
+    assert TorqueModel(car).note == "" and TorqueModel(old).note == NO_GEOMETRY
+    model = TorqueModel(old)
+    model(row(-3.0, -2.0, fy_fl=900.0, fy_fr=1100.0))
+    out = row(-3.0, -2.0, fy_fl=900.0, fy_fr=1100.0)
+    out[L.O_TIME], out[L.O_STEER_WHEEL] = 0.01, 0.05  # turning at 5 rad/s: no friction or damping to feel
+    assert model(out) == pytest.approx(-5.0 / (RACK_RATIO / RACK_TO_WHEEL))
+    assert model.rate.rate == pytest.approx(5.0)
