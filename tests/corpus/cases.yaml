@@ -299,6 +299,13 @@
   says:
   - v_wheelbase_zero.yaml
   - geometry.wheelbase
+- id: v_trail_mm
+  args:
+  - check
+  - '{corpus}/v_trail_mm.yaml'
+  says:
+  - v_trail_mm.yaml
+  - steering.mechanical_trail
 - id: i_bomb
   args:
   - sim

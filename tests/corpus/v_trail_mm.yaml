@@ -1,0 +1,2 @@
+base: ../../vehicles/fs_racecar.yaml
+steering: {mechanical_trail: 25.0}   # mm typed as m: refused, not felt
