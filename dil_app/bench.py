@@ -22,12 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from dil_app import shipped
 from dil_app.config.inputs_file import load_inputs
 from dil_app.config.vehicle_file import load_vehicle
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 
-BENCH_INPUTS = Path(__file__).resolve().parents[1] / "tracks" / "inputs" / "bench_60s.yaml"
+BENCH_INPUTS = shipped.folder("tracks/inputs") / "bench_60s.yaml"
 
 
 def bench_can() -> None:

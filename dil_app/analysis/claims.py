@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from dil_app import shipped
 from dil_app.driver import maneuver_metrics as MM
 from dil_app.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_CLAIMS = ROOT / "tracks" / "claims.yaml"
+DEFAULT_CLAIMS = shipped.folder("tracks") / "claims.yaml"
 SIDES = ("left", "right")
 SESSION_SIDE = "-"  # a session has no side
 CONFIG_KEYS = ("rwd", "passive", "ytc", "ydc", "ytdc", "svc-net", "svc-oracle")  # dil_app.analysis.study

@@ -72,6 +72,7 @@ from typing import Any
 
 import numpy as np
 
+from dil_app import shipped
 from dil_app.errors import ConfigError, DilError
 
 SESSION_COLUMNS = ("best_lap", "laps_to_best", "first_lap", "valid_laps", "learned_ay", "peak_ay")
@@ -145,10 +146,9 @@ class Sweep:
         d = dataclasses.asdict(self)
         for k in ("samples", "out", "file", "report_x", "report_y", "name"):
             d.pop(k)
-        root = Path(__file__).resolve().parents[2]
-        for k in ("vehicle", "course"):  # the same sweep in another checkout is the same sweep
-            if d[k] and Path(d[k]).is_relative_to(root):
-                d[k] = Path(d[k]).relative_to(root).as_posix()
+        for k in ("vehicle", "course"):  # the same sweep in another checkout or an installed package is the same
+            if d[k]:
+                d[k] = shipped.relative(d[k]) if shipped.is_shipped(d[k]) else d[k]
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     def with_samples(self, n: int) -> Sweep:

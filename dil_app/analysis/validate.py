@@ -18,11 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from dil_app import shipped
 from dil_app.analysis import claims as C
 from dil_app.analysis import study as S
 from dil_app.errors import ConfigError
 
-DEFAULT_SENSITIVITY = C.ROOT / "tracks" / "sensitivity.yaml"
+DEFAULT_SENSITIVITY = shipped.folder("tracks") / "sensitivity.yaml"
 
 
 def plan_for(claims: Sequence[C.Claim], sessions: bool = False, laps: int | None = None,

@@ -25,6 +25,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
+from dil_app import shipped
 from dil_app.errors import DilError
 
 PathLike = str | os.PathLike
@@ -45,16 +46,10 @@ def add_force_option(parser: argparse.ArgumentParser) -> None:
 def shipped_roots() -> tuple[Path, ...]:
     """The folders dil-app ships, resolved: ``vehicles/``, ``tracks/``, ``sounds/`` and the package.
 
-    ``vehicles/`` and ``sounds/`` are where :mod:`dil_app.config` reads them from; ``tracks/``
-    is config's ``TRACKS_DIR`` (the same place, beside ``vehicles/``; not imported here because
-    the course module compiles its geometry).
+    Where :mod:`dil_app.config` reads them from (:mod:`dil_app.shipped`): beside the package in a
+    checkout, inside it (``dil_app/_shipped/``) when installed from a wheel.
     """
-    import dil_app
-    from dil_app.config.sound_file import SOUNDS_DIR
-    from dil_app.config.vehicle_file import VEHICLES_DIR
-
-    return tuple(p.resolve() for p in (VEHICLES_DIR, VEHICLES_DIR.parent / "tracks", SOUNDS_DIR,
-                                       Path(dil_app.__file__).parent))
+    return shipped.shipped_roots()
 
 
 def _shipped_root(p: Path) -> Path | None:

@@ -6,12 +6,13 @@ import argparse
 import time
 from pathlib import Path
 
+from dil_app import shipped
 from dil_app.commands.options import add_record_options, add_vehicle_option, record_folder
 from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
 from dil_app.commands.recorded_run import RecordedRun
 from dil_app.commands.stopping import StopOnSignal
 
-DEFAULT_INPUTS = Path(__file__).resolve().parents[2] / "tracks" / "inputs" / "demo.yaml"
+DEFAULT_INPUTS = shipped.folder("tracks/inputs") / "demo.yaml"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dil_app import shipped
 from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
 from dil_app.schema import build, quantity, shown
 from dil_app.track.course import SEGMENT_KINDS, Course, Segment
 
-TRACKS_DIR = Path(__file__).resolve().parents[2] / "tracks"
+TRACKS_DIR = shipped.folder("tracks")
 
 #: Longest course accepted [m]: the Nordschleife is 20.8 km; the course is sampled every few
 #: metres and its cones every ``spacing``, so a length of 1e9 m could not be allocated.

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dil_app import shipped
 from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
@@ -37,7 +38,7 @@ from dil_app.track.maneuver import (
     When,
 )
 
-MANEUVERS_DIR = Path(__file__).resolve().parents[2] / "tracks" / "maneuvers"
+MANEUVERS_DIR = shipped.folder("tracks/maneuvers")
 
 
 @dataclass(frozen=True)

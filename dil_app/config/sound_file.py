@@ -11,13 +11,14 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
+from dil_app import shipped
 from dil_app.audio.preset import SoundPreset
 from dil_app.config.text_file import exists
 from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
 from dil_app.schema import build
 
-SOUNDS_DIR = Path(__file__).resolve().parents[2] / "sounds"
+SOUNDS_DIR = shipped.folder("sounds")
 DEFAULT_PRESET = "gsxr600"
 
 

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from dil_app import shipped
 from dil_app.config.course_file import resolve_course_path
 from dil_app.config.maneuver_file import MANEUVERS_DIR
 from dil_app.config.vehicle_file import resolve_vehicle_path
@@ -30,7 +31,7 @@ from dil_app.config.yaml_file import read_yaml
 from dil_app.errors import ConfigError
 from dil_app.schema import build, convert, quantity, shown
 
-SWEEPS_DIR = Path(__file__).resolve().parents[2] / "tracks" / "sweeps"
+SWEEPS_DIR = shipped.folder("tracks/sweeps")
 DISTRIBUTIONS = ("normal", "uniform", "list", "grid")
 ESTIMATORS = ("net", "oracle")
 

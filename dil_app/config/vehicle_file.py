@@ -6,6 +6,7 @@ import hashlib
 from pathlib import Path
 from typing import Any
 
+from dil_app import shipped
 from dil_app.config.tir import load_tir
 from dil_app.config.text_file import exists, read_bytes
 from dil_app.config.yaml_file import read_yaml_bytes
@@ -14,7 +15,7 @@ from dil_app.schema import build, deep_merge
 from dil_app.vehicle.params import Vehicle, VehicleParams
 from dil_app.vehicle.tire_params import with_scaling
 
-VEHICLES_DIR = Path(__file__).resolve().parents[2] / "vehicles"
+VEHICLES_DIR = shipped.folder("vehicles")
 DEFAULT_VEHICLE = VEHICLES_DIR / "fs_racecar.yaml"
 
 

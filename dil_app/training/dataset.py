@@ -62,11 +62,10 @@ from typing import Any
 
 import numpy as np
 
-from dil_app import __version__
+from dil_app import __version__, shipped
 from dil_app.ecu.estimators import NET_INPUTS
 from dil_app.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[2]
 FORMAT = "dil-app slip-angle-velocity training data 1"
 SAMPLE_RATE = 100.0  # [Hz] one sample per ECU tick
 STARTUP_DROP = 0.1  # [s] dropped at the start of each run (see module docstring)
@@ -143,11 +142,14 @@ def _samples(o_time: np.ndarray, beta_rate: np.ndarray, gear: np.ndarray, ecu: n
 
 
 def _rel(path: str | Path) -> str:
-    p = Path(path).resolve()
+    """A shipped file as the repository names it (``vehicles/...``), another relative to the cwd or in full."""
+    name = shipped.relative(path)
+    if not Path(name).is_absolute():
+        return name
     try:
-        return p.relative_to(ROOT).as_posix()
+        return Path(name).relative_to(Path.cwd().resolve()).as_posix()
     except ValueError:
-        return str(p)
+        return name
 
 
 def _sha256(path: Path) -> str:
