@@ -36,20 +36,20 @@ def _setuptools() -> dict:
 
 
 def _package_folders() -> set[str]:
-    """Every folder of dil_app/ holding files (a package, or data beside one), as a dotted name."""
+    """Every folder holding files in dil_app/ and in the data folders, as the package it is in a wheel."""
     out = set()
-    for d in [ROOT / "dil_app", *(ROOT / "dil_app").rglob("*")]:
-        if d.is_dir() and d.name != "__pycache__" and any(f.is_file() for f in d.iterdir()):
-            out.add(".".join(d.relative_to(ROOT).parts))
+    for top, prefix in [("dil_app", ()), *((f, ("dil_app", shipped.IN_PACKAGE)) for f in shipped.FOLDERS)]:
+        for d in [ROOT / top, *(ROOT / top).rglob("*")]:
+            if d.is_dir() and d.name != "__pycache__" and any(f.is_file() for f in d.iterdir()):
+                out.add(".".join((*prefix, *d.relative_to(ROOT).parts)))
     return out
 
 
 def test_the_package_list_names_every_package_folder():
     """The packages are listed in pyproject.toml (a find cannot add the mapped data): none may be left out."""
     listed = set(_setuptools()["packages"])
-    mapped = {f"dil_app.{shipped.IN_PACKAGE}.{f}" for f in shipped.FOLDERS}
-    assert mapped <= listed
-    assert listed - mapped == _package_folders(), "add the new package to [tool.setuptools] packages"
+    assert {f"dil_app.{shipped.IN_PACKAGE}.{f}" for f in shipped.FOLDERS} <= listed
+    assert listed == _package_folders(), "add the new folder to [tool.setuptools] packages"
 
 
 def test_the_shipped_folders_are_mapped_into_the_package_with_everything_in_them():
@@ -149,6 +149,9 @@ def _files(folder: Path) -> set[Path]:
 
 
 @pytest.mark.slow
+# its own bound: a fresh install compiles every kernel from a cold numba cache (the cache is keyed to
+# the source files' paths, new in each tmp_path): 456 s measured at load 6.5-9.8 on 2 cores
+@pytest.mark.timeout(1800)
 def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(tmp_path):
     t0 = time.monotonic()
     src, dist = tmp_path / "src", tmp_path / "dist"
