@@ -239,3 +239,24 @@ def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(t
     assert "inside the shipped tracks/ folder" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert _files(site / "dil_app") == installed  # nothing written into site-packages
     print(f"install test: {time.monotonic() - t0:.0f} s wall (load {os.getloadavg()[0]:.1f})")
+
+
+def test_every_default_output_is_relative_to_the_folder_the_user_is_in():
+    """Runs, tables and reports go to the cwd's runs/ (or a name in the cwd), never into the package."""
+    import argparse
+
+    from dil_app.cli import COMMANDS, command_module
+
+    outputs = {"out", "record", "csv", "plot", "json", "ld"}
+    seen = {}
+    for c in COMMANDS:
+        parser = argparse.ArgumentParser()
+        command_module(c.name).add_arguments(parser)
+        for a in parser._actions:
+            if a.dest in outputs and isinstance(a.default, str) and a.default:
+                seen[f"{c.name} --{a.dest}"] = a.default
+    assert {"sim --out", "drive --record", "study --out", "validate --out", "compare --out"} <= set(seen), seen
+    for option, default in seen.items():
+        assert not Path(default).is_absolute() and ".." not in Path(default).parts, (option, default)
+        assert Path(default).parts[0] == "runs" or len(Path(default).parts) == 1, (option, default)
+        assert not shipped.is_shipped(Path.cwd() / default), (option, default)
