@@ -13,7 +13,7 @@ The lookup goes from the ``dil_app`` that is running, never through an import of
 data packages: an editable install's import finder of another checkout would answer those with
 its own folders. Shipped files are read where they lie (relative paths inside them, a vehicle's
 ``tires:`` file and ``base:``, resolve as in the repository); nothing writes there (see
-:func:`is_shipped`, used by ``dil_app.commands.outputs``).
+:func:`is_shipped`, the outputs check of the commands).
 """
 
 from __future__ import annotations

@@ -204,21 +204,28 @@ def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(t
     assert not where.is_relative_to(ROOT)
     assert root == site / "dil_app" / "_shipped"
     dil = str(venv / "bin" / "dil")
+    stages = {"build and install": time.monotonic() - t0}
 
-    r = _run([dil, "check"], user, env)
+    def timed(args: list[str]) -> subprocess.CompletedProcess:
+        t1 = time.monotonic()
+        r = _run([dil, *args], user, env)
+        stages[" ".join(args[:2])] = time.monotonic() - t1
+        return r
+
+    r = timed(["check"])
     assert r.returncode == 0, r.stderr
     for car in ("fs_racecar", "fs_racecar_passive", "fs_racecar_rwd"):
         assert f"{root / 'vehicles' / car}.yaml: ok" in r.stdout, r.stdout
     assert f"tire {root / 'vehicles' / 'tires' / 'fsae_20x7-13.tir'}" in r.stdout  # relative to the file, inside
 
-    r = _run([dil, "autopilot", "--laps", "1", "--no-record"], user, env)
+    r = timed(["autopilot", "--laps", "1", "--no-record"])
     assert r.returncode == 0, r.stdout + r.stderr
     m = re.search(r"^lap +1 +([0-9.]+) s", r.stdout, re.M)
     assert m, r.stdout
     assert 60.0 < float(m.group(1)) < 120.0  # a first lap of the 1146 m autocross (the thesis's: 73.9 s)
     assert "FSAE autocross 2007" in r.stdout and "best lap" in r.stdout
 
-    r = _run([dil, "maneuver", "step_steer_left"], user, env)
+    r = timed(["maneuver", "step_steer_left"])
     assert r.returncode == 0, r.stdout + r.stderr
     figures = _figures(r.stdout)
     assert "peak body slip angle" in figures and "peak lateral accel." in figures, r.stdout
@@ -231,14 +238,15 @@ def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(t
     assert m and list((user / m.group(1)).glob("*.mf4")), r.stdout
 
     # outputs go to the folder the user is in; the package refuses to be written
-    r = _run([dil, "sim"], user, env)
+    r = timed(["sim"])
     assert r.returncode == 0, r.stdout + r.stderr
     assert (user / "runs" / "sim.csv").stat().st_size > 0
     r = _run([dil, "sim", "--out", str(root / "tracks" / "x.csv")], user, env)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "inside the shipped tracks/ folder" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert _files(site / "dil_app") == installed  # nothing written into site-packages
-    print(f"install test: {time.monotonic() - t0:.0f} s wall (load {os.getloadavg()[0]:.1f})")
+    print(f"install test: {time.monotonic() - t0:.0f} s wall ("
+          + ", ".join(f"{k} {v:.0f} s" for k, v in stages.items()) + f"; load {os.getloadavg()[0]:.1f})")
 
 
 def test_every_default_output_is_relative_to_the_folder_the_user_is_in():
