@@ -150,7 +150,7 @@ def _files(folder: Path) -> set[Path]:
 
 @pytest.mark.slow
 # its own bound: a fresh install compiles every kernel from a cold numba cache (the cache is keyed to
-# the source files' paths, new in each tmp_path): 456 s measured at load 6.5-9.8 on 2 cores
+# the source files' paths, new in each tmp_path): 248-456 s measured at load 6.5-11.6 on 2 cores
 @pytest.mark.timeout(1800)
 def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(tmp_path):
     t0 = time.monotonic()
@@ -209,7 +209,7 @@ def test_the_wheel_installs_outside_the_checkout_and_runs_from_an_empty_folder(t
     def timed(args: list[str]) -> subprocess.CompletedProcess:
         t1 = time.monotonic()
         r = _run([dil, *args], user, env)
-        stages[" ".join(args[:2])] = time.monotonic() - t1
+        stages[" ".join(args)] = time.monotonic() - t1
         return r
 
     r = timed(["check"])
