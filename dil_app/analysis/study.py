@@ -33,7 +33,8 @@ import numpy as np
 
 from dil_app.analysis import thesis_results as TR
 from dil_app.errors import ConfigError, DilError
-from dil_app.proc import child_args, child_start
+from dil_app.proc import (child_args, child_start, cpu_seconds, ignore_signals, load_average, peak_memory,
+                          stop_signals)
 
 # ----------------------------------------------------------------------------- configurations
 
@@ -352,13 +353,10 @@ def _init_manager(parent: int, by_main_thread: bool) -> None:
 
 
 def _ignore_stop_signals() -> None:
-    """A child of the study (pool worker, progress manager) leaves SIGINT, SIGTERM and SIGHUP to
-    the study's process (Ctrl-C and a terminal's hang-up reach the whole process group): that
-    one stops between runs and shuts its children down."""
-    import signal
-
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_IGN)
+    """A child of the study (pool worker, progress manager) leaves the stop signals (SIGINT,
+    SIGTERM, SIGHUP; Windows: SIGINT, SIGBREAK) to the study's process (Ctrl-C and a terminal's
+    hang-up reach the whole process group): that one stops between runs and shuts its children down."""
+    ignore_signals(stop_signals())
 
 
 def run_job(job: Job) -> ManeuverRun | SessionRun:
@@ -538,17 +536,15 @@ def run_study(plan: StudyPlan, workers: int | None = None,
     reps: dict[str, list[SessionRun]] = {}
     for r in sorted((r for r in results if isinstance(r, SessionRun) and r.job.repeat), key=lambda r: r.job.repeat):
         reps.setdefault(r.job.config, []).append(r)
-    out(f"study done: {len(results)} runs in {_clock(wall)} wall ({wall:.1f} s; {cpu:.0f} s CPU)")
+    out(f"study done: {len(results)} runs in {_clock(wall)} wall ({wall:.1f} s; {cpu:.0f} s CPU{_memory()})")
     return StudyResult(plan=plan, maneuvers=man, sessions=ses, wall=wall, workers=workers, cpu_s=cpu,
                        load=_load(), repeats=reps)
 
 
 def _cpu_seconds() -> float:
-    """[s] CPU time of this process and its finished children (the pool's workers, once shut down)."""
-    import resource
-
-    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    """[s] CPU time of this process and its finished children (the pool's workers, once shut down;
+    on Windows, which keeps no children's times, this process only: :func:`dil_app.proc.cpu_seconds`)."""
+    return cpu_seconds()[0]
 
 
 # ----------------------------------------------------------------------------- figures of the runs
@@ -1089,11 +1085,18 @@ def _best_laps_charts(res: StudyResult, png: bool = False) -> list:
 # ----------------------------------------------------------------------------- the report
 
 
+def _memory() -> str:
+    """"; peak memory N MB" of this process and its largest finished worker, where the OS says ("" where not)."""
+    me, kid = peak_memory(), peak_memory(children=True)
+    if me is None:
+        return ""
+    return f"; peak memory {me / 2**20:.0f} MiB" + (f", largest worker {kid / 2**20:.0f} MiB" if kid else "")
+
+
 def _load() -> str:
-    try:
-        return " ".join(f"{x:.1f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
+    """The load averages as text; "n/a" where the OS keeps none (Windows)."""
+    la = load_average()
+    return " ".join(f"{x:.1f}" for x in la) if la is not None else "n/a"
 
 
 def write_report(res: StudyResult, out: str | Path, png: bool = False) -> Path:

@@ -540,13 +540,12 @@ def _worker_init(parent: int, by_main_thread: bool) -> None:
 
 
 def _worker_signals() -> None:
-    """A pool worker leaves SIGINT, SIGTERM and SIGHUP to the sweep's process (Ctrl-C and a
-    terminal's hang-up reach the whole process group): that one stops between runs, lets the
-    runs already started finish and shuts the pool down."""
-    import signal
+    """A pool worker leaves the stop signals (SIGINT, SIGTERM, SIGHUP; Windows: SIGINT, SIGBREAK)
+    to the sweep's process (Ctrl-C and a terminal's hang-up reach the whole process group): that
+    one stops between runs, lets the runs already started finish and shuts the pool down."""
+    from dil_app.proc import ignore_signals, stop_signals
 
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_IGN)
+    ignore_signals(stop_signals())
 
 
 def _local(sweep: Sweep, todo: list[int], workers: int, stop: Callable[[], bool] | None = None):

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 
 from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.errors import DilError
+from dil_app.proc import steal_seconds, virtual_machine
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def measure(pacer, seconds: float, block_steps: int) -> dict:
     """Run ``pacer`` through ``seconds`` of empty blocks; its figures (and the host's steal time)."""
     steps = int(round(seconds / pacer.dt))
-    steal0 = _steal_ticks()
+    steal0 = steal_seconds()
     k = 0
     pacer.start(0)
     try:
@@ -51,31 +51,18 @@ def measure(pacer, seconds: float, block_steps: int) -> dict:
     finally:
         f = pacer.figures()
         pacer.close()
-    steal1 = _steal_ticks()
+    steal1 = steal_seconds()
     return {
         "duration_s": seconds, "block_ms": 1e3 * block_steps * pacer.dt, "scheduling": f.realtime,
+        "raised": pacer.realtime_granted,
         "steps": f.steps, "late_steps": f.late_steps, "stalls": f.stalls, "worst_late_ms": f.worst_late_ms,
         "late_histogram": dict(f.late_histogram), "tolerance_ms": 1e3 * pacer.tolerance,
         "cpu_percent": f.cpu_percent,
-        "steal_s": (steal1 - steal0) / os.sysconf("SC_CLK_TCK") if steal0 is not None and steal1 is not None else None,
-        "virtual_machine": _virtual(),
+        # the time the host ran something else while this machine's CPUs wanted to run (Linux's
+        # /proc/stat; None elsewhere: dil_app.proc)
+        "steal_s": steal1 - steal0 if steal0 is not None and steal1 is not None else None,
+        "virtual_machine": virtual_machine(),
     }
-
-
-def _steal_ticks() -> int | None:
-    """Time the host ran something else while this machine's CPUs wanted to run ([USER_HZ] ticks)."""
-    try:
-        fields = Path("/proc/stat").read_text().splitlines()[0].split()
-        return int(fields[8])
-    except (OSError, IndexError, ValueError):
-        return None
-
-
-def _virtual() -> bool | None:
-    try:
-        return " hypervisor" in Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -90,7 +77,10 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.json, force=args.force, what="--json")
     print(f"dil latency: {args.duration:g} s of empty {args.block_ms:g} ms blocks, paced as dil drive paces them",
           flush=True)
-    r = measure(Pacer(0.001), args.duration, int(round(args.block_ms)))
+    pacer = Pacer(0.001)
+    r = measure(pacer, args.duration, int(round(args.block_ms)))
+    if pacer.notice:
+        print(f"  {pacer.notice}")
     print(f"  scheduling {r['scheduling']}; steps late {r['late_steps']} of {r['steps']} "
           f"(> {r['tolerance_ms']:.1f} ms) in {r['stalls']} stalls, worst lateness {r['worst_late_ms']:.2f} ms")
     if r["late_histogram"]:
@@ -101,8 +91,8 @@ def run(args: argparse.Namespace) -> int:
         print("  this machine wakes the loop in time: dil drive's late steps, if any, are the program's")
     else:
         why = []
-        if not r["scheduling"].startswith("SCHED_FIFO"):
-            why.append("no real-time scheduling (run as root or with CAP_SYS_NICE)")
+        if not r["raised"]:
+            why.append(f"no raised priority ({r['scheduling']})")
         if r["virtual_machine"]:
             why.append("a virtual machine: the host's scheduler delays its CPUs, which no program inside can undo")
         print("  with no work at all this machine runs some steps late" + (f": {'; '.join(why)}" if why else "")

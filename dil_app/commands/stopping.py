@@ -1,5 +1,8 @@
 """SIGINT, SIGTERM and SIGHUP end a command the way ``dil drive`` ends on Ctrl-C: keeping what is done.
 
+(Those are POSIX's; on Windows the stop signals are SIGINT, Ctrl-C, and SIGBREAK, Ctrl-Break or
+the console window closed, exit status 149: :func:`dil_app.proc.stop_signals`.)
+
 One mechanism for every ``dil`` command::
 
     with StopOnSignal("autopilot session", where=folder) as stop:   # handlers in, old ones kept
@@ -32,8 +35,9 @@ from pathlib import Path
 from types import FrameType, TracebackType
 
 from dil_app.errors import Interrupted
+from dil_app.proc import stop_signals
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+STOP_SIGNALS = stop_signals()  # this OS's: SIGINT, SIGTERM, SIGHUP (Windows: SIGINT, SIGBREAK)
 
 
 class SignalInterrupt(KeyboardInterrupt):
@@ -53,7 +57,7 @@ def signal_name(signum: int) -> str:
 
 
 class StopOnSignal:
-    """Turns SIGINT, SIGTERM and SIGHUP into a request to stop; see the module doc.
+    """Turns SIGINT, SIGTERM and SIGHUP (Windows: SIGINT, SIGBREAK) into a request to stop; see the module doc.
 
     Attributes:
         what: What is stopped, for the message ("autopilot session").
@@ -101,7 +105,7 @@ class StopOnSignal:
 
     def __enter__(self) -> StopOnSignal:
         if threading.current_thread() is threading.main_thread():
-            for s in STOP_SIGNALS:
+            for s in stop_signals():
                 self._prev[s] = signal.signal(s, self._on_signal)
         return self
 

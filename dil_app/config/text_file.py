@@ -27,6 +27,7 @@ import stat
 from pathlib import Path
 
 from dil_app.errors import ConfigError
+from dil_app.proc import read_flags
 
 #: Largest file read [bytes]: 4 MiB, about 200 times the biggest shipped text file (22 kB).
 #: PyYAML's pure-Python parser reads ~0.1 MB/s on a loaded 2-core machine, so a file at the
@@ -81,7 +82,7 @@ def read_bytes(path: str | Path, limit: int = MAX_BYTES) -> bytes:
     p = Path(path)
     try:
         _check_kind(p, os.stat(p).st_mode)
-        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        fd = os.open(p, read_flags())  # never blocks on a FIFO; binary on Windows (dil_app.proc)
     except OSError as e:
         raise _os_error(p, e) from None
     except ValueError:  # an embedded NUL byte (a name from a file: base: "a\0b")

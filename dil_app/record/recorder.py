@@ -78,7 +78,7 @@ from dil_app.config.provenance import file_info
 from dil_app.ecu.controllers import TrustedController
 from dil_app.errors import DilError
 from dil_app.vehicle import layout as L
-from dil_app.proc import child_args, child_start
+from dil_app.proc import child_args, child_start, ignore_signals, terminal_signals
 
 if TYPE_CHECKING:
     from dil_app.vehicle.coupling_source import CouplingSource
@@ -713,14 +713,12 @@ def _worker_init(parent: int, by_main_thread: bool, folder: str | None = None) -
     priority than anything interactive (nice 10), and it exits when the recorder's process goes
     (kill -9 of ``dil autopilot`` left it running for good: :func:`dil_app.proc.child_start`).
 
-    Ctrl-C or a terminal's hang-up reach the whole process group: the worker leaves them to the
-    Recorder's process, which finishes its laps and then shuts the worker down (the worker
-    printed a KeyboardInterrupt traceback and could die before the last lap was converted).
+    Ctrl-C or a terminal's hang-up (Windows: Ctrl-C, Ctrl-Break, the console closed) reach the
+    whole process group: the worker leaves them to the Recorder's process, which finishes its
+    laps and then shuts the worker down (the worker printed a KeyboardInterrupt traceback and
+    could die before the last lap was converted).
     """
-    import signal
-
-    for sig in (signal.SIGINT, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_IGN)
+    ignore_signals(terminal_signals())
     child_start(parent, by_main_thread, nice=10)
     _worker_log(folder)
 

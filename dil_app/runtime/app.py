@@ -351,6 +351,8 @@ class LiveApp:
             gc.collect()
             gc.freeze()
         pacer.start(lp.k)
+        if pacer.notice:  # the raised priority refused or absent on this OS: the driver should know
+            self.on_message(pacer.notice)
         try:
             return self._drive(lp, pacer, laps, timeout, limit_steps, stop)
         finally:

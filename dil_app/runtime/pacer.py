@@ -45,6 +45,14 @@ priority (issue 15: a Chromium started by the browser test ran at ``SCHED_FIFO 1
 so a thread started while the loop runs is at normal priority until the next rescan raises
 it (at most a second: :meth:`Pacer.cpu_percent`).
 
+Other systems: the request goes through :func:`dil_app.proc.host` (``Pacer(host=...)`` forces
+one), which gives the equivalent where there is one: on Windows ``HIGH_PRIORITY_CLASS`` with
+the loop's thread at ``THREAD_PRIORITY_TIME_CRITICAL``, and a 1 ms system timer
+(``timeBeginPeriod(1)``) for the run, without which ``time.sleep`` wakes on the 15.6 ms tick;
+on macOS normal priority. Where the raised priority is refused or absent, ``notice`` is the
+one line the application shows the driver ("real-time priority not available on this OS:
+late steps likely (...)").
+
 Unpaced runs use :class:`Unpaced`: the same calls, no sleeping and nothing counted late, so
 the headless loop is the paced loop without its pacer (ARCHITECTURE.md, one loop).
 
@@ -56,13 +64,12 @@ from __future__ import annotations
 
 import bisect
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass
 from typing import Protocol
 
-from dil_app.proc import set_fifo
+from dil_app import proc
 
 
 class Clock(Protocol):
@@ -179,7 +186,7 @@ class Pacer:
 
     def __init__(self, dt: float = 0.001, *, clock: Clock | None = None, tolerance: float = 0.001,
                  max_behind: float = 0.050, drop_late: bool = False, realtime: bool = True,
-                 rt_priority: int = 10):
+                 rt_priority: int = 10, host: proc.Host | None = None):
         if dt <= 0.0:
             raise ValueError("pacer: dt must be > 0")
         self.dt = float(dt)  # [s] model step
@@ -190,9 +197,12 @@ class Pacer:
         self.want_realtime = bool(realtime) and getattr(self.clock, "real", False)
         self.rt_priority = int(rt_priority)
         self.realtime = "normal"
-        self._old_policy: tuple[int, int] | None = None
+        self.notice = ""  # one line for the user when the raised priority was not granted
+        self.realtime_granted = False  # the OS raised the loop (SCHED_FIFO, HIGH_PRIORITY_CLASS) when it started
+        self._host = host if host is not None else proc.host()  # the OS's facilities (tests force one)
+        self._priority: proc.Priority | None = None
+        self._timer: proc.TimerResolution | None = None
         self._old_switch: float | None = None
-        self._helpers: dict[int, tuple[int, int]] = {}  # native thread id -> its old (policy, priority)
         self.t0 = math.nan
         self.t_start = math.nan  # wall time of start(): what wall_s and cpu_percent count from
         self.cpu0 = 0.0
@@ -216,7 +226,7 @@ class Pacer:
 
     def start(self, first_step: int = 0) -> None:
         """Start the schedule: step ``first_step`` is released now."""
-        if self.want_realtime and self._old_policy is None:
+        if self.want_realtime and self._priority is None:
             self._enter_realtime()
         now = self.clock.now()
         self.t0 = now - first_step * self.dt
@@ -246,48 +256,20 @@ class Pacer:
     def _enter_realtime(self) -> None:
         self._old_switch = sys.getswitchinterval()
         sys.setswitchinterval(0.0005)  # [s] the GIL comes back to the loop within 0.5 ms
-        try:
-            old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
-            set_fifo(0, self.rt_priority)  # SCHED_FIFO | SCHED_RESET_ON_FORK: no child inherits it
-        except (AttributeError, OSError) as e:  # not Linux, or not allowed: normal priority, said so
-            self.realtime = f"normal (real-time scheduling not allowed: {getattr(e, 'strerror', None) or e})"
-            self._old_policy = (-1, 0)
-            return
-        self._old_policy = old
-        self.realtime = f"SCHED_FIFO {self.rt_priority}"
-        self._raise_helpers()
-
-    def _raise_helpers(self) -> None:
-        """Every other thread of the process one priority below the loop (see the module doc)."""
-        import threading
-
-        me = threading.get_native_id()
-        for t in threading.enumerate():
-            tid = t.native_id
-            if tid is None or tid == me or tid in self._helpers:
-                continue
-            try:
-                old = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
-                set_fifo(tid, max(self.rt_priority - 1, 1))
-                self._helpers[tid] = old
-            except OSError:
-                self._helpers[tid] = (-1, 0)
+        self._timer = self._host.fine_timer()  # Windows: a 1 ms tick for time.sleep; elsewhere nothing to do
+        self._priority = self._host.realtime(self.rt_priority)  # see dil_app.proc: the equivalent per OS
+        self.realtime = self._priority.text
+        self.notice = self._priority.notice
+        self.realtime_granted = self._priority.granted
 
     def close(self) -> None:
-        """Give back the scheduling policy the thread had before :meth:`start`."""
-        for tid, (pol, prio) in self._helpers.items():
-            if pol >= 0:
-                try:
-                    os.sched_setscheduler(tid, pol, os.sched_param(prio))
-                except OSError:
-                    pass  # the thread ended meanwhile
-        self._helpers.clear()
-        if self._old_policy is not None and self._old_policy[0] >= 0:
-            try:
-                os.sched_setscheduler(0, self._old_policy[0], os.sched_param(self._old_policy[1]))
-            except OSError:
-                pass
-        self._old_policy = None
+        """Give back the scheduling (and the timer resolution) the thread had before :meth:`start`."""
+        if self._priority is not None:
+            self._priority.close()
+            self._priority = None
+        if self._timer is not None:
+            self._timer.close()
+            self._timer = None
         if self._old_switch is not None:
             sys.setswitchinterval(self._old_switch)
             self._old_switch = None
@@ -344,8 +326,8 @@ class Pacer:
 
     def cpu_percent(self) -> float:
         """[%] of one core over the last window (call about once a second)."""
-        if self._old_policy is not None and self._old_policy[0] >= 0:
-            self._raise_helpers()  # threads started since (a recorder's writer, a browser's session)
+        if self._priority is not None:
+            self._priority.rescan()  # threads started since (a recorder's writer, a browser's session)
         now, cpu = self.clock.now(), self.clock.cpu()
         if now - self._win_t > 0.0:
             self._cpu_percent = 100.0 * (cpu - self._win_cpu) / (now - self._win_t)
