@@ -505,14 +505,14 @@ class _WindowsPriority(Priority):
                 if thread:
                     k.CloseHandle(thread)
                 return
-            self._undo.append(lambda: k.SetPriorityClass(me, old_class))
+            self._undo.append(lambda: k.SetPriorityClass(me, old_class))  # run in this order by close()
             loop = ""
             if thread:
                 old_thread = k.GetThreadPriority(thread)
                 if k.SetThreadPriority(thread, _THREAD_PRIORITY_TIME_CRITICAL):
                     loop = ", loop thread THREAD_PRIORITY_TIME_CRITICAL"
-                    self._undo.append(lambda: k.SetThreadPriority(thread, old_thread))
-                self._undo.append(lambda: k.CloseHandle(thread))
+                    self._undo.insert(0, lambda: k.SetThreadPriority(thread, old_thread))  # the thread first
+                self._undo.append(lambda: k.CloseHandle(thread))  # the handle last
         except (AttributeError, OSError) as e:
             super().__init__(*_refused(f"Windows priority calls failed: {e}"))
             return
@@ -521,7 +521,7 @@ class _WindowsPriority(Priority):
     def close(self) -> None:
         """The thread's priority, then the process's class back; the thread handle closed."""
         undo, self._undo = self._undo, []
-        for f in reversed(undo):
+        for f in undo:
             f()
 
 
