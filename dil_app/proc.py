@@ -188,7 +188,7 @@ class Host:
         return t.user + t.system + t.children_user + t.children_system, True
 
     def stop_signals(self) -> tuple[int, ...]:
-        """The signals that stop a command politely (:mod:`dil_app.commands.stopping`)."""
+        """The signals that stop a command politely (StopOnSignal, in the commands room)."""
         return _signals("SIGINT", "SIGTERM", "SIGHUP")
 
     def terminal_signals(self) -> tuple[int, ...]:
