@@ -67,7 +67,9 @@ Signals. SIGINT (Ctrl-C), SIGTERM and SIGHUP (the terminal gone) stop a command 
 POSIX. Windows has no SIGHUP, and a SIGTERM handler there is never called from outside
 (``os.kill``/``taskkill /F`` end the process with ``TerminateProcess``); its C runtime turns
 Ctrl-C into SIGINT and Ctrl-Break, a closed console window, log-off and shut-down into
-SIGBREAK, so those two are the stop signals (a closed window leaves the process about 5 s).
+SIGBREAK, so those two are the stop signals (after a closed window, log-off or shut-down
+Windows ends the process soon after the handler returns: a lap's journal may be left for
+``dil recover``; not verified on Windows).
 
 Only ``os``, ``signal``, ``sys``, ``threading`` and ``ctypes`` (``resource`` where the OS has
 it, imported when asked): this module sits in the lowest layer, so that any room that starts
