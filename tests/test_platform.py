@@ -399,6 +399,20 @@ def test_other_facilities_per_host(windll, sched):
         assert proc.native_threads() == lin.native_threads() and lin.native_threads()
 
 
+@pytest.mark.realtime
+@pytest.mark.parametrize("name, reason", [("darwin", "macOS: no SCHED_FIFO in Python's os"),
+                                          ("win32", "Windows priority calls failed")])
+def test_dil_latency_on_a_host_without_raised_priority_says_so_in_one_line(name, reason):
+    """The whole command on the forced host (Windows with no DLLs to call: what a broken install
+    would see): exit 0, the figures, the notice once, no traceback."""
+    code = f"import sys; sys.platform = {name!r}; from dil_app.cli import main; sys.exit(main(['latency', '--duration', '0.2']))"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Traceback" not in r.stdout + r.stderr, r.stderr
+    notices = [ln for ln in r.stdout.splitlines() if ln.strip().startswith(proc.NOT_AVAILABLE)]
+    assert len(notices) == 1 and reason in notices[0], r.stdout
+    assert "steps late" in r.stdout and f"scheduling normal ({reason}" in r.stdout
+
+
 # ----------------------------------------------------------------------------- the import graph
 
 PORTABLE = textwrap.dedent("""

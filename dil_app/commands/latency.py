@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         why = []
         if not r["raised"]:
-            why.append(f"no raised priority ({r['scheduling']})")
+            why.append(f"no raised priority: {r['scheduling']}")
         if r["virtual_machine"]:
             why.append("a virtual machine: the host's scheduler delays its CPUs, which no program inside can undo")
         print("  with no work at all this machine runs some steps late" + (f": {'; '.join(why)}" if why else "")
