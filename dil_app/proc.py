@@ -311,7 +311,7 @@ class Windows(Host):
 
     def fine_timer(self) -> TimerResolution:
         """``timeBeginPeriod(1)``: Python 3.10's ``time.sleep`` otherwise wakes on the default 15.6 ms
-        tick (3.11 and later sleep on a high-resolution waitable timer; the period costs them nothing)."""
+        tick (3.11 and later sleep on a high-resolution waitable timer; asked anyway, 3.10 is supported)."""
         try:
             winmm = _windll().winmm
             if winmm.timeBeginPeriod(1) != _TIMERR_NOERROR:

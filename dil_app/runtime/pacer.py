@@ -49,7 +49,7 @@ Other systems: the request goes through :func:`dil_app.proc.host` (``Pacer(host=
 one), which gives the equivalent where there is one: on Windows ``HIGH_PRIORITY_CLASS`` with
 the loop's thread at ``THREAD_PRIORITY_TIME_CRITICAL``, and a 1 ms system timer
 (``timeBeginPeriod(1)``) for the run (Python 3.10's ``time.sleep`` otherwise wakes on the
-15.6 ms tick; 3.11 sleeps on a high-resolution timer, for which the period is harmless);
+15.6 ms tick; 3.11 sleeps on a high-resolution timer, asked anyway as 3.10 is supported);
 on macOS normal priority. Where the raised priority is refused or absent, ``notice`` is the
 one line the application shows the driver ("real-time priority not available on this OS:
 late steps likely (...)").
