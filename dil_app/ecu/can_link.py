@@ -191,6 +191,12 @@ class CanConfig:
                             doc="thesis 3.1: 500 kbit/s; classic CAN <= 1 Mbit/s, CAN FD data <= 8")
     log_file: str | None = None  # None, or a .blf / .asc file receiving every frame (forces the bus path)
     fast: bool = True  # in-process mailboxes when the interface is virtual and nothing is logged
+    # hardware in the loop (dil_app.ecu.hil): a command frame later than this, or missing, puts the
+    # coupling in its safe state; 5 ECU periods, the coupling_timeout of vehicles/ecu/faults.yaml
+    watchdog_timeout: float = quantity("s", gt=0.0, le=10.0, default=0.050,
+                                       doc="5 missed 10 ms commands; a wall-time bound on the external ECU")
+    connect_timeout: float = quantity("s", gt=0.0, le=3600.0, default=30.0,
+                                      doc="how long the first sensor set waits for the external ECU")
 
     def validate(self, file: str, path: str = "") -> None:
         """Check the interface name and the log suffix against python-can's registries."""
@@ -217,6 +223,110 @@ class CanConfig:
     def uses_bus(self) -> bool:
         """True when frames go through python-can (a real interface, logging, or ``fast: false``)."""
         return not (self.fast and self.interface == "virtual" and self.log_file is None)
+
+
+# --------------------------------------------------------------------------- opening a bus
+
+#: Interfaces whose channel is a device file (a serial port, a pseudo-terminal): opened with an
+#: exclusive lock, so that a second process on the same channel is refused, not interleaved.
+DEVICE_INTERFACES = ("serial", "slcan")
+_locks: dict[int, int] = {}  # id(bus) -> the locked descriptor of its device
+
+
+def _lock_device(cfg: CanConfig, channel: Any, source: str) -> int | None:
+    """Lock a serial device for this process alone (as pyserial's ``exclusive``); its descriptor."""
+    import fcntl
+    import os
+
+    if cfg.interface not in DEVICE_INTERFACES or not isinstance(channel, str) or "://" in channel:
+        return None
+    path = channel.split("@", 1)[0]
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError as e:
+        msg = f"cannot open CAN interface '{cfg.interface}' channel '{channel}': {e.strerror}"
+        raise ConfigError(source, "channel", msg) from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        msg = f"CAN interface '{cfg.interface}' channel '{channel}' is in use by another process"
+        raise ConfigError(source, "channel", msg) from None
+    return fd
+
+
+def open_bus(cfg: CanConfig, source: str = "<code>") -> Any:
+    """A python-can bus on ``cfg``'s interface and channel (release it with :func:`close_bus`).
+
+    ``virtual`` keeps the senders' timestamps; the others get ``cfg.bitrate`` (``serial`` has no
+    CAN bitrate: it is a byte stream to an adapter or to the other end of a pseudo-terminal).
+    A device channel of ``serial`` / ``slcan`` is locked for this process (a second user is refused).
+
+    Raises:
+        ConfigError: One line naming ``source`` and the field: an unknown interface, a missing
+            driver or device, a channel in use.
+    """
+    import can
+
+    cfg.validate(source)
+    channel: Any = cfg.channel
+    kwargs: dict[str, Any] = {"receive_own_messages": False}
+    if cfg.interface == "virtual":
+        kwargs["preserve_timestamps"] = True
+    elif cfg.interface == "serial":
+        kwargs = {"timeout": 0.005}  # the wait for the rest of a frame once its first byte came
+    else:
+        kwargs["bitrate"] = cfg.bitrate
+        if isinstance(channel, str) and channel.isdigit():
+            channel = int(channel)
+    if cfg.interface != "virtual" and channel is None:
+        raise ConfigError(source, "channel", f"CAN interface '{cfg.interface}' needs a channel")
+    lock = _lock_device(cfg, channel, source)
+    # python-can backends raise any of these for a missing driver, device or channel
+    errors = (can.CanError, NotImplementedError, OSError, ValueError, TypeError, ImportError,
+              AttributeError)
+    try:
+        bus = can.Bus(interface=cfg.interface, channel=channel, ignore_config=True, **kwargs)
+    except errors as e:
+        if lock is not None:
+            import os
+
+            os.close(lock)
+        detail = " ".join(str(e).split()) or type(e).__name__
+        msg = f"cannot open CAN interface '{cfg.interface}' channel '{channel}': {detail}"
+        raise ConfigError(source, "interface", msg) from None
+    if lock is not None:
+        _locks[id(bus)] = lock
+    return bus
+
+
+def close_bus(bus: Any) -> None:
+    """Shut a bus of :func:`open_bus` down and release its device lock."""
+    import os
+
+    try:
+        bus.shutdown()
+    finally:
+        fd = _locks.pop(id(bus), None)
+        if fd is not None:
+            os.close(fd)
+
+
+def open_logger(cfg: CanConfig, source: str = "<code>") -> Any:
+    """python-can's writer for ``cfg.log_file`` (None without one).
+
+    Raises:
+        ConfigError: The file cannot be written.
+    """
+    if cfg.log_file is None:
+        return None
+    import can
+
+    try:
+        return can.Logger(cfg.log_file)
+    except (OSError, ValueError) as e:
+        detail = getattr(e, "strerror", None) or str(e)
+        raise ConfigError(source, "log_file", f"cannot write {cfg.log_file}: {detail}") from None
 
 
 # --------------------------------------------------------------------------- the link
@@ -289,43 +399,23 @@ class CanLink:
         import can
 
         cfg = self.config
-        cfg.validate(self._source)
-        channel: Any = cfg.channel
-        kwargs: dict[str, Any] = {"receive_own_messages": False}
-        if cfg.interface == "virtual":
-            if channel is None:
-                channel = f"dil_awd_{next(_channel_ids)}"
-            kwargs["preserve_timestamps"] = True
-        else:
-            self._stamped = False
-            kwargs["bitrate"] = cfg.bitrate
-            if isinstance(channel, str) and channel.isdigit():
-                channel = int(channel)
-        # python-can backends raise any of these for a missing driver, device or channel
-        errors = (can.CanError, NotImplementedError, OSError, ValueError, TypeError, ImportError,
-                  AttributeError)
+        if cfg.interface == "virtual" and cfg.channel is None:
+            cfg = CanConfig(interface="virtual", channel=f"dil_awd_{next(_channel_ids)}", bitrate=cfg.bitrate,
+                            log_file=cfg.log_file, fast=cfg.fast)
+        self._stamped = cfg.interface == "virtual"
+        self._bus_tx = open_bus(cfg, self._source)
         try:
-            self._bus_tx = can.Bus(interface=cfg.interface, channel=channel, ignore_config=True, **kwargs)
-            self._bus_rx = can.Bus(interface=cfg.interface, channel=channel, ignore_config=True, **kwargs)
-        except errors as e:
+            self._bus_rx = open_bus(cfg, self._source)
+            self._writer = open_logger(cfg, self._source)
+        except BaseException:
             self._shutdown_buses()
-            detail = " ".join(str(e).split()) or type(e).__name__
-            msg = f"cannot open CAN interface '{cfg.interface}' channel '{channel}': {detail}"
-            raise ConfigError(self._source, "interface", msg) from None
-        if cfg.log_file is not None:
-            try:
-                self._writer = can.Logger(cfg.log_file)
-            except (OSError, ValueError) as e:
-                self._shutdown_buses()
-                detail = getattr(e, "strerror", None) or str(e)
-                msg = f"cannot write {cfg.log_file}: {detail}"
-                raise ConfigError(self._source, "log_file", msg) from None
+            raise
         self._message = can.Message
 
     def _shutdown_buses(self) -> None:
         for bus in (self._bus_tx, self._bus_rx):
             if bus is not None:
-                bus.shutdown()
+                close_bus(bus)
         self._bus_tx = self._bus_rx = None
 
     def _bus_send(self, bus: Any, i: int, data: bytes, t: float) -> None:

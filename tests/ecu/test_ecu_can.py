@@ -54,12 +54,14 @@ def _random_values(msg, rng):
 # ------------------------------------------------------------------------------------- DBC
 
 
-def test_dbc_defines_the_four_messages_with_units():
+def test_dbc_defines_the_link_and_hil_messages_with_units():
     names = {m.name: m for m in DB.messages}
-    assert set(names) == {IMU_RATE, IMU_AX, LSC_COMMAND, LSC_FEEDBACK}
-    assert {m.frame_id for m in DB.messages} == {0x174, 0x178, 0x2A0, 0x2A8}
+    hil = {"HIL_WheelSpeeds", "HIL_EngineSpeed", "HIL_GpsSpeed", "HIL_Adc", "HIL_Sync"}
+    assert set(names) == {IMU_RATE, IMU_AX, LSC_COMMAND, LSC_FEEDBACK} | hil
+    assert {m.frame_id for m in DB.messages} == {0x174, 0x178, 0x2A0, 0x2A8, 0x1A0, 0x1A4, 0x1A8, 0x1B0, 0x1F0}
     for m in DB.messages:
-        assert m.cycle_time == 10  # [ms] thesis 3.2.5 / ECU period
+        # [ms] thesis 3.2.5 / ECU period; the GPS frame at its 5 Hz fixes (3.6.1)
+        assert m.cycle_time == (200 if m.name == "HIL_GpsSpeed" else 10)
         assert not m.is_extended_frame
     sig = {s.name: s for m in DB.messages for s in m.signals}
     assert sig["IMU_YawRate"].unit == "deg/s" and sig["IMU_YawRate"].scale == 0.005
