@@ -53,6 +53,8 @@ COMMANDS = (  # in the order of ``dil --help``
                                   "overlaid plots on a linked cursor, a track map, delta time, lap/sector times.", compiles=False),
     Command("drive", "drive", "real-time driving: wheel or keys, browser view, engine sound, "
                               "live controller switching, blind comparison"),
+    Command("ecu", "ecu", "Our AWD ECU as a process of its own on a CAN bus (hardware in the loop): sensor frames "
+                          "in, the Haldex command out."),
     Command("latency", "latency",
             "how late this machine wakes a real-time loop (the floor under dil drive's figures)"),
     Command("replay", "replay",

@@ -50,8 +50,13 @@ def run(args: argparse.Namespace) -> int:
 
     # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 10 s simulated, ~40 ms wall),
     # the recorder closes, one line and exit 128 + signum on leaving the outer block
-    with StopOnSignal("autopilot session", where=folder) as stop:
-        status = _session(args, car, course, source, folder, meta, what, stop)
+    try:
+        with StopOnSignal("autopilot session", where=folder) as stop:
+            status = _session(args, car, course, source, folder, meta, what, stop)
+    finally:
+        if hasattr(source, "summary_line"):  # the external ECU's latency, watchdog and bus load
+            print(source.summary_line(), flush=True)
+        source.close()
     return status
 
 

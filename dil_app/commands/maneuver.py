@@ -53,8 +53,6 @@ def run(args: argparse.Namespace) -> int:
     """Run one scripted maneuver (thesis 4.3) and print its figures."""
     from dil_app.config.maneuver_file import load_maneuver
     from dil_app.config.vehicle_file import load_vehicle
-    from dil_app.driver.maneuver_driver import run_maneuver
-    from dil_app.runtime.headless import maneuver_metadata
     from dil_app.vehicle.pack import Car
 
     window = _balance_window(args.balance)
@@ -64,14 +62,30 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.out, inputs=(*vehicle_inputs(vehicle), args.maneuver, args.net, args.can), force=args.force)
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "maneuver", car, name=maneuver.name)
-    source, _what = coupling_source(args, car, folder)
+    source, what = coupling_source(args, car, folder)
+    if args.ecu == "external":
+        print(f"maneuver {maneuver.name}: {what}", flush=True)
+    try:
+        return _run(args, car, maneuver, source, folder, window)
+    finally:
+        source.close()
+
+
+def _run(args, car, maneuver, source, folder, window) -> int:
+    """The run inside the signal handlers, its figures (and the external ECU's)."""
+    from dil_app.driver.maneuver_driver import run_maneuver
+    from dil_app.runtime.headless import maneuver_metadata
+
     # a maneuver is seconds of simulation, well under a second of wall time: a signal lets it
     # finish, its figures print and its recording closes, then one line and exit 128 + signum
     with StopOnSignal(f"maneuver {maneuver.name}", where=folder or args.out) as stop:
         stop.at = "after the run"
         with RecordedRun(folder, lambda: maneuver_metadata(car, maneuver, source), source=source) as rec:
             result = run_maneuver(car, maneuver, source, recorder=rec)
-        return _report(args, car, result, rec, window)
+        status = _report(args, car, result, rec, window)
+        if hasattr(source, "summary_line"):  # the external ECU's latency, watchdog and bus load
+            print(source.summary_line())
+        return status
 
 
 def _report(args, car, result, rec, window) -> int:

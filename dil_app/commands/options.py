@@ -88,13 +88,19 @@ def add_ecu_options(parser: argparse.ArgumentParser) -> None:
                         help="slip-angle-velocity estimator for svc (default oracle)")
     parser.add_argument("--net", default=None, help="slip-velocity network file for --estimator net "
                                                     "(default vehicles/<car>_slip_net.npz)")
-    parser.add_argument("--can", default=None, help="CAN configuration YAML (default: in-process link)")
+    parser.add_argument("--can", default=None,
+                        help="CAN configuration YAML or INTERFACE:CHANNEL, e.g. serial:/dev/pts/3 "
+                             "(default: in-process link; with --ecu external: vehicles/ecu/can.yaml)")
+    parser.add_argument("--ecu", default="internal", choices=("internal", "external"),
+                        help="internal: the ECU in this process (--controller); external: hardware in the loop, "
+                             "sensor frames out and the Haldex command in over --can (run `dil ecu` on the other end)")
     parser.add_argument("--can-log", nargs="?", const="beside", default=None, metavar="FILE",
                         help="log the CAN traffic to this .blf or .asc file; without FILE, as can.blf beside the "
                              "recorded laps")
 
 
-def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = None) -> tuple[CouplingSource, str]:
+def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = None,
+                    lockstep: bool = True) -> tuple[CouplingSource, str]:
     """A fixed ``--coupling`` command, or the ECU in the loop when ``--controller`` names one.
 
     ``--can-log`` without a file logs the CAN traffic as ``can.blf`` in the run's recording
@@ -104,6 +110,7 @@ def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = No
         args: Parsed arguments with ``--coupling`` and the options of :func:`add_ecu_options`.
         car: The car the ECU is built for.
         folder: The run's recording folder, None when not recording.
+        lockstep: With ``--ecu external``: wait for each command (headless runs); False: real time.
 
     Returns:
         The source and a few words saying what it is.
@@ -117,15 +124,30 @@ def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = No
     from dil_app.runtime.coupling_builder import build_coupling_source
 
     can_log = args.can_log
-    if args.controller and can_log not in (None, "beside"):
+    external = getattr(args, "ecu", "internal") == "external"
+    if external:
+        if args.controller:
+            raise DilError("--controller: with --ecu external the external ECU runs its own controller "
+                           "(dil ecu --controller C)")
+        if getattr(args, "coupling", 0.0):
+            raise DilError("--coupling: with --ecu external the command comes from the external ECU")
+    if (args.controller or external) and can_log not in (None, "beside"):
         check_output(can_log, inputs=(args.can, args.net, car.vehicle.path), what="--can-log",
                      force=getattr(args, "force", False))
-    if args.controller and can_log == "beside":
+    if (args.controller or external) and can_log == "beside":
         if folder is None:
             raise DilError("--can-log without a file logs beside the recording: drop --no-record or name a file")
         from dil_app.record.recorder import can_log_path
 
         folder.mkdir(parents=True, exist_ok=True)
         can_log = str(can_log_path(folder))
+    if external:
+        import sys
+
+        def notice(text: str) -> None:
+            print(f"dil: {text}", file=sys.stderr, flush=True)
+
+        return build_coupling_source(car, can=args.can, can_log=can_log, ecu="external", lockstep=lockstep,
+                                     notice=notice)
     return build_coupling_source(car, coupling=args.coupling, controller=args.controller, estimator=args.estimator,
                                  net=args.net, can=args.can, can_log=can_log)

@@ -60,6 +60,34 @@ def load_can_config(path: str | Path | None = CAN_YAML, **overrides: Any) -> Can
     return cfg
 
 
+def load_can_target(text: str | Path | None, what: str = "--can", **overrides: Any) -> CanConfig:
+    """A CAN configuration from a YAML file or a spec ``INTERFACE:CHANNEL`` (``serial:/dev/pts/3``).
+
+    A spec takes the other fields from ``vehicles/ecu/can.yaml`` (bitrate, watchdog timeout,
+    ...); a path that exists, or ends in ``.yaml`` / ``.yml``, is a file.
+
+    Args:
+        text: The file or spec (None: ``vehicles/ecu/can.yaml``).
+        what: The option it came from, named in its errors.
+        **overrides: Fields set from code (``log_file``).
+
+    Raises:
+        ConfigError: A bad file or field, or a spec without a channel.
+    """
+    if text is None:
+        return load_can_config(CAN_YAML, **overrides) if overrides else load_can_config()
+    text = str(text)
+    iface, sep, channel = text.partition(":")
+    is_file = Path(text).exists() or text.endswith((".yaml", ".yml")) or not sep
+    if is_file:
+        return load_can_config(text, **overrides) if overrides else load_can_config(text)
+    if not iface or not channel:
+        raise ConfigError(what, None, f"expected a CAN YAML file or INTERFACE:CHANNEL (serial:/dev/pts/3), got {text!r}")
+    cfg = load_can_config(CAN_YAML, interface=iface, channel=channel, **overrides)
+    object.__setattr__(cfg, "_file", f"{what} {text}")
+    return cfg
+
+
 def load_database(path: str | Path = DBC_PATH) -> Any:
     """The cantools database of the DBC file at ``path``.
 
@@ -128,4 +156,4 @@ def open_link(path: str | Path | None = CAN_YAML, dbc: str | Path = DBC_PATH, **
     return CanLink(load_can_config(path, **overrides), load_can_codecs(dbc))
 
 
-__all__ = ["CAN_YAML", "DBC_PATH", "load_can_codecs", "load_can_config", "load_database", "open_link"]
+__all__ = ["CAN_YAML", "DBC_PATH", "load_can_codecs", "load_can_config", "load_can_target", "load_database", "open_link"]

@@ -252,6 +252,12 @@ def _lock_device(cfg: CanConfig, channel: Any, source: str) -> int | None:
         os.close(fd)
         msg = f"CAN interface '{cfg.interface}' channel '{channel}' is in use by another process"
         raise ConfigError(source, "channel", msg) from None
+    try:  # a fresh start: nothing another run left in the line's queues
+        import termios
+
+        termios.tcflush(fd, termios.TCIOFLUSH)
+    except (ImportError, OSError):
+        pass  # not a terminal: nothing queued to drop
     return fd
 
 

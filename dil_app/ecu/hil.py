@@ -486,8 +486,11 @@ class ExternalEcu(CouplingSource):
             return self._cmd  # the last command holds until the watchdog's timeout
         return None
 
-    def _take(self, got: tuple[str, tuple], tick: int | None) -> float | None:
-        """A decoded frame: the command if it is an answer (to ``tick``, or to any set sent), else None."""
+    def _take(self, got: tuple[str, tuple], tick: int | None, timed: bool = True) -> float | None:
+        """A decoded frame: the command if it is an answer (to ``tick``, or to any set sent), else None.
+
+        ``timed`` False: not counted in the latency (the first set, which waits for the ECU to start).
+        """
         name, values = got
         if name != LSC_COMMAND:
             return None
@@ -497,7 +500,8 @@ class ExternalEcu(CouplingSource):
         sent = self._sent_wall[counter]
         if not math.isfinite(sent):
             return None
-        self.latency.add(1000.0 * (time.perf_counter() - sent))
+        if timed:
+            self.latency.add(1000.0 * (time.perf_counter() - sent))
         self._sent_wall[counter] = math.nan
         self.commands_received += 1
         return float(cc) if valid else self.timing.safe_command
@@ -509,7 +513,7 @@ class ExternalEcu(CouplingSource):
         while True:
             got = self.port.recv(min(0.5, limit - time.perf_counter()), t)
             if got is not None:
-                cc = self._take(got, tick)
+                cc = self._take(got, tick, timed=False)
                 if cc is not None:
                     self._connected = True
                     return cc
