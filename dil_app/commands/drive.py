@@ -40,6 +40,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", default="ytdc",
                         help="controller to start with: open, passive-like, locked, ytc, ydc, ytdc, 'svc (net)', "
                              "'svc (oracle)', fuzzy, legacy-map (default ytdc)")
+    parser.add_argument("--ecu", default="internal", choices=("internal", "external"),
+                        help="external: hardware in the loop, the ECU on the far end of --can (run `dil ecu` there); "
+                             "real time, the car never waits, a command late by the watchdog timeout is the safe state")
+    parser.add_argument("--can", default=None, metavar="FILE_OR_SPEC",
+                        help="with --ecu external: a CAN YAML or INTERFACE:CHANNEL (default vehicles/ecu/can.yaml)")
     parser.add_argument("--preset", default=None, help="device preset name or file (default: pick by the device's name)")
     parser.add_argument("--no-wheel", action="store_true", help="no wheel or gamepad (keys in the browser, or autopilot)")
     parser.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1: this machine only)")
@@ -160,7 +165,21 @@ def run(args: argparse.Namespace) -> int:
     if args.blind:
         blind = BlindComparison(_controller_list(args.blind), args.stint_laps, args.seed)
     menu = ControllerMenu(car, seed=args.seed)
-    source = menu.make(blind.current.controller if blind else controller)
+    if args.ecu == "external":
+        if blind is not None:
+            raise DilError("--blind: the external ECU runs one controller (dil ecu --controller C)")
+        from dil_app.runtime.controllers_menu import MenuSource
+        from dil_app.runtime.coupling_builder import build_external_ecu
+
+        def notice(text: str) -> None:
+            print(f"dil: {text}", file=sys.stderr, flush=True)
+
+        ext, ext_what = build_external_ecu(car, can=args.can, lockstep=False, notice=notice)
+        source = MenuSource("external ECU", ext, lambda _inner: None)
+        print(f"dil drive: {ext_what}", flush=True)
+    else:
+        ext = None
+        source = menu.make(blind.current.controller if blind else controller)
     adapters: list = []  # closed at the end, in reverse
     wheel = human = None
     messages: list[str] = []
@@ -303,6 +322,9 @@ def run(args: argparse.Namespace) -> int:
                     if f"{e}; driving on unrecorded" not in said:  # said once, when it happened
                         say(str(e))
                 summary["ended"] = why
+                if ext is not None:  # hardware in the loop: watchdog, command latency, bus load
+                    summary["hil"] = ext.stats()
+                    print(ext.summary_line(), flush=True)
                 summary["run_folder"] = str(folder)
                 summary["messages"] = messages[-50:]
                 _write_or_say((folder / "stats.json"), json.dumps(_plain(summary), indent=2) + "\n", say)
@@ -311,6 +333,8 @@ def run(args: argparse.Namespace) -> int:
                     print(blind.reveal())
                 _print_summary(summary, folder)
     finally:
+        if ext is not None:
+            ext.close()
         for a in reversed(adapters):
             try:
                 a.close()

@@ -159,9 +159,22 @@ def dashboard_html(frame: LiveFrame, scale: DashScale) -> str:
         f"late {st.late_steps} (worst {st.worst_late_ms:.2f} ms) &middot; missed {st.missed_steps} &middot; "
         f"view {st.viewer_fps:.0f} fps &middot; audio underruns {st.audio_underruns} &middot; "
         f"CPU {st.cpu_percent:.0f} % &middot; {'paced' if st.paced else 'unpaced'}</div>"
+        + _hil_line(frame.ecu)
         + (f'<div style="margin-top:4px;color:#ffd43b;font-weight:600">{msg}</div>' if msg else "")
         + "</div>"
     )
+
+
+def _hil_line(ecu: dict) -> str:
+    """An external ECU's command latency and watchdog trips (hardware in the loop); "" otherwise."""
+    if "hil_watchdog_trips" not in ecu:
+        return ""
+    lat, trips = ecu.get("hil_latency_ms", math.nan), int(ecu["hil_watchdog_trips"])
+    col = "#ff5a5a" if ecu.get("hil_lost") else ("#ffb020" if trips else "#9aa")
+    lat_txt = f"{lat:.2f} ms" if math.isfinite(lat) else "-"
+    state = " &middot; SAFE STATE (no command)" if ecu.get("hil_lost") else ""
+    return (f'<div style="color:{col};font-size:10.5px;font-variant-numeric:tabular-nums">'
+            f"external ECU: latency {lat_txt} &middot; watchdog trips {trips}{state}</div>")
 
 
 __all__ = ["DashScale", "dashboard_html", "rev_counter_svg", "fmt_lap", "fmt_delta"]
