@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
 
     from dil_app.commands.outputs import check_output
     from dil_app.commands.stopping import StopOnSignal
-    from dil_app.config.can_file import load_can_codecs, load_can_target
+    from dil_app.config.can_file import dbc_of, load_can_codecs, load_can_target
     from dil_app.config.ecu_calibration import load_ecu_calibration
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.ecu.ecu import EcuConfig
@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     config = EcuConfig(controller=args.controller, estimator=args.estimator, net_path=args.net)
     cal = load_ecu_calibration(config, vname)
     node = EcuNode(car.P, cal, args.controller, args.estimator)
-    port = open_port(cfg, load_can_codecs(), source)
+    dbc = dbc_of(cfg)
+    port = open_port(cfg, load_can_codecs(dbc), source, str(dbc))
     try:
         print(f"dil ecu: controller {args.controller} (slip estimator {args.estimator}) on {cfg.interface} "
               f"{cfg.channel}; waiting for sensor sets (Ctrl-C ends)", flush=True)

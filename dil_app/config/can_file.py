@@ -88,6 +88,17 @@ def load_can_target(text: str | Path | None, what: str = "--can", **overrides: A
     return cfg
 
 
+def dbc_of(config: CanConfig) -> Path:
+    """The DBC ``config`` names (its ``dbc`` field, relative to its file), else the shipped one."""
+    if config.dbc is None:
+        return DBC_PATH
+    p = Path(config.dbc)
+    file = getattr(config, "_file", "")
+    if not p.is_absolute() and file and Path(file.split(" (")[0]).is_file():
+        p = Path(file.split(" (")[0]).parent / p
+    return p
+
+
 def load_database(path: str | Path = DBC_PATH) -> Any:
     """The cantools database of the DBC file at ``path``.
 
@@ -156,4 +167,4 @@ def open_link(path: str | Path | None = CAN_YAML, dbc: str | Path = DBC_PATH, **
     return CanLink(load_can_config(path, **overrides), load_can_codecs(dbc))
 
 
-__all__ = ["CAN_YAML", "DBC_PATH", "load_can_codecs", "load_can_config", "load_can_target", "load_database", "open_link"]
+__all__ = ["CAN_YAML", "DBC_PATH", "load_can_codecs", "load_can_config", "load_can_target", "dbc_of", "load_database", "open_link"]

@@ -197,6 +197,7 @@ class CanConfig:
                                        doc="5 missed 10 ms commands; a wall-time bound on the external ECU")
     connect_timeout: float = quantity("s", gt=0.0, le=3600.0, default=30.0,
                                       doc="how long the first sensor set waits for the external ECU")
+    dbc: str | None = None  # the DBC the frames are defined by; None: the shipped vehicles/can/dil_awd.dbc
 
     def validate(self, file: str, path: str = "") -> None:
         """Check the interface name and the log suffix against python-can's registries."""

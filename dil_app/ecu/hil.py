@@ -245,8 +245,14 @@ class Port:
             self.bus = None
 
 
-def open_port(config: CanConfig, codecs: Mapping[str, MessageCodec], source: str) -> Port:
+def open_port(config: CanConfig, codecs: Mapping[str, MessageCodec], source: str, dbc: str = "DBC") -> Port:
     """A :class:`Port` on the bus of ``config`` (and its log file, if any).
+
+    Args:
+        config: Interface, channel, log file.
+        codecs: The DBC's compiled codecs.
+        source: The configuration's file (or option), named in errors.
+        dbc: The DBC's file, named in errors.
 
     Raises:
         ConfigError: The DBC lacks a message of :data:`HIL_MESSAGES`, or the bus or log cannot be opened.
@@ -255,8 +261,7 @@ def open_port(config: CanConfig, codecs: Mapping[str, MessageCodec], source: str
 
     missing = missing_messages(codecs)
     if missing:
-        raise ConfigError(getattr(codecs, "_file", "DBC"), None,
-                          f"the DBC lacks message(s) {', '.join(missing)} (hardware in the loop needs them)")
+        raise ConfigError(dbc, None, f"missing message(s) {', '.join(missing)} (hardware in the loop needs them)")
     bus = open_bus(config, source)
     try:
         writer = open_logger(config, source)

@@ -76,7 +76,7 @@ def build_external_ecu(car: Car, *, can: str | Path | None = None, can_log: str 
     Raises:
         ConfigError: A bad file, a DBC without the HIL messages, a bus that cannot be opened.
     """
-    from dil_app.config.can_file import load_can_codecs, load_can_target
+    from dil_app.config.can_file import dbc_of, load_can_codecs, load_can_target
     from dil_app.config.ecu_calibration import load_controller_calibration, load_fault_params, load_sensor_params
     from dil_app.ecu.hil import ExternalEcu, HilTiming, open_port
     from dil_app.errors import ConfigError
@@ -89,7 +89,8 @@ def build_external_ecu(car: Car, *, can: str | Path | None = None, can_log: str 
     shaping = load_controller_calibration().shaping
     timing = HilTiming(lockstep=lockstep, watchdog_timeout=cfg.watchdog_timeout,
                        connect_timeout=cfg.connect_timeout, safe_command=load_fault_params().coupling_safe_command)
-    port = open_port(cfg, load_can_codecs(), source)
+    dbc = dbc_of(cfg)
+    port = open_port(cfg, load_can_codecs(dbc), source, str(dbc))
     desc = {"interface": cfg.interface, "channel": cfg.channel, "bitrate": cfg.bitrate, "log_file": cfg.log_file}
     src = ExternalEcu(load_sensor_params(), port, timing, delay=shaping.delay, initial=shaping.min_stiffness,
                       describe=desc, notice=notice)

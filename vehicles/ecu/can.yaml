@@ -11,3 +11,4 @@ fast: true           # [-] true: in-process mailboxes and compiled codecs when t
 watchdog_timeout: 0.050  # [s] a command frame later than this (wall time) or missing: the coupling's safe state;
                          #     5 ECU periods, as coupling_timeout in faults.yaml (plausible 0.02-0.2)
 connect_timeout: 30.0    # [s] how long the first sensor set waits for the external ECU to answer
+dbc: null               # [-] the DBC of the frames (relative to this file); null: vehicles/can/dil_awd.dbc
