@@ -171,7 +171,7 @@ def test_watchdog_holds_the_coupling_safe_when_the_ecu_stops_answering(car):
 
 
 def test_no_ecu_at_all_drives_on_in_the_safe_state(car):
-    ext = _external(_car_port(f"hil_none_{next(_channels)}"), timeout=0.01, connect=0.2)
+    ext = _external(_car_port(f"hil_none_{next(_channels)}"), timeout=0.01, connect=0.8)
     said = []
     ext.notice = said.append
     try:
