@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"dil ecu: controller {args.controller} (slip estimator {args.estimator}) on {cfg.interface} "
               f"{cfg.channel}; waiting for sensor sets (Ctrl-C ends)", flush=True)
         with StopOnSignal("dil ecu", stop_is_error=False) as stop:
-            serve(port, node, stop)
+            serve(port, node, stop,
+                  on_run=lambda run: print(f"dil ecu: run {run}: first sensor set answered", flush=True))
     finally:
         c = port.counter
         port.close()

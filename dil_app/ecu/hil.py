@@ -686,11 +686,13 @@ class EcuNode:
         return float(self.shaping.step(self.faults.command(raw), t))
 
 
-def serve(port: Port, node: EcuNode, stopped: Callable[[], bool], poll: float = 0.1) -> None:
+def serve(port: Port, node: EcuNode, stopped: Callable[[], bool], poll: float = 0.1,
+          on_run: Callable[[int], None] | None = None) -> None:
     """Answer sensor sets on ``port`` until ``stopped()`` (checked at least every ``poll`` s of wall time).
 
     Every ``HIL_Sync`` closes a set: the node ticks and one ``LSC_Command`` goes out, stamped
-    with the set's simulated time, its alive counter the tick modulo 16.
+    with the set's simulated time, its alive counter the tick modulo 16. ``on_run(run)`` is
+    called at the first set of each run.
     """
     while not stopped():
         got = port.recv(poll)
@@ -701,7 +703,10 @@ def serve(port: Port, node: EcuNode, stopped: Callable[[], bool], poll: float = 
             node.take(name, values)
             continue
         tick, run = int(values[0]), int(values[1])
+        new_run = node.run != run or node.last_tick is None or tick < node.last_tick
         cc = node.tick(tick, run)
+        if new_run and on_run is not None:
+            on_run(run)
         if cc is not None:
             port.send(LSC_COMMAND, tick * ECU_PERIOD, cc, 1, tick & 15)
             node.commands += 1
