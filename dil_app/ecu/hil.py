@@ -317,7 +317,6 @@ class ExternalEcu(CouplingSource):
         self.watchdog_events = 0  # times the watchdog went from ok to tripped
         self.sets_sent = 0
         self.commands_received = 0
-        self.sim_s = 0.0
         self.waited_s = 0.0  # [s] wall time spent waiting for commands
         self._run = 0
         self._connected = False
@@ -359,10 +358,13 @@ class ExternalEcu(CouplingSource):
             self.watchdog_trips += 1
             if not self._lost:
                 self.watchdog_events += 1
+                if self.watchdog_events <= 3:
+                    more = "; further trips are counted in the summary" if self.watchdog_events == 3 else ""
+                    self.notice(f"no command from the external ECU within {1000 * self.timing.watchdog_timeout:.0f} ms "
+                                f"at t = {t:.2f} s: the coupling is in its safe state until it answers{more}")
         self._lost = lost
         self._cmd = float(cc)
         self.delay.push(t, self._cmd)
-        self.sim_s = max(self.sim_s, t)
         s = self._sig
         s[:] = math.nan
         s[0], s[2], s[3], s[4] = t, rd.yaw_rate, rd.ax, rd.ay
@@ -411,9 +413,9 @@ class ExternalEcu(CouplingSource):
                 "frames_out": c.frames_out, "frames_in": c.frames_in, "bus_errors": self.port.bus_errors,
                 "watchdog_trips": self.watchdog_trips, "watchdog_events": self.watchdog_events,
                 "waited_s": self.waited_s, "latency": self.latency.as_dict(),
-                "bus_load_percent_1mbit": c.load_percent(self.sim_s + ECU_PERIOD),
+                "bus_load_percent_1mbit": c.load_percent(self.sets_sent * ECU_PERIOD),
                 "bus_load_formula": "47 + 8n + floor((34 + 8n - 1)/4) bits per 2.0A frame of n bytes "
-                                    "(worst-case stuffing), over simulated time"}
+                                    "(worst-case stuffing), over the simulated time of the sets sent"}
 
     def summary_line(self) -> str:
         """One line for a maneuver's or autopilot's output: latency, watchdog, bus load."""
