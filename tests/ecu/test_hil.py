@@ -203,3 +203,16 @@ def test_can_target_reads_a_spec_or_a_file(tmp_path):
     assert load_can_target(str(f)).watchdog_timeout == 0.2
     with pytest.raises(ConfigError, match="INTERFACE:CHANNEL"):
         load_can_target("serial:")
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["--controller", "ytdc"], "--controller: with --ecu external the external ECU runs its own controller"),
+    ([], "--ecu external needs a bus the external ECU can reach"),  # the shipped can.yaml: in-process virtual
+    (["--can", "nosuch:0"], "unknown CAN interface 'nosuch'"),
+])
+def test_external_ecu_options_refused_in_one_line(capsys, argv, expect):
+    from dil_app.cli import main
+
+    status = main(["maneuver", "step_steer_left", "--ecu", "external", "--no-record", *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and expect in err[0], err
