@@ -26,7 +26,8 @@ newest answer that has arrived. In both, a command later than the timeout (defau
 command (open, as ``LSC_CmdValid = 0`` asks in the DBC and as the fault monitor's
 ``coupling_safe_command``), the trip is counted, and the session goes on; once tripped, the
 car waits at most one ECU period a tick for the ECU to answer again (a dead ECU costs real
-time, not five times it).
+time, not five times it); a late answer to an earlier set says the ECU lives, and the car
+waits the full timeout again.
 
 This module reads the wall clock (``time.perf_counter``) for the watchdog and the command
 latency, the one thing besides the pacer that must: an external ECU's delay is wall time.
@@ -317,6 +318,7 @@ class ExternalEcu(CouplingSource):
         self.watchdog_events = 0  # times the watchdog went from ok to tripped
         self.sets_sent = 0
         self.commands_received = 0
+        self.late_answers = 0  # answers that came after the watchdog had tripped for their set
         self.waited_s = 0.0  # [s] wall time spent waiting for commands
         self._run = 0
         self._connected = False
@@ -333,6 +335,7 @@ class ExternalEcu(CouplingSource):
         self._run = (self._run + 1) & 255
         self._tick = 0
         self._lost = False
+        self._heard = False  # an answer (to any set) came during the last wait
         self._sent_wall: list[float] = [math.nan] * 16
         self._last_ok_wall = math.nan
         self._cmd = self.initial
@@ -410,6 +413,7 @@ class ExternalEcu(CouplingSource):
         return {"sync": "lock-step" if self.timing.lockstep else "real time",
                 "watchdog_timeout_ms": 1000.0 * self.timing.watchdog_timeout,
                 "sets_sent": self.sets_sent, "commands_received": self.commands_received,
+                "late_answers": self.late_answers,
                 "frames_out": c.frames_out, "frames_in": c.frames_in, "bus_errors": self.port.bus_errors,
                 "watchdog_trips": self.watchdog_trips, "watchdog_events": self.watchdog_events,
                 "waited_s": self.waited_s, "latency": self.latency.as_dict(),
@@ -468,13 +472,19 @@ class ExternalEcu(CouplingSource):
         if not self._connected and timing.lockstep:
             return self._connect(t, tick, wall)
         if timing.lockstep:
-            wait = ECU_PERIOD if self._lost else timing.watchdog_timeout
+            # tripped and silent since (no answer at all, not even a late one): a dead ECU; wait
+            # one period, not the timeout. A late answer says it lives: the full timeout again
+            wait = ECU_PERIOD if self._lost and not self._heard else timing.watchdog_timeout
+            self._heard = False
             deadline = wall + wait
             while True:
                 got = self.port.recv(deadline - time.perf_counter(), t)
                 if got is None:
                     self.waited_s += time.perf_counter() - wall
                     return None
+                if got[0] == LSC_COMMAND:
+                    self._heard = True
+                    deadline = wall + timing.watchdog_timeout  # it lives: give it the full timeout
                 cc = self._take(got, tick)
                 if cc is not None:
                     self.waited_s += time.perf_counter() - wall
@@ -502,14 +512,15 @@ class ExternalEcu(CouplingSource):
         if name != LSC_COMMAND:
             return None
         cc, valid, counter = values
-        if tick is not None and counter != (tick & 15):
-            return None  # a late answer to an earlier set
         sent = self._sent_wall[counter]
         if not math.isfinite(sent):
-            return None
-        if timed:
+            return None  # no set of this counter waits for an answer (an answer repeated, or very late)
+        if timed:  # late answers too: the histogram has every answer's latency
             self.latency.add(1000.0 * (time.perf_counter() - sent))
         self._sent_wall[counter] = math.nan
+        if tick is not None and counter != (tick & 15):
+            self.late_answers += 1
+            return None  # a late answer to an earlier set: the watchdog has already tripped for it
         self.commands_received += 1
         return float(cc) if valid else self.timing.safe_command
 
