@@ -143,7 +143,7 @@ class LatencyHistogram:
         """One line: count, mean, p50, p99 and worst."""
         if not self.n:
             return "no command answered"
-        return (f"{self.n} commands, latency mean {self.total / self.n:.2f} ms, p50 {self.percentile(50):.2f}, "
+        return (f"{self.n} answers, latency mean {self.total / self.n:.2f} ms, p50 {self.percentile(50):.2f}, "
                 f"p99 {self.percentile(99):.2f}, max {self.worst:.2f} ms")
 
 

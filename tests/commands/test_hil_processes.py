@@ -105,7 +105,7 @@ def test_two_processes_over_a_pty_equal_the_in_process_ecu_and_the_log_decodes(t
                          cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=RUN_BOUND)
     assert ref.returncode == 0, ref.stderr
     assert _figures(ext.stdout) == _figures(ref.stdout)
-    assert "watchdog trips 0" in ext.stdout and "external ECU (lock-step): 999 commands" in ext.stdout
+    assert "watchdog trips 0" in ext.stdout and "external ECU (lock-step): 999 answers" in ext.stdout
     assert "bus load 10.9 % at 1 Mbit/s" in ext.stdout
     # the ECU's summary line: 1000 sets of 7 frames and 50 GPS fixes in, one command each; the car
     # resends its first set (8 frames) every 0.5 s until the first answer, each resend answered
