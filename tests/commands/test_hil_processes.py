@@ -237,3 +237,29 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, case):
               "no_device": "cannot open CAN interface 'serial' channel '/dev/nonexistent_tty'"}[case]
     assert expect in lines[0]
     assert "Traceback" not in r.stderr
+
+
+def test_dil_drive_with_an_external_ecu_writes_the_hil_section_of_stats_json(tmp_path):
+    """``dil drive --ecu external`` in real time (the car never waits; unpaced here): the session
+    completes (exit 0), and stats.json has the sync, the counts, the latency histogram and the bus
+    load. The first tick always trips the watchdog: in real time an answer comes at the next tick."""
+    import json
+
+    with PtyBridge() as bridge:
+        car_side, ecu_side = bridge.paths
+        ecu = _Ecu(_can_yaml(tmp_path / "ecu.yaml", ecu_side, 0.05))
+        ecu.wait_for("waiting for sensor sets")
+        r = subprocess.run([*DIL, "drive", "--ecu", "external", "--can", f"serial:{car_side}", "--unpaced",
+                            "--duration", "3", "--no-viewer", "--no-sound", "--no-wheel", "--record", str(tmp_path)],
+                           cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=RUN_BOUND)
+        ecu.end()
+    assert r.returncode == 0, r.stderr
+    assert "external ECU on serial" in r.stdout and "external ECU (real time)" in r.stdout
+    st = json.loads(next(tmp_path.glob("drive_*/stats.json")).read_text())["hil"]
+    assert st["sync"] == "real time" and st["watchdog_timeout_ms"] == 50.0
+    assert st["sets_sent"] == 300 and st["frames_out"] == 7 * 300 + 300 // 20
+    h = st["latency"]
+    assert sum(h["bins"].values()) == h["count"] == st["commands_received"] + st["late_answers"]
+    assert 0 < st["watchdog_trips"] <= st["sets_sent"]  # at least the first tick: no answer can be there yet
+    assert st["commands_received"] > 0
+    assert st["bus_load_percent_1mbit"] > 0
