@@ -167,7 +167,7 @@ def dashboard_html(frame: LiveFrame, scale: DashScale) -> str:
 
 def _hil_line(ecu: dict) -> str:
     """An external ECU's command latency and watchdog trips (hardware in the loop); "" otherwise."""
-    if "hil_watchdog_trips" not in ecu:
+    if not ecu or "hil_watchdog_trips" not in ecu:
         return ""
     lat, trips = ecu.get("hil_latency_ms", math.nan), int(ecu["hil_watchdog_trips"])
     col = "#ff5a5a" if ecu.get("hil_lost") else ("#ffb020" if trips else "#9aa")
