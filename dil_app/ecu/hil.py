@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import select
+import struct
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -222,7 +223,8 @@ class Port:
                     msg = self.bus.recv(0.0)
                 else:
                     msg = self.bus.recv(max(left, 0.0))
-            except (self._can_error, ValueError, OSError):
+            except (self._can_error, ValueError, OSError, TypeError, struct.error):
+                # a frame cut on the wire (serial: a short read inside a frame): counted, skipped
                 self.bus_errors += 1
                 msg = None
             if msg is not None and not (msg.is_error_frame or msg.is_remote_frame):
@@ -322,7 +324,10 @@ class ExternalEcu(CouplingSource):
         self.waited_s = 0.0  # [s] wall time spent waiting for commands
         self._run = 0
         self._connected = False
-        self._sig = np.zeros(20)
+        from dil_app.ecu.ecu import SIGNALS
+
+        self._sig = np.zeros(len(SIGNALS))  # the ECU's signals, SIGNALS order
+        self._i = {name: k for k, name in enumerate(SIGNALS)}
         self.reset()
 
     # -- the CouplingSource protocol ---------------------------------------------------------
@@ -368,13 +373,13 @@ class ExternalEcu(CouplingSource):
         self._lost = lost
         self._cmd = float(cc)
         self.delay.push(t, self._cmd)
-        s = self._sig
+        s, i = self._sig, self._i
         s[:] = math.nan
-        s[0], s[2], s[3], s[4] = t, rd.yaw_rate, rd.ax, rd.ay
-        s[15] = s[16] = self._cmd
-        s[17] = self.delay.command_at(t)
-        s[18] = float(row[L.O_CPL_STIFFNESS])
-        s[19] = float(COMMAND_LOST if lost else 0)
+        s[i["ecu_time"]], s[i["yaw_rate_meas"]], s[i["ax_meas"]], s[i["ay_meas"]] = t, rd.yaw_rate, rd.ax, rd.ay
+        s[i["cmd_raw"]] = s[i["cmd_shaped"]] = self._cmd
+        s[i["cmd_delayed"]] = self.delay.command_at(t)
+        s[i["coupling_feedback"]] = float(row[L.O_CPL_STIFFNESS])
+        s[i["faults"]] = float(COMMAND_LOST if lost else 0)
         return self._cmd
 
     def command_profile(self, times: np.ndarray) -> np.ndarray:
@@ -392,7 +397,7 @@ class ExternalEcu(CouplingSource):
 
     def live_signals(self) -> dict[str, float]:
         """The dashboard's figures: the command, its latency, the watchdog's count."""
-        return {"cmd_shaped": float(self._cmd), "cmd_delayed": float(self._sig[17]),
+        return {"cmd_shaped": float(self._cmd), "cmd_delayed": float(self._sig[self._i["cmd_delayed"]]),
                 "hil_latency_ms": float(self.latency.last), "hil_watchdog_trips": float(self.watchdog_trips),
                 "hil_lost": float(self._lost)}
 
