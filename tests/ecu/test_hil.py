@@ -216,3 +216,26 @@ def test_external_ecu_options_refused_in_one_line(capsys, argv, expect):
     status = main(["maneuver", "step_steer_left", "--ecu", "external", "--no-record", *argv])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and expect in err[0], err
+
+
+def test_split_link_with_svc_follows_the_in_process_ecu_within_the_speed_frames_resolution(car):
+    """SVC (network) in the lane change, in process and across the bus. The network reads the
+    wheel and engine speeds, which the bus carries at 0.01 and 0.05 rad/s a bit: its estimate, and
+    so the command, moves by more than the command's half bit (measured 0.39 MBengt at most, in a
+    mean of 28 MBengt); the figures stay within 1.3e-4 relative (peak slip-angle velocity). Bound
+    here: 1 MBengt and 1e-3 relative, a factor ~2.5-8 above what was measured."""
+    m = load_maneuver("lane_change_left")
+    ref = run_maneuver(car, m, load_ecu(car, EcuConfig(controller="svc", estimator="net")))
+    ch = f"hil_svc_{next(_channels)}"
+    served = _Served(car, ch, controller="svc")
+    ext = _external(_car_port(ch))
+    try:
+        res = run_maneuver(car, m, ext)
+    finally:
+        ext.close()
+        served.stop()
+    assert ext.watchdog_trips == 0
+    diff = np.abs(res.ecu[:, _CMD] - ref.ecu[:, _CMD])
+    assert ref.ecu[:, _CMD].max() > 10.0 and 0.05 < diff.max() <= 1.0  # more than the command's rounding
+    for k in ("peak_beta", "peak_beta_rate", "peak_ay", "final_speed"):
+        assert getattr(res.figures, k) == pytest.approx(getattr(ref.figures, k), rel=1e-3), k
