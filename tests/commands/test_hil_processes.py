@@ -60,14 +60,16 @@ class _Ecu:
         return self.p.returncode, "".join(self.lines) + out
 
 
-def _figures(text: str) -> dict[str, float]:
+def _figures(text: str) -> dict[str, tuple[float, float]]:
+    """The printed figures: (value, one unit of its last printed digit)."""
     keys = ("peak body slip angle", "peak slip-angle velocity", "yaw rate settled", "peak lateral accel.",
             "settled lateral accel.", "final speed")
     out = {}
     for line in text.splitlines():
         for k in keys:
             if line.startswith(k):
-                out[k] = float(line[len(k):].split()[0])
+                word = line[len(k):].split()[0]
+                out[k] = (float(word), 10.0 ** -len(word.partition(".")[2]))
     assert set(out) == set(keys), text
     return out
 
@@ -83,7 +85,7 @@ def _csv(path: Path) -> dict[str, np.ndarray]:
 
 def test_two_processes_over_a_pty_equal_the_in_process_ecu_and_the_log_decodes(tmp_path):
     """The maneuver's figures with ``dil ecu`` across the bus equal the in-process ECU's as printed
-    (3 significant decimals): the bus rounds the command to its 0.1 MBengt bit (half a bit at most,
+    (2-3 decimals, within one unit of the last): the bus rounds the command to its 0.1 MBengt bit (half a bit at most,
     measured in tests/ecu/test_hil.py) and the wheel and engine speeds to theirs, which moves the
     figures by ~1e-6 relative, far below the printed digits. The watchdog is 5 s here, not 50 ms:
     this machine is shared, and a late answer would put the coupling in its safe state and change
@@ -104,7 +106,10 @@ def test_two_processes_over_a_pty_equal_the_in_process_ecu_and_the_log_decodes(t
                           "--no-record", "--out", str(tmp_path / "ref.csv")],
                          cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=RUN_BOUND)
     assert ref.returncode == 0, ref.stderr
-    assert _figures(ext.stdout) == _figures(ref.stdout)
+    # equal as printed, give or take the last digit's rounding (a 1e-6 change can cross its boundary)
+    fa, fb = _figures(ext.stdout), _figures(ref.stdout)
+    for k, (a, unit) in fa.items():
+        assert abs(a - fb[k][0]) <= unit + 1e-12, (k, a, fb[k][0])
     assert "watchdog trips 0" in ext.stdout and "external ECU (lock-step): 999 answers" in ext.stdout
     assert "bus load 10.9 % at 1 Mbit/s" in ext.stdout
     # the ECU's summary line: 1000 sets of 7 frames and 50 GPS fixes in, one command each; the car
