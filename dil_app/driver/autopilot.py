@@ -14,11 +14,17 @@ observes of the car while driving:
 
 Learning: the believed grip is kept per 10 m bin of the course. It starts
 cautious (``grip_start`` of an estimate from the tire file) and, after each lap,
-rises by ``learn_rate`` in every bin the car went through cleanly (close to the
-line, small slip, all wheels on the road) and falls where it slid, ran wide or
-dropped wheels off, including the bins before, where braking must start. The
-lap time then falls lap by lap until it stops improving, as IPG Driver's did
-(thesis table B.2, learn rate 0.1 in 4.3.0.5).
+every bin the car went through either gains or backs off (:meth:`Autopilot.learn`
+states the rule): it gains in proportion to its margin to the slip and
+off-line limits and backs off in proportion to how far beyond them it went (a
+slide, running wide, a wheel off the road or a cone), with the bins before it
+where braking must start. The lap time then falls lap by lap until it stops
+improving, as IPG Driver's did (thesis table B.2, learn rate 0.1 in 4.3.0.5).
+
+A slide is caught (counter-steer on the slip beyond the line's own, and a lift);
+a car off its line, after a slide or launched beside it, steers back at no more
+than ``rejoin_angle`` to it and a lift never asks for less than ``rejoin_speed``,
+so it rejoins and launches from rest.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ import numpy as np
 
 from dil_app.driver.base import Driver
 from dil_app.driver.longitudinal import Longitudinal, grip_estimate, longitudinal_for
+from dil_app.track.timing import LapTimer
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.pack import Car
 from dil_app.vehicle.tire import mf_forces
@@ -58,6 +65,9 @@ class AutopilotParams:
     bad_error: float = 0.9  # [m] off the line by this much: the bin was too fast
     wide_error: float = 0.7  # [m] off the line by this much: lift until the car is back on it
     v_max: float = 45.0  # [m/s] cap of the profile
+    rejoin_speed: float = 4.0  # [m/s] a lift asks for no less (estimated, 2-6: a brisk walk, enough to steer back)
+    rejoin_angle: float = 0.5  # [rad] steepest approach to the line, ~29 deg (estimated, 0.3-0.8: no crossing it)
+    line: str = "band"  # the path: "band" (its elastic band, below) or "min-curvature" (track.racing_line)
 
 
 def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: float,
@@ -99,6 +109,29 @@ def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: f
     return n
 
 
+LINES = ("band", "min-curvature")  # AutopilotParams.line
+
+
+def planned_line(course, p: AutopilotParams, grid: np.ndarray, x: np.ndarray, y: np.ndarray,
+                 heading: np.ndarray, half: float) -> np.ndarray:
+    """Offsets [m] (+ left) of the line the autopilot drives at ``grid`` [m], ``half`` [m] either side at most.
+
+    ``p.line``: "band", the elastic band of :func:`racing_line` (shortest path); "min-curvature",
+    :func:`dil_app.track.racing_line.min_curvature_line` with the same room from the road edges
+    (``p.edge_margin``), interpolated from its stations onto the grid.
+    """
+    if p.line == "band":
+        return racing_line(x, y, heading, max(half, 0.0), course.closed)
+    if p.line != "min-curvature":
+        raise ValueError(f"autopilot line {p.line!r}: one of {', '.join(LINES)}")
+    from dil_app.track.racing_line import min_curvature_line
+
+    line = min_curvature_line(course, margin=p.edge_margin, ds=p.ds)
+    if course.closed:
+        return np.interp(grid, np.append(line.s, course.length), np.append(line.offset, line.offset[0]))
+    return np.interp(grid, line.s, line.offset)
+
+
 def path_curvature(x: np.ndarray, y: np.ndarray, closed: bool) -> tuple[np.ndarray, np.ndarray]:
     """Arc length steps [m] and signed curvature [1/m] of a polyline (central differences)."""
     if closed:
@@ -132,15 +165,16 @@ def _smooth(a: np.ndarray, half: float, closed: bool) -> np.ndarray:
 class LapObservation:
     """What the driver saw in each learning bin during one lap."""
 
-    max_error: np.ndarray
-    max_beta: np.ndarray
-    off_road: np.ndarray
+    max_error: np.ndarray  # [m] farthest from the line
+    max_beta: np.ndarray  # [rad] most body slip beyond the line's own
+    off_road: np.ndarray  # a wheel off the road or a cone hit
     visited: np.ndarray
+    min_room: np.ndarray  # [m] least room between the car's footprint and the road edge
 
     @classmethod
     def empty(cls, n: int) -> LapObservation:
         """Return an observation of ``n`` bins with nothing seen yet."""
-        return cls(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool))
+        return cls(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), np.full(n, np.inf))
 
 
 @dataclass
@@ -159,7 +193,12 @@ class Autopilot(Driver):
         self.grid = np.arange(0.0, c.length + 1e-9, p.ds)
         x, y, hd = (np.asarray(a, float) for a in c.pose(self.grid))
         half = c.road_width / 2 - p.edge_margin
-        self.offset = racing_line(x, y, hd, max(half, 0.0), c.closed)
+        self.offset = planned_line(c, p, self.grid, x, y, hd, half)
+        self.road_heading = np.asarray(hd, float)  # [rad] the centreline's heading on the grid
+        self.half_road = c.road_width / 2  # [m]
+        foot = LapTimer(c)  # the footprint by which the lap timer counts cones and wheels off
+        self.reach_long = max(foot.front, foot.rear)  # [m]
+        self.reach_half = foot.half_width  # [m]
         self.line_x = x - self.offset * np.sin(hd)
         self.line_y = y + self.offset * np.cos(hd)
         self.step_len, kappa = path_curvature(self.line_x, self.line_y, c.closed)
@@ -281,7 +320,10 @@ class Autopilot(Driver):
         # the front tires must run at the slip angle that carries the front axle's share of the
         # lateral acceleration the line asks for (alpha_f = m_f v^2 kappa / C_f)
         alpha_ff = self.front_share * v * v * kap / self.front_stiffness
-        delta = (e_psi + alpha_ff - math.atan(p.lateral_gain * err / (v + 1.0))
+        # the approach to the line is capped: a car far off it (after a slide, launched beside
+        # it) turns back at most ``rejoin_angle`` to it instead of across it
+        approach = min(max(math.atan(p.lateral_gain * err / (v + 1.0)), -p.rejoin_angle), p.rejoin_angle)
+        delta = (e_psi + alpha_ff - approach
                  + p.countersteer * (beta - self.beta_kin(v, kap)))
         want = min(max(delta * self.ratio, -self.steer_max), self.steer_max)
         rate = math.radians(p.steer_rate) * dt
@@ -293,7 +335,9 @@ class Autopilot(Driver):
         a_ff = (self.profile[j] ** 2 - self.profile[i] ** 2) / (2 * p.ds) if j > i else 0.0
         excess = abs(beta - self.beta_kin(v, kap))  # slip beyond the line's own
         if excess > p.slide_beta or abs(err) > p.wide_error:
-            v_target = min(v_target, v * 0.9)  # catch the slide, or the car running wide: lift
+            # catch the slide, or the car running wide: lift, but never below the rejoin speed,
+            # so a car at rest or crawling off its line drives back to it and launches
+            v_target = min(v_target, max(v * 0.9, p.rejoin_speed))
             a_ff = min(a_ff, 0.0)
         throttle, brake, clutch, gear = self.long.update(dt, v, v_target, a_ff, out[L.O_ENGINE_RPM],
                                                          int(out[L.O_GEAR]),
@@ -306,6 +350,10 @@ class Autopilot(Driver):
         o.visited[b] = True
         o.max_error[b] = max(o.max_error[b], err)
         o.max_beta[b] = max(o.max_beta[b], excess)
+        # room left between the lap timer's footprint of the car and the road edge
+        rel = (yaw - self.road_heading[i_line] + math.pi) % (2 * math.pi) - math.pi
+        room = self.half_road - (abs(d) + self.reach_long * abs(math.sin(rel)) + self.reach_half * abs(math.cos(rel)))
+        o.min_room[b] = min(o.min_room[b], room)
         return self.steer, throttle, brake, clutch, gear
 
     def note_off_road(self) -> None:
@@ -318,29 +366,63 @@ class Autopilot(Driver):
         return float(np.interp(s, self.grid, self.offset))
 
     # ------------------------------------------------------------------ learning
-    def learn(self, finished: bool = True) -> None:
-        """After a lap: creep up where it was clean, back off and remember the limit where not.
+    def margin(self) -> np.ndarray:
+        """[-] How far each bin of the lap just driven stayed from its limit: 1 or more, clean; 0, at it; < 0, beyond.
 
-        A bin where the car slid (body slip beyond the line's own), ran wide or put a wheel
-        off lowers its grip and, with the two bins before it (where the braking for it
-        starts), puts a ceiling just under the grip that failed; clean bins move a
-        ``learn_rate`` fraction of the way to their ceiling. The lap times therefore fall
-        lap by lap and settle, instead of oscillating around the limit.
+        Two limits, whichever is nearer: the body slip beyond the line's own against
+        ``slide_beta`` (where the hands catch a slide) and the distance from the line against
+        ``bad_error`` (where the car has run wide), each scaled so that the "clean" values
+        (``clean_beta``, ``clean_error``) give 1: ``m = min((slide_beta - beta) / (slide_beta -
+        clean_beta), (bad_error - e) / (bad_error - clean_error))``, capped at 1. A wheel off the
+        road or a cone hit in the bin makes it at most 0 (at the limit: it backs off).
+
+        The room between the car's footprint and the road edge (``obs.min_room``) is observed
+        but not a limit here: measured on the 2007 autocross, the tight hairpins (bins 9-11)
+        leave 0.06-0.07 m at the slowest grip the driver believes (0.3), where the line itself
+        leaves 0.22-0.25 m, so backing off there gains no room and only loses time.
         """
         p = self.params
         o = self.obs
-        clean = o.visited & (o.max_error < p.clean_error) & (o.max_beta < p.clean_beta) & ~o.off_road
-        bad = o.visited & ((o.max_error > p.bad_error) | (o.max_beta > p.slide_beta) | o.off_road)
+        m_beta = (p.slide_beta - o.max_beta) / (p.slide_beta - p.clean_beta)
+        m_err = (p.bad_error - o.max_error) / (p.bad_error - p.clean_error)
+        m = np.minimum(np.minimum(m_beta, m_err), 1.0)
+        m[o.off_road] = np.minimum(m[o.off_road], 0.0)
+        return m
+
+    def learn(self, finished: bool = True) -> None:
+        """After a lap: every bin driven gains in proportion to its margin, or backs off in proportion to its excess.
+
+        The rule, per bin b of the lap, with its margin m_b (:meth:`margin`: 1 clean, 0 at the
+        slide or run-wide limit, negative beyond) and the learn rate r (0.1, thesis 4.3.0.5):
+
+        * m_b > 0: the grip rises ``r * m_b`` of the way to the bin's ceiling (a clean bin at the
+          full rate, a bin close to its limit by little: no bin sits still between "clean" and
+          "slid");
+        * m_b <= 0 (it slid, ran wide, put a wheel off or hit a cone; in an unfinished run, the
+          last two bins reached): the grip falls by ``r * min(1 - m_b, 2)`` of itself (r at the
+          limit, up to 2 r for a slide twice as far beyond), and so do the two bins before it,
+          where the braking for it starts; their ceiling drops to 0.97 of the grip that failed,
+          so the learning settles under the limit instead of oscillating around it.
+
+        Bins not reached are left alone. The lap times then fall lap by lap and settle, as IPG
+        Driver's did (thesis table B.2).
+        """
+        p = self.params
+        o = self.obs
+        m = self.margin()
+        over = o.visited & (m <= 0.0)
         if not finished:  # the run ended in a spin: the last bins reached are where it went wrong
             last = int(np.nonzero(o.visited)[0].max()) if o.visited.any() else 0
-            bad[max(last - 1, 0):last + 1] = True
-        hit = bad.copy()
-        for k in (1, 2):
-            hit[:-k] |= bad[k:]
+            m[max(last - 1, 0):last + 1] = np.minimum(m[max(last - 1, 0):last + 1], 0.0)
+            over[max(last - 1, 0):last + 1] = True
+        cut = np.where(over, p.learn_rate * np.minimum(1.0 - m, 2.0), 0.0)
+        for k in (1, 2):  # the braking bins before a bin over its limit back off with it
+            cut[:-k] = np.maximum(cut[:-k], cut[k:])
+        hit = cut > 0.0
         g = self.grip
         self.ceiling[hit] = np.minimum(self.ceiling[hit], 0.97 * g[hit])
-        g[hit] *= 1.0 - p.learn_rate
-        up = clean & ~hit
-        g[up] += p.learn_rate * (self.ceiling[up] - g[up])
+        g[hit] *= 1.0 - cut[hit]
+        up = o.visited & ~hit
+        g[up] += p.learn_rate * m[up] * (self.ceiling[up] - g[up])
         np.clip(g, 0.3, p.grip_max, out=g)
         self.profile = self.speed_profile()

@@ -16,10 +16,11 @@ Arrays (float64 unless said; indices are the named constants of this module):
   derived from the car and the course;
 * ``GP`` the longitudinal controller's constants (``G_*``), with the gear table's arrays
   ``best`` (int64), ``upshift``, ``total_ratio`` and ``mass_eq``;
-* ``grid``: the tuple (offset, line_heading, kappa, profile) over the 1 m grid;
+* ``grid``: the tuple (offset, line_heading, kappa, profile, road_heading) over the 1 m grid;
 * ``DS`` the state the Python objects keep between calls (``D_*``): the last projection,
   the steering-wheel angle, the controller's gear, launch flag and integral;
-* ``obs``: the tuple (max_error, max_beta, off_road (bool), visited (bool)) per learning bin.
+* ``obs``: the tuple (max_error, max_beta, off_road (bool), visited (bool), min_room) per
+  learning bin.
 """
 
 from __future__ import annotations
@@ -62,7 +63,12 @@ A_LENGTH = 19  # [m] course length
 # x * x in the last bit for ~0.1 % of speeds (measured: 180 of 200 000 uniform in 0..45 m/s),
 # and numba folds a constant exponent into x * x, so only a run-time exponent matches
 A_SQUARE = 20
-A_SIZE = 21
+A_REJOIN_SPEED = 21  # [m/s] the least speed a lift asks for (off the line, at rest: rejoin and launch)
+A_REJOIN_ANGLE = 22  # [rad] the steepest approach to the line (the lateral-error term's cap)
+A_HALF_ROAD = 23  # [m] half the road's width
+A_REACH_LONG = 24  # [m] the lap timer's footprint: the longer of CG-to-front and CG-to-rear
+A_REACH_HALF = 25  # [m] its half-width (half the track + half a tire)
+A_SIZE = 26
 
 # --- GP: the longitudinal controller's constants (driver/longitudinal.py)
 G_DV = 0  # [m/s] gear-table speed step
@@ -188,8 +194,8 @@ def longitudinal(GP, best, upshift, total_ratio, mass_eq, P, DS, dt, v, v_target
 def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs, out, dt):
     """Autopilot.control(out, dt): (steering-wheel angle [rad], throttle, brake, clutch, gear);
     updates DS and the observation arrays as the Python method updates its attributes."""
-    offset, line_heading, kappa, profile = grid
-    max_error, max_beta, _off_road, visited = obs
+    offset, line_heading, kappa, profile, road_heading = grid
+    max_error, max_beta, _off_road, visited, min_room = obs
     ds = AP[A_DS]
     x = out[L.O_X]
     y = out[L.O_Y]
@@ -209,7 +215,9 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     e_psi = (_at(line_heading, ds, sf) - yaw + math.pi) % TWO_PI - math.pi
     kap = _at(kappa, ds, sf + AP[A_FEEDFORWARD] * v)
     alpha_ff = AP[A_FRONT_SHARE] * v * v * kap / AP[A_FRONT_STIFFNESS]
-    delta = (e_psi + alpha_ff - math.atan(AP[A_LATERAL_GAIN] * err / (v + 1.0))
+    cap = AP[A_REJOIN_ANGLE]
+    approach = pymin(pymax(math.atan(AP[A_LATERAL_GAIN] * err / (v + 1.0)), -cap), cap)
+    delta = (e_psi + alpha_ff - approach
              + AP[A_COUNTERSTEER] * (beta - beta_kin(AP, v, kap)))
     smax = AP[A_STEER_MAX]
     want = pymin(pymax(delta * AP[A_RATIO], -smax), smax)
@@ -224,7 +232,7 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     a_ff = (math.pow(profile[j], sq) - math.pow(profile[i], sq)) / (2 * ds) if j > i else 0.0
     excess = abs(beta - beta_kin(AP, v, kap))
     if excess > AP[A_SLIDE_BETA] or abs(err) > AP[A_WIDE_ERROR]:
-        v_target = pymin(v_target, v * 0.9)
+        v_target = pymin(v_target, pymax(v * 0.9, AP[A_REJOIN_SPEED]))
         a_ff = pymin(a_ff, 0.0)
     slip = out[L.O_KAPPA]  # the largest longitudinal slip (ndarray.max of the four)
     for c in range(1, 4):
@@ -238,6 +246,9 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     visited[b] = True
     max_error[b] = pymax(max_error[b], e)
     max_beta[b] = pymax(max_beta[b], excess)
+    rel = (yaw - road_heading[i_line] + math.pi) % TWO_PI - math.pi
+    room = AP[A_HALF_ROAD] - (abs(d) + AP[A_REACH_LONG] * abs(math.sin(rel)) + AP[A_REACH_HALF] * abs(math.cos(rel)))
+    min_room[b] = pymin(min_room[b], room)
     return steer, throttle, brake, clutch, gear
 
 
@@ -276,6 +287,11 @@ def constants(pilot) -> tuple:
     AP[A_CLOSED] = 1.0 if c.closed else 0.0
     AP[A_LENGTH] = c.length
     AP[A_SQUARE] = 2.0
+    AP[A_REJOIN_SPEED] = p.rejoin_speed
+    AP[A_REJOIN_ANGLE] = p.rejoin_angle
+    AP[A_HALF_ROAD] = pilot.half_road
+    AP[A_REACH_LONG] = pilot.reach_long
+    AP[A_REACH_HALF] = pilot.reach_half
     lg = pilot.long
     tb = lg.table
     GP = np.zeros(G_SIZE)
@@ -310,8 +326,9 @@ def pack(pilot) -> tuple[tuple, np.ndarray, tuple]:
     DS[D_LAUNCHED] = 1.0 if lg.launched else 0.0
     DS[D_INTEG] = lg._integ
     o = pilot.obs
-    grid = (_f64(pilot.offset), _f64(pilot.line_heading), _f64(pilot.kappa), _f64(pilot.profile))
-    return grid, DS, (o.max_error, o.max_beta, o.off_road, o.visited)
+    grid = (_f64(pilot.offset), _f64(pilot.line_heading), _f64(pilot.kappa), _f64(pilot.profile),
+            _f64(pilot.road_heading))
+    return grid, DS, (o.max_error, o.max_beta, o.off_road, o.visited, o.min_room)
 
 
 def unpack(pilot, DS: np.ndarray) -> None:
@@ -329,7 +346,7 @@ def obs_compatible(pilot) -> bool:
     """The observation arrays are the dtypes the kernel writes in place."""
     o = pilot.obs
     return (all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
-                for a in (o.max_error, o.max_beta))
+                for a in (o.max_error, o.max_beta, o.min_room))
             and all(isinstance(a, np.ndarray) and a.dtype == np.bool_ and a.flags.c_contiguous
                     for a in (o.off_road, o.visited)))
 

@@ -69,7 +69,7 @@ def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None
         loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
         lap = loop.end_lap()
         o = pilot.obs
-        obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+        obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited, o.min_room))
         pilot.learn(finished=lap.finished)
         out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k))
     return out
@@ -322,7 +322,7 @@ def _ecu_session(car, course, laps, compiled, controller, estimator, recorder=No
             loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
             lap = loop.end_lap()
             o = pilot.obs
-            obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+            obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited, o.min_room))
             pilot.learn(finished=lap.finished)
             out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k,
                         ecu.signal_row(), ecu.last_command, dict(ecu.last)))
