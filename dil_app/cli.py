@@ -36,6 +36,8 @@ COMMANDS = (  # in the order of ``dil --help``
     Command("check", "check", "Validate vehicle files and print their derived mass properties.", compiles=False),
     Command("autopilot", "autopilot",
             "Headless learning session: the autopilot drives laps of a course and gets faster."),
+    Command("evaluate-driver", "evaluate_driver",
+            "How close the learning autopilot gets to each car's QSS bound: a table of laps, gaps, cones and the goal."),
     Command("laptime", "laptime", "Quasi-steady-state lap time on the car's own g-g-v envelope, centre or min-curvature line."),
     Command("maneuver", "maneuver", "Run one scripted maneuver (thesis 4.3) and print its figures."),
     Command("sweep", "sweep",

@@ -24,8 +24,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--track", default="autocross_2007",
                         help="course file or shipped name (default: autocross_2007)")
     parser.add_argument("--laps", type=int, default=30, help="learning laps (default 30)")
-    parser.add_argument("--coupling", type=float, default=0.0,
-                        help="fixed Haldex command [MBengt] until the ECU (default 0)")
+    parser.add_argument("--coupling", type=float, default=None,
+                        help="fixed Haldex command [MBengt] instead of a controller (default: none; with neither "
+                             "this nor --controller the Haldex car drives with the shipped controller, ytdc, "
+                             "as dil drive)")
     add_record_options(parser)
     add_ecu_options(parser)
 
@@ -43,7 +45,16 @@ def run(args: argparse.Namespace) -> int:
         raise DilError("--laps: must be at least 1")
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "autopilot", car, course)
+    why = ""
+    if not args.controller and args.coupling is None:  # neither named: the car's default (as dil drive)
+        from dil_app.analysis.driver_eval import default_coupling
+
+        args.controller, why = default_coupling(car)
+    if args.coupling is None:
+        args.coupling = 0.0
     source, what = coupling_source(args, car, folder)
+    if why:
+        what = f"{what} ({why})" if args.controller else why
 
     def meta() -> dict:
         return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")

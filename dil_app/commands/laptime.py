@@ -1,7 +1,10 @@
 """``dil laptime``: the quasi-steady-state lap time of a car on a course, on its own g-g-v envelope.
 
 The envelope comes from the car's model (:func:`dil_app.analysis.laptime.envelope`: ramp
-steer, full-throttle and threshold-braking runs at a fixed Haldex command); the path is the
+steer, full-throttle and threshold-braking runs at a fixed Haldex command; without
+``--coupling``, the Haldex car's is the better of the open and locked envelopes at each speed,
+:func:`dil_app.analysis.driver_eval.bound_envelope`, as the autopilot now drives it with a
+controller by default); the path is the
 centreline or the minimum-curvature line (:mod:`dil_app.track.racing_line`) within the road
 less the car's half-track and ``LINE_ROOM``.
 """
@@ -28,9 +31,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--line", choices=LINES, default="min-curvature",
                         help="the path: the centreline, the minimum-curvature line (default) or the "
                              "autopilot's own line (its elastic band, edge margin as it drives)")
-    parser.add_argument("--coupling", type=float, default=0.0,
-                        help="fixed Haldex command [MBengt] for the envelope (default 0, as dil autopilot; "
-                             "a controller such as YTDC has no steady state)")
+    parser.add_argument("--coupling", type=float, default=None,
+                        help="fixed Haldex command [MBengt] for the envelope (default: none; the Haldex car's "
+                             "envelope is then the better of 0 and 5000 MBengt at each speed, the range any "
+                             "controller, the default YTDC included, commands in: a bound for each; a controller "
+                             "has no steady state of its own)")
     parser.add_argument("--csv", default=None, metavar="FILE", help="write the speed trace as CSV")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="write a plot of the lap")
     add_force_option(parser)
@@ -72,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = load_vehicle(args.vehicle or "fs_racecar")
     course = load_course(args.track)
-    if not np.isfinite(args.coupling) or args.coupling < 0.0:
+    if args.coupling is not None and (not np.isfinite(args.coupling) or args.coupling < 0.0):
         raise DilError(f"--coupling: must be a finite command >= 0 MBengt, got {args.coupling}")
     inputs = (*vehicle_inputs(vehicle), str(course.path))
     csv_path = _output(args.csv, inputs, "--csv", args.force) if args.csv else None
@@ -81,7 +86,13 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(args.plot, None, "--plot: must end in .png")
     car = Car.from_vehicle(vehicle)
     name = vehicle.params.name
-    ggv = envelope(car, coupling=args.coupling, mu=course.mu_road)
+    if args.coupling is None:
+        from dil_app.analysis.driver_eval import bound_envelope
+
+        ggv, coupling_what = bound_envelope(car, course.mu_road)
+    else:
+        ggv = envelope(car, coupling=args.coupling, mu=course.mu_road)
+        coupling_what = f"Haldex command {args.coupling:g} MBengt"
     g = ggv.g
     if args.line == "centre":
         line = centre_line(course, LINE_DS)
@@ -103,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:  # e.g. an envelope with no drive at all: the car never moves
         raise DilError(f"{vehicle.path}: no lap on {course.name}: {e}") from None
     print(f"laptime: {name} on {course.name} ({course.length:.0f} m, road mu {course.mu_road:g}), "
-          f"Haldex command {args.coupling:g} MBengt, along {what}")
+          f"{coupling_what}, along {what}")
     print(f"envelope from the model (friction ellipse, exponent {ggv.exponent:g}; top speed "
           f"{ggv.v_max:.1f} m/s):")
     print(f"  {'v [m/s]':>8s} {'ay left [g]':>11s} {'ay right [g]':>12s} {'ax drive [g]':>12s} "

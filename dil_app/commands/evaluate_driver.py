@@ -1,0 +1,79 @@
+"""``dil evaluate-driver``: how close the learning autopilot gets to each car's QSS bound.
+
+For each car and course: the QSS lap (the bound), the autopilot's first, 10th, 15th and best
+lap of a learning session, the gap to the bound, cones and time off the road per lap after
+lap 5, and whether the goal holds (:mod:`dil_app.analysis.driver_eval`). Sessions run in
+parallel on ``--workers`` processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from dil_app.commands.options import SHIPPED_VEHICLES
+from dil_app.errors import DilError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``dil evaluate-driver``."""
+    parser.add_argument("--vehicles", default=",".join(SHIPPED_VEHICLES),
+                        help="comma list of vehicle files or shipped names (default: the three shipped)")
+    parser.add_argument("--tracks", default="autocross_2007",
+                        help="comma list of course files or shipped names (default: autocross_2007)")
+    parser.add_argument("--laps", type=int, default=30, help="laps of each learning session (default 30)")
+    parser.add_argument("--line", choices=("band", "min-curvature"), default="band",
+                        help="the line the autopilot drives: its elastic band (default) or the minimum-curvature line")
+    parser.add_argument("--workers", type=int, default=2, help="sessions in parallel (default 2; 1: in this process)")
+
+
+def _names(text: str, what: str) -> list[str]:
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    if not names:
+        raise DilError(f"{what}: give at least one name")
+    return names
+
+
+def _init_worker(parent: int, by_main_thread: bool) -> None:
+    from dil_app.proc import child_start
+
+    child_start(parent, by_main_thread)  # ordinary scheduling; exits when the command's process goes
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the evaluation table; exit 0 (the goal's verdicts are in the table, not the status)."""
+    from dil_app.analysis.driver_eval import evaluate, table
+    from dil_app.config.course_file import load_course
+    from dil_app.config.vehicle_file import load_vehicle
+
+    if args.laps < 1:
+        raise DilError("--laps: must be at least 1")
+    if args.workers < 1:
+        raise DilError("--workers: must be at least 1")
+    vehicles = _names(args.vehicles, "--vehicles")
+    tracks = _names(args.tracks, "--tracks")
+    for v in vehicles:  # bad input stops here, in one line naming the file, before any worker starts
+        load_vehicle(v)
+    for t in tracks:
+        load_course(t)
+    jobs = [(v, t) for t in tracks for v in vehicles]
+    print(f"evaluate-driver: {len(vehicles)} car(s) x {len(tracks)} course(s), {args.laps} laps each, "
+          f"line {args.line}, {min(args.workers, len(jobs))} worker(s)", flush=True)
+    t0 = time.perf_counter()
+    if args.workers == 1 or len(jobs) == 1:
+        rows = [evaluate(v, t, args.laps, args.line) for v, t in jobs]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        from dil_app.proc import child_args
+
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs)), mp_context=ctx,
+                                 initializer=_init_worker, initargs=child_args()) as ex:
+            futures = [ex.submit(evaluate, v, t, args.laps, args.line) for v, t in jobs]
+            rows = [f.result() for f in futures]
+    for line in table(rows):
+        print(line)
+    print(f"[{time.perf_counter() - t0:.1f} s wall]")
+    return 0
