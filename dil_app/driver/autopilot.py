@@ -416,8 +416,9 @@ class Autopilot(Driver):
             m[max(last - 1, 0):last + 1] = np.minimum(m[max(last - 1, 0):last + 1], 0.0)
             over[max(last - 1, 0):last + 1] = True
         cut = np.where(over, p.learn_rate * np.minimum(1.0 - m, 2.0), 0.0)
-        for k in (1, 2):  # the braking bins before a bin over its limit back off with it
-            cut[:-k] = np.maximum(cut[:-k], cut[k:])
+        own = cut.copy()
+        for k in (1, 2):  # the two braking bins before a bin over its limit back off with it
+            cut[:-k] = np.maximum(cut[:-k], own[k:])
         hit = cut > 0.0
         g = self.grip
         self.ceiling[hit] = np.minimum(self.ceiling[hit], 0.97 * g[hit])
