@@ -12,6 +12,7 @@ import argparse
 import time
 
 from dil_app.commands.options import SHIPPED_VEHICLES
+from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
 
 
@@ -35,14 +36,45 @@ def _names(text: str, what: str) -> list[str]:
 
 
 def _init_worker(parent: int, by_main_thread: bool) -> None:
+    """A pool worker: ordinary scheduling, gone when the command's process goes, deaf to the stop
+    signals (a terminal's Ctrl-C reaches the whole group; the command's process answers it)."""
+    import signal
+
+    from dil_app.commands.stopping import STOP_SIGNALS
     from dil_app.proc import child_start
 
-    child_start(parent, by_main_thread)  # ordinary scheduling; exits when the command's process goes
+    child_start(parent, by_main_thread)
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+
+
+def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
+    """Each (vehicle, course) job's :class:`~dil_app.analysis.driver_eval.Evaluation`, in order."""
+    from dil_app.analysis.driver_eval import evaluate
+
+    if args.workers == 1 or len(jobs) == 1:
+        return [evaluate(v, t, args.laps, args.line) for v, t in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from dil_app.proc import child_args
+
+    ctx = multiprocessing.get_context("spawn")
+    ex = ProcessPoolExecutor(max_workers=min(args.workers, len(jobs)), mp_context=ctx,
+                             initializer=_init_worker, initargs=child_args())
+    try:
+        futures = [ex.submit(evaluate, v, t, args.laps, args.line) for v, t in jobs]
+        rows = [f.result() for f in futures]
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)  # a signal or a failed job: do not wait for the rest
+        raise
+    ex.shutdown()
+    return rows
 
 
 def run(args: argparse.Namespace) -> int:
     """Print the evaluation table; exit 0 (the goal's verdicts are in the table, not the status)."""
-    from dil_app.analysis.driver_eval import evaluate, table
+    from dil_app.analysis.driver_eval import table
     from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
 
@@ -60,19 +92,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"evaluate-driver: {len(vehicles)} car(s) x {len(tracks)} course(s), {args.laps} laps each, "
           f"line {args.line}, {min(args.workers, len(jobs))} worker(s)", flush=True)
     t0 = time.perf_counter()
-    if args.workers == 1 or len(jobs) == 1:
-        rows = [evaluate(v, t, args.laps, args.line) for v, t in jobs]
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        from dil_app.proc import child_args
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs)), mp_context=ctx,
-                                 initializer=_init_worker, initargs=child_args()) as ex:
-            futures = [ex.submit(evaluate, v, t, args.laps, args.line) for v, t in jobs]
-            rows = [f.result() for f in futures]
+    # SIGINT, SIGTERM, SIGHUP end it at once (nothing is written before the table): one line, 128 + signum;
+    # the workers exit with this process
+    with StopOnSignal("driver evaluation", polite=False):
+        rows = _run_jobs(jobs, args)
     for line in table(rows):
         print(line)
     print(f"[{time.perf_counter() - t0:.1f} s wall]")
