@@ -97,6 +97,8 @@ class Evaluation:
     finished: tuple[bool, ...]
     valid: tuple[bool, ...]
     sector_gap: tuple[float, ...] = field(default=())  # [s] best lap's sectors minus the bound's
+    believed: tuple[float, float, float] = (math.nan, math.nan, math.nan)  # [-] the lateral grip the
+    # driver believes at the end, over the envelope's (both at 15 m/s): 10th, 50th, 90th percentile of the bins
 
     def lap(self, n: int) -> float:
         """[s] lap ``n`` (1-based), nan when not driven or not finished."""
@@ -140,12 +142,16 @@ def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band") -> E
     source, what = build_coupling_source(car, controller=controller)
     ggv, _ = bound_envelope(car, course.mu_road)
     res = LT.lap(course, ggv, bound_line(course, car))
-    done, _pilot = learning_session(car, course, laps, source, params=AutopilotParams(line=line), record=False)
+    done, pilot = learning_session(car, course, laps, source, params=AutopilotParams(line=line), record=False)
     times = tuple(x.total if x.finished else math.nan for x in done)
-    ev = Evaluation(vehicle=car.vehicle.params.name, course=course.name, coupling=f"{what} ({why})", line=line,
+    ev = Evaluation(vehicle=car.vehicle.params.name, course=course.name,
+                    coupling=f"{what}, {why}" if controller else why, line=line,
                     bound=float(res.lap_time), times=times, cones=tuple(x.cones for x in done),
                     off_road=tuple(float(x.off_road_s) for x in done), finished=tuple(x.finished for x in done),
                     valid=tuple(bool(x.valid) for x in done))
+    env = float(np.mean([ggv.ay_max(15.0, 1.0), ggv.ay_max(15.0, -1.0)]))
+    ratio = pilot.grip[:-1] * pilot.grip_estimate / env  # the last bin: past the finish
+    ev = replace(ev, believed=tuple(float(x) for x in np.percentile(ratio, (10, 50, 90))))
     _, n = ev.best()
     if n and len(res.sectors) == len(done[n - 1].sectors):
         gaps = tuple(float(a - b) for a, b in zip(done[n - 1].sectors, res.sectors))
@@ -171,7 +177,9 @@ def table(rows: list[Evaluation]) -> list[str]:
                    + ("goal holds" if not fails else "FAILS: " + ", ".join(fails))
                    + f"; best by lap {GOAL_LAP} {r.best(GOAL_LAP)[0]:.2f} s ({r.gap(GOAL_LAP):+.1f} %)"
                    + (("; best lap's sectors minus the bound's " + " ".join(f"{g:+.2f}" for g in r.sector_gap)
-                       + " s") if r.sector_gap else ""))
+                       + " s") if r.sector_gap else "")
+                   + "; lateral grip believed at the end / the envelope's: "
+                   + "{:.2f} / {:.2f} / {:.2f} (10th / 50th / 90th percentile of the bins)".format(*r.believed))
     return out
 
 

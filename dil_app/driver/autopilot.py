@@ -337,8 +337,9 @@ class Autopilot(Driver):
         if excess > p.slide_beta or abs(err) > p.wide_error:
             # catch the slide, or the car running wide: lift, but never below the rejoin speed,
             # so a car at rest or crawling off its line drives back to it and launches
+            # (at the rejoin speed the target is that constant: no feed-forward from the profile)
             v_target = min(v_target, max(v * 0.9, p.rejoin_speed))
-            a_ff = min(a_ff, 0.0)
+            a_ff = min(a_ff, 0.0) if v * 0.9 >= p.rejoin_speed else 0.0
         throttle, brake, clutch, gear = self.long.update(dt, v, v_target, a_ff, out[L.O_ENGINE_RPM],
                                                          int(out[L.O_GEAR]),
                                                          slip=float(out[L.O_KAPPA:L.O_KAPPA + 4].max()))

@@ -233,7 +233,7 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     excess = abs(beta - beta_kin(AP, v, kap))
     if excess > AP[A_SLIDE_BETA] or abs(err) > AP[A_WIDE_ERROR]:
         v_target = pymin(v_target, pymax(v * 0.9, AP[A_REJOIN_SPEED]))
-        a_ff = pymin(a_ff, 0.0)
+        a_ff = pymin(a_ff, 0.0) if v * 0.9 >= AP[A_REJOIN_SPEED] else 0.0
     slip = out[L.O_KAPPA]  # the largest longitudinal slip (ndarray.max of the four)
     for c in range(1, 4):
         slip = pymax(slip, out[L.O_KAPPA + c])

@@ -143,7 +143,7 @@ def test_evaluate_driver_prints_its_table(capsys):
     for word in ("QSS", "lap 1", "lap 10", "lap 15", "best", "gap %", "cones/lap", "off s/lap", "goal"):
         assert word in lines[head], lines[head]
     row = lines[head + 2].split()
-    qss, lap1 = float(row[-11]), float(row[-10])
+    qss, lap1 = float(row[-10]), float(row[-9])
     assert 50.0 < qss < lap1 < 90.0  # the bound under the first lap
     assert row[-1] == "FAILS"  # two laps cannot be within 4 % by lap 15 (no lap 15)
     assert "no controller: no centre coupling" in out and "within 4 % by lap 15" in out
