@@ -65,6 +65,8 @@ class AutopilotParams:
     bad_error: float = 0.9  # [m] off the line by this much: the bin was too fast
     wide_error: float = 0.7  # [m] off the line by this much: lift until the car is back on it
     v_max: float = 45.0  # [m/s] cap of the profile
+    ff_band: float = 1.0  # [m/s] below the target by more, the profile's deceleration is not fed forward
+    # (estimated, 0.5-2: measured, without it the car lagging its profile at the exits coasted on part throttle)
     rejoin_speed: float = 4.0  # [m/s] a lift asks for no less (estimated, 2-6: a brisk walk, enough to steer back)
     rejoin_angle: float = 0.5  # [rad] steepest approach to the line, ~29 deg (estimated, 0.3-0.8: no crossing it)
     line: str = "band"  # the path: "band" (its elastic band, below) or "min-curvature" (track.racing_line)
@@ -333,6 +335,8 @@ class Autopilot(Driver):
         v_target = float(self.profile[i])
         j = min(i + 1, len(self.profile) - 1)
         a_ff = (self.profile[j] ** 2 - self.profile[i] ** 2) / (2 * p.ds) if j > i else 0.0
+        if v < v_target - p.ff_band:  # not on its braking curve yet: no deceleration fed forward
+            a_ff = max(a_ff, 0.0)
         excess = abs(beta - self.beta_kin(v, kap))  # slip beyond the line's own
         if excess > p.slide_beta or abs(err) > p.wide_error:
             # catch the slide, or the car running wide: lift, but never below the rejoin speed,

@@ -68,7 +68,8 @@ A_REJOIN_ANGLE = 22  # [rad] the steepest approach to the line (the lateral-erro
 A_HALF_ROAD = 23  # [m] half the road's width
 A_REACH_LONG = 24  # [m] the lap timer's footprint: the longer of CG-to-front and CG-to-rear
 A_REACH_HALF = 25  # [m] its half-width (half the track + half a tire)
-A_SIZE = 26
+A_FF_BAND = 26  # [m/s] below the target by more: no deceleration fed forward
+A_SIZE = 27
 
 # --- GP: the longitudinal controller's constants (driver/longitudinal.py)
 G_DV = 0  # [m/s] gear-table speed step
@@ -230,6 +231,8 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
     j = min(i + 1, n - 1)
     sq = AP[A_SQUARE]
     a_ff = (math.pow(profile[j], sq) - math.pow(profile[i], sq)) / (2 * ds) if j > i else 0.0
+    if v < v_target - AP[A_FF_BAND]:
+        a_ff = pymax(a_ff, 0.0)
     excess = abs(beta - beta_kin(AP, v, kap))
     if excess > AP[A_SLIDE_BETA] or abs(err) > AP[A_WIDE_ERROR]:
         v_target = pymin(v_target, pymax(v * 0.9, AP[A_REJOIN_SPEED]))
@@ -290,6 +293,7 @@ def constants(pilot) -> tuple:
     AP[A_REJOIN_SPEED] = p.rejoin_speed
     AP[A_REJOIN_ANGLE] = p.rejoin_angle
     AP[A_HALF_ROAD] = pilot.half_road
+    AP[A_FF_BAND] = p.ff_band
     AP[A_REACH_LONG] = pilot.reach_long
     AP[A_REACH_HALF] = pilot.reach_half
     lg = pilot.long
