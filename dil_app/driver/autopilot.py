@@ -10,7 +10,10 @@ observes of the car while driving:
   (traction, engine force from the best-gear table) and backward (braking) passes;
 * steering by pure pursuit on the line with a speed-proportional preview, plus a
   counter-steer term on body slip angle so a slide is caught rather than spun;
-* the feet and gear hand of :mod:`dil_app.driver.longitudinal`.
+* the feet and gear hand of :mod:`dil_app.driver.longitudinal`, the profile a reaction time
+  ahead as target and its slope as feed-forward, except that a car more than ``ff_band``
+  below its target gets no deceleration fed forward (it drives on until it meets its
+  braking curve instead of coasting behind it).
 
 Learning: the believed grip is kept per 10 m bin of the course. It starts
 cautious (``grip_start`` of an estimate from the tire file) and, after each lap,
