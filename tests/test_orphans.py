@@ -71,6 +71,7 @@ COMMANDS = {  # command line, how many multiprocessing children it has while it 
     "autopilot": (lambda tmp: ["autopilot", "--laps", "500", "--record", str(tmp)], 1),  # the recorder's worker
     "sweep": (lambda tmp: ["sweep", "mass_sensitivity", "--samples", "40", "--workers", "2",
                            "--out", str(tmp / "s.csv"), "--no-plot"], 2),  # two pool workers
+    "evaluate-driver": (lambda tmp: ["evaluate-driver", "--laps", "30", "--workers", "2"], 2),  # two pool workers
     "study": (lambda tmp: ["study", "--quick", "--no-maneuvers", "--workers", "2", "--out", str(tmp / "study")],
               3),  # the progress queue's manager, two pool workers
     "drive": (lambda tmp: ["drive", "--unpaced", "--track", "acceleration", "--no-wheel", "--port", str(free_port()),

@@ -106,8 +106,8 @@ def test_acceleration_course_is_bit_for_bit(car, accel):
 def _oval() -> Course:
     """A closed course (none is shipped). Its road is 3 m wide: the car starts on the centre line
     and, on a closed course, the autopilot's line is not pinned to it at the start; on a wider
-    road the line there lies more than ``wide_error`` (0.7 m) away and the autopilot, "running
-    wide", never launches (on either path)."""
+    road the line there lies more than ``wide_error`` (0.7 m) away and the autopilot starts
+    "running wide", rejoining at its rejoin speed (``tests/driver/test_autopilot_learning.py``)."""
     return Course([Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0),
                    Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0)],
                   name="oval", closed=True, start_s=0.3, sectors=(60.0, 120.0), road_width=3.0)
