@@ -36,15 +36,15 @@ def _names(text: str, what: str) -> list[str]:
 
 
 def _init_worker(parent: int, by_main_thread: bool) -> None:
-    """A pool worker: ordinary scheduling, gone when the command's process goes, deaf to the stop
-    signals (a terminal's Ctrl-C reaches the whole group; the command's process answers it)."""
+    """A pool worker: ordinary scheduling, gone when the command's process goes, deaf to SIGINT and
+    SIGHUP (a terminal's Ctrl-C and hang-up reach the whole group; the command's process answers
+    them and ends the pool with SIGTERM)."""
     import signal
 
-    from dil_app.commands.stopping import STOP_SIGNALS
     from dil_app.proc import child_start
 
     child_start(parent, by_main_thread)
-    for sig in STOP_SIGNALS:
+    for sig in (signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, signal.SIG_IGN)
 
 
@@ -55,20 +55,19 @@ def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
     if args.workers == 1 or len(jobs) == 1:
         return [evaluate(v, t, args.laps, args.line) for v, t in jobs]
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
 
     from dil_app.proc import child_args
 
     ctx = multiprocessing.get_context("spawn")
-    ex = ProcessPoolExecutor(max_workers=min(args.workers, len(jobs)), mp_context=ctx,
-                             initializer=_init_worker, initargs=child_args())
+    pool = ctx.Pool(processes=min(args.workers, len(jobs)), initializer=_init_worker, initargs=child_args())
     try:
-        futures = [ex.submit(evaluate, v, t, args.laps, args.line) for v, t in jobs]
-        rows = [f.result() for f in futures]
+        pending = [pool.apply_async(evaluate, (v, t, args.laps, args.line)) for v, t in jobs]
+        rows = [r.get() for r in pending]
     except BaseException:
-        ex.shutdown(wait=False, cancel_futures=True)  # a signal or a failed job: do not wait for the rest
+        pool.terminate()  # a signal or a failed job: end the running sessions, do not wait for them
         raise
-    ex.shutdown()
+    pool.close()
+    pool.join()
     return rows
 
 
