@@ -92,7 +92,15 @@ diagnoses:
     laps to the best lap move by 10 or more (SVC 42-52, YTDC 36-44). Only SVC's lead repeats:
     the thesis's YTDC, RWD and passive lie 0.2-0.43 s apart, at our noise floor, so one session
     cannot order them. A fixed command moves the best lap as little (0 MBengt 66.26 s, 5000
-    MBengt 66.13 s: `dil autopilot --coupling 5000 --laps 55`)
+    MBengt 66.13 s: `dil autopilot --coupling 5000 --laps 55`). These figures are of the
+    autopilot before issue 18's learning rule; with it, one session each (`dil validate
+    --sessions`): SVC 64.51, passive 64.53, YTDC 64.82, RWD 64.94 s, laps to the best 27, 28, 31,
+    9; its noise floor is not remeasured yet
+  driver_pace: &driver_pace >-
+    the learning autopilot of issue 18 (every bin gains by its margin or backs off by its excess;
+    no coasting behind its braking curve) drives its own line within 0.6-1.7 % of that line's QSS
+    lap: best laps 64.5-64.9 s, 1.9-3.1 % under table 5.1, so the thesis's IPG Driver left more
+    on the course than ours does now (`dil evaluate-driver`; `dil validate --sessions`)
 
 claims:
   # --------------------------------------------------------------- 5.1.1 corner exit (p. 71)
@@ -429,7 +437,7 @@ claims:
     configs: [passive, rwd, ytdc, svc-net]
     metric: {stat: best_lap}
     holds: {within_pct_of: {passive: 66.581, rwd: 66.154, ytdc: 65.955, svc-net: 65.810}, pct: 1.0}
-    diagnosis: *laps
+    diagnosis: *driver_pace
   - id: ax-svc-learns-fastest
     section: "5.1.4, table 5.1, p. 79"
     quote: "also quickest for IPG driver to learn minimum laptime"
