@@ -69,7 +69,7 @@ def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None
         loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
         lap = loop.end_lap()
         o = pilot.obs
-        obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+        obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited, o.min_room))
         pilot.learn(finished=lap.finished)
         out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k))
     return out
@@ -106,8 +106,8 @@ def test_acceleration_course_is_bit_for_bit(car, accel):
 def _oval() -> Course:
     """A closed course (none is shipped). Its road is 3 m wide: the car starts on the centre line
     and, on a closed course, the autopilot's line is not pinned to it at the start; on a wider
-    road the line there lies more than ``wide_error`` (0.7 m) away and the autopilot, "running
-    wide", never launches (on either path)."""
+    road the line there lies more than ``wide_error`` (0.7 m) away and the autopilot starts
+    "running wide", rejoining at its rejoin speed (``tests/driver/test_autopilot_learning.py``)."""
     return Course([Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0),
                    Segment("straight", 40.0), Segment("turn_left", 15 * math.pi, 15.0, 180.0)],
                   name="oval", closed=True, start_s=0.3, sectors=(60.0, 120.0), road_width=3.0)
@@ -322,7 +322,7 @@ def _ecu_session(car, course, laps, compiled, controller, estimator, recorder=No
             loop.run_blocks(int(lap_timeout(course) / loop.block_dt))
             lap = loop.end_lap()
             o = pilot.obs
-            obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited))
+            obs = tuple(np.array(a) for a in (o.max_error, o.max_beta, o.off_road, o.visited, o.min_room))
             pilot.learn(finished=lap.finished)
             out.append((lap, path, pilot.grip.copy(), pilot.ceiling.copy(), obs, loop.k,
                         ecu.signal_row(), ecu.last_command, dict(ecu.last)))
