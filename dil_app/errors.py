@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+from types import ModuleType
+
 
 class DilError(Exception):
     """Base of every error the CLI reports as one line (no traceback)."""
@@ -46,3 +49,32 @@ class Interrupted(DilError):
         self.signum = int(signum)
         self.exit_status = 128 + self.signum
         super().__init__(message)
+
+
+class MissingExtra(DilError):
+    """An optional package a command needs (one of the install's extras) is not installed."""
+
+    def __init__(self, what: str, package: str, extra: str):
+        self.package = package
+        self.extra = extra
+        super().__init__(f"{what} needs {package}: pip install 'dil-app[{extra}]'")
+
+
+def require_extra(module: str, what: str, extra: str) -> ModuleType:
+    """Import ``module`` from an optional extra, or raise the one line that says how to install it.
+
+    ``pip install -e .`` installs what driving needs; plots (matplotlib), training (torch) and
+    Dask sweeps come with the extras ``plot``, ``train`` and ``sweep``.
+
+    Args:
+        module: The module to import (``matplotlib.figure``).
+        what: Who needs it, the start of the error (``dil train --plot``).
+        extra: The extra that installs it (``plot``).
+
+    Raises:
+        MissingExtra: The module cannot be imported.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(what, module.split(".")[0], extra) from None

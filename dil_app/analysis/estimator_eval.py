@@ -93,9 +93,9 @@ def series(rows: np.ndarray, ecu: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
 
 def plot_run(path: str | Path, run: str, t: np.ndarray, est: np.ndarray, truth: np.ndarray) -> None:
     """Estimate against truth over time, like figures 5.12-5.15 (PNG)."""
-    import matplotlib
+    from dil_app.errors import require_extra
 
-    matplotlib.use("Agg")
+    require_extra("matplotlib", "dil evaluate-estimator's plots", "plot").use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=110)

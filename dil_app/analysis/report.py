@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from dil_app.errors import DilError
+from dil_app.errors import DilError, require_extra
 
 CSS = """body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}
@@ -30,11 +30,8 @@ figure{display:inline-block;margin:0.5em}figcaption{font-size:90%;max-width:560p
 
 def figure(width: float = 7.0, height: float = 4.0, rows: int = 1, cols: int = 1, sharex: bool = True):
     """A new Agg figure and its axes (one Axes, or an array for rows x cols)."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError:
-        raise DilError("reports need matplotlib: pip install 'dil-app[train]'") from None
+    Figure = require_extra("matplotlib.figure", "a report's PNG figures", "plot").Figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     fig = Figure(figsize=(width, height), dpi=100)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=True)

@@ -747,9 +747,9 @@ def fits(sweep: Sweep, out: str | Path) -> list[Fit]:
 
 def plot(sweep: Sweep, out: str | Path, png: str | Path) -> Path:
     """Scatter of each report metric against the report parameter with its fitted line."""
-    import matplotlib
+    from dil_app.errors import require_extra
 
-    matplotlib.use("Agg")
+    require_extra("matplotlib", "dil sweep's plot", "plot").use("Agg")
     import matplotlib.pyplot as plt
 
     _, rows = read_table(out)

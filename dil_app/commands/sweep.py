@@ -6,7 +6,7 @@ import argparse
 
 from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.commands.stopping import StopOnSignal
-from dil_app.errors import DilError
+from dil_app.errors import DilError, MissingExtra
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,6 +64,6 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot:
         try:
             print(f"plot -> {SW.plot(sweep, out, args.plot or out.with_suffix('.png'))}")
-        except ImportError:
-            print("plot skipped: it needs matplotlib (pip install 'dil-app[sweep]')")
+        except MissingExtra as e:  # the table and the fits are done: the plot alone is skipped
+            print(f"plot skipped: {e}")
     return 0

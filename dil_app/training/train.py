@@ -267,9 +267,9 @@ def export_network(result: TrainResult, path: str | Path, meta: dict | None = No
 def plot_training_curve(history: Sequence[tuple[int, float, float]], png: str | Path,
                         goal: float | None = None, title: str | None = None) -> Path:
     """Figure 5.11: MSE (log) against epoch, with the goal as a dashed line."""
-    import matplotlib
+    from dil_app.errors import require_extra
 
-    matplotlib.use("Agg")
+    require_extra("matplotlib", "dil train --plot", "plot").use("Agg")
     import matplotlib.pyplot as plt
 
     h = np.asarray(history, float)
