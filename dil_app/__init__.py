@@ -6,6 +6,7 @@ __version__ = "0.1.0"
 
 
 _FOLDED_IN = ("ecu/contract.py", "ecu/kernel_layout.py", "ecu/kernel_indices.py")
+CACHE_BASE = None  # the folder of the per-source-hash numba caches when dil_app chose it (else None)
 
 
 def _numba_cache_dir() -> None:
@@ -39,7 +40,7 @@ def _numba_cache_dir() -> None:
     target = base / h.hexdigest()[:16]
     try:
         target.mkdir(parents=True, exist_ok=True)
-        old = sorted((d for d in base.iterdir() if d != target), key=lambda d: d.stat().st_mtime)
+        old = sorted((d for d in base.iterdir() if d != target and d.is_dir()), key=lambda d: d.stat().st_mtime)
         for d in old[:-2]:  # keep two older builds (switching branches)
             shutil.rmtree(d, ignore_errors=True)
     except OSError:
@@ -47,6 +48,8 @@ def _numba_cache_dir() -> None:
     # numba reads it when first imported (not here: `dil --help` need not load it); subprocesses
     # (tests, pools) share it
     os.environ["NUMBA_CACHE_DIR"] = str(target)
+    global CACHE_BASE
+    CACHE_BASE = str(base)  # what outlives an update (commands/jit_notice.py keeps compile times there)
     numba = sys.modules.get("numba")
     if numba is not None:  # imported before dil_app: its configuration is already read
         numba.config.CACHE_DIR = str(target)

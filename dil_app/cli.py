@@ -66,6 +66,8 @@ COMMANDS = (  # in the order of ``dil --help``
                               "configuration, one HTML report."),
     Command("validate", "validate", "Score the thesis's chapter-5 claims on our car: maneuvers in a minute, "
                                     "--sessions for the autocross."),
+    Command("warmup", "warmup", "Compile every kernel the commands reach, ahead of time (a rig before an event), "
+                                "with progress; a second run says all is compiled.", compiles=False),
 )
 _BY_NAME = {c.name: c for c in COMMANDS}
 
@@ -120,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
             if _BY_NAME[args.command].compiles:
                 from dil_app.commands import jit_notice
 
-                jit_notice.install()
+                jit_notice.install(command=args.command)
             return module.run(args)
     except Interrupted as e:
         print(f"dil: {e}", file=sys.stderr)
