@@ -9,6 +9,29 @@ _FOLDED_IN = ("ecu/contract.py", "ecu/kernel_layout.py", "ecu/kernel_indices.py"
 CACHE_BASE = None  # the folder of the per-source-hash numba caches when dil_app chose it (else None)
 
 
+def compiled_sources_hash() -> str:
+    """A sha256 of the compiled code and what it folds in (hex).
+
+    Every module that uses numba and the modules whose constants the kernels import (the
+    vehicle package with the tyre index, the ECU contract); not the commands, which compile
+    nothing (their compile notice and ``dil warmup`` only listen to numba).
+    """
+    import hashlib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        text = p.read_bytes()
+        rel = p.relative_to(root).as_posix()
+        if rel.startswith("commands/"):
+            continue
+        if b"from numba" in text or b"import numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
+            h.update(rel.encode())
+            h.update(text)
+    return h.hexdigest()
+
+
 def _numba_cache_dir() -> None:
     """Key numba's on-disk cache to a hash of the package's sources.
 
@@ -18,7 +41,6 @@ def _numba_cache_dir() -> None:
     makes every edit of compiled code (or of what it folds in) recompile once, while
     edits elsewhere (the CLI, the viewer, recording) reuse the cache; old folders are pruned.
     """
-    import hashlib
     import os
     import shutil
     import sys
@@ -26,18 +48,9 @@ def _numba_cache_dir() -> None:
 
     if os.environ.get("NUMBA_CACHE_DIR"):
         return  # the user chose
-    root = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for p in sorted(root.rglob("*.py")):
-        text = p.read_bytes()
-        rel = p.relative_to(root).as_posix()
-        # compiled code and what it folds in: every module that uses numba, and the modules
-        # whose constants they import (the vehicle package with the tyre index, the ECU contract)
-        if b"from numba" in text or b"import numba" in text or rel.startswith("vehicle/") or rel in _FOLDED_IN:
-            h.update(rel.encode())
-            h.update(text)
+    h = compiled_sources_hash()
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "dil-app" / "numba"
-    target = base / h.hexdigest()[:16]
+    target = base / h[:16]
     try:
         target.mkdir(parents=True, exist_ok=True)
         old = sorted((d for d in base.iterdir() if d != target and d.is_dir()), key=lambda d: d.stat().st_mtime)

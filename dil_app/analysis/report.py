@@ -30,7 +30,7 @@ figure{display:inline-block;margin:0.5em}figcaption{font-size:90%;max-width:560p
 
 def figure(width: float = 7.0, height: float = 4.0, rows: int = 1, cols: int = 1, sharex: bool = True):
     """A new Agg figure and its axes (one Axes, or an array for rows x cols)."""
-    Figure = require_extra("matplotlib.figure", "a report's PNG figures", "plot").Figure
+    Figure = require_extra("matplotlib.figure", "a PNG figure", "plot").Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     fig = Figure(figsize=(width, height), dpi=100)
     FigureCanvasAgg(fig)

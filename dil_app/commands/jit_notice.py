@@ -170,6 +170,7 @@ class Notice:
         self.t0 = 0.0
         self.first = 0.0  # when the first compile started
         self.quiet_header = False  # dil warmup prints its own
+        self.listener: object = None  # numba's event listener, once registered
 
     @property
     def seconds(self) -> float:
@@ -266,6 +267,6 @@ def install(out: TextIO | None = None, command: str | None = None, *, force: boo
 
     listener = Listener()
     event.register("numba:compile", listener)
-    notice.listener = listener  # type: ignore[attr-defined]
+    notice.listener = listener
     _installed = True
     return notice

@@ -83,19 +83,12 @@ def _cache() -> Path:
 
 
 def _sources_hash() -> str:
-    """A hash of the compiled sources (what ``dil_app`` keys its cache folder by) and numba's version."""
-    import hashlib
-
+    """The compiled sources' hash (what ``dil_app`` keys its cache folder by), numba's and Python's versions."""
     import numba
 
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256(f"numba {numba.__version__} python {sys.version}".encode())
-    for p in sorted(root.rglob("*.py")):
-        text = p.read_bytes()
-        if b"numba" in text or p.parent.name == "vehicle":
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(text)
-    return h.hexdigest()
+    import dil_app
+
+    return f"{dil_app.compiled_sources_hash()} numba {numba.__version__} python {sys.version.split()[0]}"
 
 
 def _indexes(where: Path) -> dict[str, list[int]]:
