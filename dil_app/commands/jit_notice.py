@@ -51,7 +51,8 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "maneuver": _CAR,
     "sim": _CAR,
     "autopilot": (*_COURSE, *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "runtime.fastloop.run_blocks"),
-    "drive": (*_COURSE, *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "track.kernels.project_kernel",
+    # the viewer's process draws the course (pose_many) beside it, unseen by this notice
+    "drive": (*_COURSE[:-1], *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "track.kernels.project_kernel",
               "ecu.kernel.ecu_tick", "ecu.kernel.command_profile"),
 }
 
