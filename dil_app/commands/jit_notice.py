@@ -49,7 +49,7 @@ _COURSE = ("track.kernels._seg_pose", "track.kernels._seg_pose", "track.kernels.
 _AUTOPILOT = ("driver.autopilot_kernel.racing_band", "driver.autopilot_kernel.profile_passes")
 KERNELS: dict[str, tuple[str, ...]] = {
     "maneuver": _CAR,
-    "sim": _CAR,
+    "sim": ("vehicle.tire.rolling_radius", "vehicle.model.run"),  # the rest nested in run or not called
     "autopilot": (*_COURSE, *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "runtime.fastloop.run_blocks"),
     # the viewer's process draws the course (pose_many) beside it, unseen by this notice
     "drive": (*_COURSE[:-1], *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "track.kernels.project_kernel",
