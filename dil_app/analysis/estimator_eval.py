@@ -95,7 +95,7 @@ def plot_run(path: str | Path, run: str, t: np.ndarray, est: np.ndarray, truth: 
     """Estimate against truth over time, like figures 5.12-5.15 (PNG)."""
     from dil_app.errors import require_extra
 
-    require_extra("matplotlib", "dil evaluate-estimator's plots", "plot").use("Agg")
+    require_extra("matplotlib", "dil evaluate-estimator", "plot").use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=110)
