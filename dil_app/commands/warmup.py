@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     where = _cache()
     if not args.force and warm(where):
         n = len(_indexes(where))
-        print(f"warmup: everything is already compiled ({n} kernels in {where}); "
+        print(f"warmup: everything is already compiled ({n} compiled functions in {where}); "
               f"checked in {time.perf_counter() - t0:.1f} s")
         return 0
     from dil_app.commands import jit_notice
@@ -157,5 +157,6 @@ def run(args: argparse.Namespace) -> int:
     except OSError as e:
         raise DilError(f"warmup: {where / STAMP}: cannot write the stamp ({e.strerror})") from None
     print(f"warmup: done: {len(notice.compiled)} kernels compiled in {notice.seconds:.0f} s, "
-          f"{time.perf_counter() - t0:.0f} s in all; {len(stamp['indexes'])} kernels in the cache", flush=True)
+          f"{time.perf_counter() - t0:.0f} s in all; {len(stamp['indexes'])} compiled functions in the cache "
+          "(kernels and what they call)", flush=True)
     return 0
