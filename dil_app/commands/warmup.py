@@ -141,8 +141,10 @@ def run(args: argparse.Namespace) -> int:
     if notice is None:
         raise DilError("warmup: the compile notice is already installed in this process")
     notice.quiet_header = True  # the kernels' lines under each job; this header instead:
-    print(f"warmup: compiling every kernel the commands reach: {len(JOBS)} jobs, "
-          f"{len(notice.expected)} kernels not compiled yet ({notice.estimate()}; kept in {where}) ...", flush=True)
+    todo = (f"{len(notice.expected)} kernels not compiled yet ({notice.estimate()}" if notice.expected
+            else "the known kernels are cached (each job checks the rest")
+    print(f"warmup: compiling every kernel the commands reach: {len(JOBS)} jobs, {todo}; kept in {where}) ...",
+          flush=True)
     with tempfile.TemporaryDirectory(prefix="dil_warmup_") as tmp:
         for i, job in enumerate(JOBS, 1):
             before, t = len(notice.compiled), time.perf_counter()
