@@ -37,6 +37,8 @@ COMMANDS = (  # in the order of ``dil --help``
     Command("autopilot", "autopilot",
             "Headless learning session: the autopilot drives laps of a course and gets faster."),
     Command("laptime", "laptime", "Quasi-steady-state lap time on the car's own g-g-v envelope, centre or min-curvature line."),
+    Command("import-course", "import_course",
+            "A course file from a cone map (CSV) or a GPS track (GPX): straights and arcs within a tolerance."),
     Command("maneuver", "maneuver", "Run one scripted maneuver (thesis 4.3) and print its figures."),
     Command("sweep", "sweep",
             "Run a parameter sweep file (tracks/sweeps/*.yaml): a table of runs, a scatter plot and slopes."),

@@ -94,9 +94,20 @@ class _Cones:
     # would be a million cones
     spacing: float = quantity("m", ge=0.0, le=1000.0, default=5.0, doc="along each road edge; 0 = no cones")
     offset: float = quantity("m", ge=0.0, le=100.0, default=0.0, doc="outside the road edge")
+    # cones where they stand (a cone map's, `dil import-course`): [x, y] each, instead of cones
+    # every `spacing` along the edges; by colour: blue left, yellow right, orange start/finish
+    left: tuple[tuple[float, float], ...] = quantity("m", ge=-_FAR, le=_FAR, default=(), doc="placed left (blue) cones [x, y]")
+    right: tuple[tuple[float, float], ...] = quantity("m", ge=-_FAR, le=_FAR, default=(), doc="placed right (yellow) cones [x, y]")
+    orange: tuple[tuple[float, float], ...] = quantity("m", ge=-_FAR, le=_FAR, default=(), doc="placed start/finish (orange) cones [x, y]")
+
+    @property
+    def placed(self) -> tuple[tuple[float, float], ...]:
+        """Every placed cone: left, right, orange."""
+        return self.left + self.right + self.orange
 
     def validate(self, file: str, path: str) -> None:
-        """Raise :class:`ConfigError` on a cone spacing between 0 (no cones) and 0.5 m.
+        """Raise :class:`ConfigError` on a cone spacing between 0 (no cones) and 0.5 m, or on
+        placed cones beside a spacing (the one or the other).
 
         Args:
             file: Course file named in the error.
@@ -105,6 +116,9 @@ class _Cones:
         if 0.0 < self.spacing < CONE_SPACING_MIN:
             raise ConfigError(file, f"{path}.spacing", f"must be 0 (no cones) or >= {CONE_SPACING_MIN} m, "
                                                        f"got {self.spacing:g}")
+        if self.placed and self.spacing != 0.0:
+            raise ConfigError(file, f"{path}.spacing", "must be 0 with placed cones (left, right, orange): the "
+                                                       "cones stand where they are placed, not every spacing")
 
 
 @dataclass(frozen=True)
@@ -167,8 +181,22 @@ def load_course(path_or_name: str | Path) -> Course:
     if not exists(path) and not Path(path_or_name).suffix:
         raise ConfigError(str(path_or_name), None,
                           f"no such course; shipped courses: {', '.join(shipped_courses())}")
-    file = str(path)
-    data = read_yaml(path)
+    return course_from_mapping(read_yaml(path), str(path))
+
+
+def course_from_mapping(data: Any, file: str) -> Course:
+    """The course a course file's parsed YAML describes (what :func:`load_course` builds).
+
+    Args:
+        data: The parsed file.
+        file: The file's name, for errors and ``Course.path``.
+
+    Returns:
+        The course, its geometry checked.
+
+    Raises:
+        ConfigError: A bad field, naming the file and the field.
+    """
     if not isinstance(data, dict):
         raise ConfigError(file, None, "must be a mapping with name, road, segments, ...")
     if isinstance(data.get("segments"), list) and not data["segments"]:
@@ -183,8 +211,9 @@ def load_course(path_or_name: str | Path) -> Course:
         start_pose=(cf.start_pose.x, cf.start_pose.y, cf.start_pose.heading), closed=cf.closed,
         start_s=cf.timing.start_line, finish_s=cf.timing.finish_line, sectors=cf.timing.sectors,
         cone_spacing=cf.cones.spacing, cone_offset=cf.cones.offset, runoff=cf.runoff,
+        placed_cones=cf.cones.placed or None,
         allow_self_overlap=cf.allow_self_overlap, description=cf.description,
     )
 
 
-__all__ = ["TRACKS_DIR", "load_course", "resolve_course_path", "shipped_courses"]
+__all__ = ["TRACKS_DIR", "course_from_mapping", "load_course", "resolve_course_path", "shipped_courses"]

@@ -7,6 +7,8 @@ by :func:`dil_app.config.course_file.load_course`::
     start_pose: {x: 0.0, y: 0.0, heading: 0.0}   # m, m, rad (ISO 8855: x east, y north, ccw +)
     road: {width: 4.0, margin_width: 6.0, mu_road: 0.8, mu_margin: 0.7, mu_outside: 0.5}
     cones: {spacing: 5.0}                          # along both road edges; 0 = no cones
+    # or cones where they stand (a cone map's, dil import-course), [x, y] m each:
+    # cones: {spacing: 0, left: [[1.0, 2.1], ...], right: [...], orange: [...]}
     timing: {start_line: 0.3, finish_line: null, sectors: [400, 800]}
     segments:
       - straight: {length: 32}
@@ -69,7 +71,7 @@ class Course:
     def __init__(self, segments, *, name="course", path="", road_width=4.0, margin_width=6.0,
                  mu_road=0.8, mu_margin=0.7, mu_outside=0.5, start_pose=(0.0, 0.0, 0.0),
                  closed=False, start_s=0.0, finish_s=None, sectors=(), cone_spacing=5.0,
-                 cone_offset=0.0, runoff=50.0, allow_self_overlap=False, description=""):
+                 cone_offset=0.0, runoff=50.0, allow_self_overlap=False, description="", placed_cones=None):
         file = str(path) or name
         self.name = name
         self.path = str(path)
@@ -135,7 +137,14 @@ class Course:
                                   f"split at {v} m must lie between the start/previous split and the finish")
         self.sectors = sec
 
-        cones, cone_s = self._place_cones(float(cone_spacing), float(cone_offset))
+        if placed_cones is not None:  # where they stand (a cone map's); s by projection
+            cones = np.array(placed_cones, dtype=float).reshape(-1, 2)
+            cone_s = self.project(cones[:, 0], cones[:, 1])[0] if len(cones) else np.zeros(0)
+            cone_s = np.asarray(cone_s, dtype=float)
+            order = np.argsort(cone_s, kind="stable")
+            cones, cone_s = np.ascontiguousarray(cones[order]), np.ascontiguousarray(cone_s[order])
+        else:
+            cones, cone_s = self._place_cones(float(cone_spacing), float(cone_offset))
         cones.setflags(write=False)
         cone_s.setflags(write=False)
         self.cones, self.cone_s = cones, cone_s
