@@ -59,8 +59,9 @@ def test_a_cone_map_round_trip_keeps_its_cones_and_a_centreline_between_them(tmp
     assert {s.kind for s in c.segments} <= {"straight", "turn_left"}
     # the cones are the map's, where they stand
     assert len(c.cones) == len(left) + len(right) + len(orange)
-    got = {(round(a, 2), round(b, 2)) for a, b in c.cones}
-    assert {(round(a, 2), round(b, 2)) for a, b in np.vstack([left, right, orange])} == got
+    given = np.vstack([left, right, orange])
+    gap = np.hypot(c.cones[:, None, 0] - given[None, :, 0], c.cones[:, None, 1] - given[None, :, 1])
+    assert gap.min(axis=1).max() < 1e-3 and gap.min(axis=0).max() < 1e-3
     # the centreline lies between them: every blue cone on its left, every yellow on its right
     _, dl = c.project(left[:, 0], left[:, 1])
     _, dr = c.project(right[:, 0], right[:, 1])
@@ -82,8 +83,8 @@ def test_a_cone_map_round_trip_keeps_its_cones_and_a_centreline_between_them(tmp
 
 def test_cones_in_driving_order_or_not_make_the_same_course(tmp_path):
     left, right = cones_of(stadium())
-    a = import_cone_map(write_map(tmp_path / "a.csv", left, right, shuffle=False))
-    b = import_cone_map(write_map(tmp_path / "b.csv", left, right, shuffle=True))
+    a = import_cone_map(write_map(tmp_path / "a.csv", left, right, start=(-15.0, -9.0), shuffle=False))
+    b = import_cone_map(write_map(tmp_path / "b.csv", left, right, start=(-15.0, -9.0), shuffle=True))
     assert a.course.length == pytest.approx(b.course.length, abs=1e-6)
 
 
@@ -97,10 +98,10 @@ def test_a_gpx_round_trip(tmp_path):
     gpx.write_text('<?xml version="1.0"?>\n<gpx version="1.1" creator="test" xmlns="http://www.topografix.com/GPX/1/1">'
                    f"<trk><name>lap</name><trkseg>\n{pts}</trkseg></trk></gpx>\n")
     xy, (lat0, lon0) = read_gpx(gpx)
-    # the projection about the mean keeps distances (to 1e-4 within 100 m)
+    # the projection about the mean keeps distances (to the 1 mm the file's 8 decimals hold)
     d_true = np.hypot(*np.diff(np.column_stack([x, y]), axis=0).T)
     d_back = np.hypot(*np.diff(xy, axis=0).T)
-    assert np.allclose(d_back, d_true, rtol=2e-4)
+    assert np.allclose(d_back, d_true, rtol=0.0, atol=3e-3)
     imp = import_gpx(gpx, width=4.0, tolerance=0.10)
     assert imp.course.closed and imp.max_deviation <= 0.10
     assert imp.course.length == pytest.approx(truth.length, rel=0.01)
@@ -109,7 +110,7 @@ def test_a_gpx_round_trip(tmp_path):
     out.write_text(imp.text)
     assert load_course(out).length == pytest.approx(imp.course.length)
     x2, y2 = project(lat, lon, lat0, lon0)
-    assert np.allclose(np.column_stack([x2, y2]), xy, atol=1e-6)
+    assert np.allclose(np.column_stack([x2, y2]), xy, atol=2e-3)  # the file holds 8 decimals of a degree
 
 
 # ----------------------------------------------------------------------------- bad input
