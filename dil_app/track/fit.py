@@ -547,13 +547,11 @@ def _merged(p, straight, owner, i):
     remap = np.cumsum([a != j for a in range(m)]) - 1
     newowner = remap[newowner]
     L, k, newst = L[keep], k[keep], newst[keep]
-    x0 = p[:3].copy()
-    if j == 0:  # merged across the start of a closed chain: start where segment i started
-        pass
-    return np.concatenate([x0, L, k[~newst]]), newst, newowner
+    return np.concatenate([p[:3], L, k[~newst]]), newst, newowner  # (never across a closed chain's start)
 
 
 def _straightened(p, straight, owner, i):
+    """Segment i made a straight (its curvature no longer a parameter)."""
     m = len(straight)
     k = np.zeros(m)
     k[~straight] = p[3 + m:]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dil_app.track.course import Course, Segment
-from dil_app.track.fit import FitError, catmull_rom, centreline_from_cones, fit_arcs, order_cones
+from dil_app.track.fit import FitError, centreline_from_cones, fit_arcs, order_cones
 
 
 def sampled(course, ds=1.0):
