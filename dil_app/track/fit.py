@@ -561,8 +561,15 @@ def _straightened(p, straight, owner, i):
 
 
 def _simplify(chain, p, straight, owner, tol, refit):
-    """Merge neighbours, then make flat arcs straights, one at a time while ``tol`` holds."""
+    """Merge neighbours, then make flat arcs straights, one at a time while ``tol`` holds.
+
+    A change that failed is not tried again while the segments it joins are unchanged (each
+    segment carries an id; a merged or straightened one gets a new id), so a chain of M
+    segments costs O(M) refits, not O(M^2).
+    """
     failed: set[tuple] = set()
+    ids = list(range(len(straight)))
+    next_id = len(ids)
     while True:
         m = len(straight)
         if m <= 1:
@@ -576,12 +583,12 @@ def _simplify(chain, p, straight, owner, tol, refit):
             j = (i + 1) % m
             if chain.closed and j == 0:
                 continue  # the chain starts at the start line: keep the joint there
-            key = ("m", round(L[i], 6), round(k[i], 9), round(L[j], 6), round(k[j], 9))
+            key = ("m", ids[i], ids[j])
             if key not in failed:
                 pairs.append((abs(k[i] - k[j]) * min(L[i], L[j]), i, key))
         for i in range(m):
             if not straight[i] and abs(k[i]) * L[i] < math.radians(8.0):
-                key = ("s", round(L[i], 6), round(k[i], 9))
+                key = ("s", ids[i])
                 if key not in failed:
                     pairs.append((abs(k[i]) * L[i] ** 2, -1 - i, key))
         if not pairs:
@@ -596,6 +603,13 @@ def _simplify(chain, p, straight, owner, tol, refit):
             q, ow, worst = refit(q, st, ow, iters=15)
             if worst <= tol:
                 p, straight, owner = q, st, ow
+                if i >= 0:
+                    j = (i + 1) % m
+                    ids[i] = next_id
+                    del ids[j]
+                else:
+                    ids[-1 - i] = next_id
+                next_id += 1
                 done = True
                 break
             failed.add(key)
