@@ -4,8 +4,7 @@
 # Student's eufs_sim), MIT licence, Copyright (c) 2020 Edinburgh University Formula Student.
 # 35 blue (left), 38 yellow (right), 4 orange cones; closed.
 # The centreline: midpoints between the two sides' centripetal Catmull-Rom curves through their
-# cones,
-# every 1 m, fitted with straights and arcs (dil_app/track/fit.py).
+# cones, every 1 m, fitted with straights and arcs (dil_app/track/fit.py).
 # Road width: as wide as the cones allow: 3.10 m (cones allow 2 x (nearest cone centre 1.685 m -
 # half cone base 0.114 m) = 3.142 m, rounded down to 5 cm).
 # Friction as the 2007 autocross (thesis 4.3.0.5). The cones stand where the map has them.

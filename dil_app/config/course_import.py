@@ -180,7 +180,7 @@ def import_cone_map(path: str | Path, *, tolerance: float = 0.10, width: float |
         header += _wrap(source)
     header += [f"{len(cm.left)} blue (left), {len(cm.right)} yellow (right), {len(cm.orange)} orange cones; "
                f"{'closed' if closed else 'open'}.",
-               "The centreline: midpoints between the two sides' centripetal Catmull-Rom curves through their cones,",
+               "The centreline: midpoints between the two sides' centripetal Catmull-Rom curves through their cones, "
                f"every {POINT_SPACING:g} m, fitted with straights and arcs (dil_app/track/fit.py).",
                f"Road width: {'as wide as the cones allow' if width == auto else 'given (--width)'}: {width:.2f} m "
                f"(cones allow 2 x (nearest cone centre {room + CONE_HALF_BASE:.3f} m - half cone base "
@@ -228,9 +228,9 @@ def import_gpx(path: str | Path, *, width: float, tolerance: float = 0.10, name:
     header = [f"Imported by `dil import-course` from the GPS track {Path(file).name} (sha256 {_sha256(path)[:16]}...)."]
     if source:
         header += _wrap(source)
-    header += [f"{len(raw)} track points, projected equirectangularly about lat {lat0:.6f}, lon {lon0:.6f} deg",
+    header += [f"{len(raw)} track points, projected equirectangularly about lat {lat0:.6f}, lon {lon0:.6f} deg "
                "(WGS 84 radii of curvature there; dil_app/config/gpx_file.py gives its error), resampled every "
-               f"{POINT_SPACING:g} m,", "fitted with straights and arcs (dil_app/track/fit.py). "
+               f"{POINT_SPACING:g} m, fitted with straights and arcs (dil_app/track/fit.py). "
                f"{'Closed' if closed else 'Open'}; road {width:g} m wide (--width), cones every "
                f"{GPX_CONE_SPACING:g} m along its edges; friction as the 2007 autocross (thesis 4.3.0.5)."]
     return _finish(file, fit, pts, course, width, None, closed, 0.3, name or Path(file).stem, header, notes,
