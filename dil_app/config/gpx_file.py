@@ -124,7 +124,9 @@ def read_gpx(path: str | Path) -> tuple[np.ndarray, tuple[float, float]]:
     a = a[keep]
     if len(a) < 2:
         raise ConfigError(file, None, f"{len(a)} distinct track point; a course needs a track of many")
-    lat0, lon0 = float(a[:, 0].mean()), float(a[:, 1].mean())
+    lat0 = float(a[:, 0].mean())
+    lam = np.radians(a[:, 1])  # the circular mean: a track across the antimeridian stays whole
+    lon0 = float(np.degrees(math.atan2(np.sin(lam).mean(), np.cos(lam).mean())))
     x, y = project(a[:, 0], a[:, 1], lat0, lon0)
     ext = max(np.ptp(x), np.ptp(y))
     if ext > EXTENT_MAX:

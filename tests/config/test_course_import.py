@@ -201,3 +201,11 @@ def test_placed_cones_and_a_spacing_are_one_or_the_other(tmp_path):
                  "segments:\n  - straight: {length: 50}\n")
     c = load_course(y)
     assert c.cones.tolist() == [[10, 2], [10, -2], [20, 2.1]] and c.cone_s == pytest.approx([10, 10, 20])
+
+
+def test_a_track_across_the_antimeridian_stays_whole(tmp_path):
+    g = tmp_path / "am.gpx"
+    g.write_text(gpx_text([(10.0, 179.9995), (10.0, -179.9995)]))
+    xy, (_, lon0) = read_gpx(g)
+    # 0.001 deg of longitude at 10 deg latitude: ~109.6 m, eastwards
+    assert abs(lon0) == pytest.approx(180.0) and xy[1, 0] - xy[0, 0] == pytest.approx(109.6, abs=0.1)
