@@ -63,8 +63,9 @@ def _dil(args: list[str], cache: Path, notice: bool = False) -> subprocess.Compl
 
 
 def _cache_files(cache: Path) -> dict[str, tuple[int, int]]:
-    return {p.relative_to(cache).as_posix(): (p.stat().st_size, p.stat().st_mtime_ns)
-            for p in cache.glob("*/*.nb[ic]")}
+    # dil_app keys the folder it is given by the sources' hash: cache/<hash>/<module folder>/<file>
+    return {f"{p.parent.name}/{p.name}": (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in cache.glob("*/*/*.nb[ic]")}
 
 
 @pytest.mark.slow
