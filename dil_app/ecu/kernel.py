@@ -189,7 +189,9 @@ def _delay_at(S, C, t):
     start = int(S[K.F_TD_START])
     n = int(S[K.F_TD_N])
     for i in range(n - 1, -1, -1):
-        j = (start + i) % keep
+        j = start + i  # (start + i) % keep without a division: start < keep, i < n <= keep
+        if j >= keep:
+            j -= keep
         if S[K.F_TD_VALID + j] <= t + _EPS_T:
             return S[K.F_TD_VALUE + j]
     if S[K.F_SH_DROPPED] != 0.0:
@@ -409,9 +411,11 @@ def ecu_tick(t, block, P, C, CI, S, sig):
     r_ref = S[K.F_DL_X + start]
     if tq > S[K.F_DL_T + start]:
         for k in range(cnt - 1, 0, -1):
-            j0 = (start + k - 1) % depth
+            j0 = start + k - 1  # (start + k - 1) % depth without a division: start < depth, k < cnt <= depth
+            if j0 >= depth:
+                j0 -= depth
             if S[K.F_DL_T + j0] <= tq:
-                j1 = (start + k) % depth
+                j1 = j0 + 1 if j0 + 1 < depth else 0
                 t0 = S[K.F_DL_T + j0]
                 t1 = S[K.F_DL_T + j1]
                 x0 = S[K.F_DL_X + j0]

@@ -64,61 +64,87 @@ class NetCost(NamedTuple):
     weights: int
 
 
+LANES = 8  # neurons evaluated together: each packed weight row holds one input's weights for 8 neurons
+
+
 @njit(cache=True)
 def _forward(x, ints, flt, buf):
-    """One evaluation. ``ints`` = [n_layers, n_in, sizes..., cols...]; ``flt`` =
-    [y_scale, x_mean (n_in), 1/x_scale (n_in), W0 row-major, W1, ...]; ``buf`` scratch
-    of 2 * (max width) floats."""
+    """One evaluation. ``ints`` = [n_layers, n_in, sizes..., cols...]; ``flt`` = [y_scale,
+    x_mean (n_in), 1/x_scale (n_in), zeros to a multiple of :data:`LANES`, then the layers
+    packed by :func:`pack_layer`]; ``buf`` scratch of 2 * (max width) floats."""
     nl = ints[0]
     n_in = ints[1]
     half = buf.size // 2
     cols = 2 + nl
     for i in range(n_in):
         buf[i] = (x[ints[cols + i]] - flt[1 + i]) * flt[1 + n_in + i]
-    off = 1 + 2 * n_in
+    head = (1 + 2 * n_in + LANES - 1) // LANES * LANES
+    W = flt[head:].reshape(((flt.size - head) // LANES, LANES))
+    r = 0
     src = 0
     dst = half
     nin = n_in
     for layer in range(nl):
         nout = ints[2 + layer]
         last = layer == nl - 1
-        row = nin + 1
-        j = 0
-        # four neurons at a time: each sum keeps its own order (bias, then inputs 0, 1, ...), so
-        # the result is bit for bit the one-at-a-time loop's, but the four chains of dependent
-        # additions overlap in the CPU (one chain waits ~4 cycles per add: ~0.7 us a tick for
-        # the shipped 7-20-20-1 network, measured on the session benchmark)
-        while j + 4 <= nout:
-            o0 = off
-            o1 = off + row
-            o2 = off + 2 * row
-            o3 = off + 3 * row
-            s0 = flt[o0]
-            s1 = flt[o1]
-            s2 = flt[o2]
-            s3 = flt[o3]
+        # eight neurons at a time, one packed row per input (row 0 the biases): each sum keeps its
+        # own order (bias, then inputs 0, 1, ...), so the result is bit for bit the one-neuron-at-a-
+        # time loop's; the eight sums are lanes of two vector registers (no fused multiply-add:
+        # no fast-math), and one index check a row serves all eight loads
+        for j in range(0, nout, LANES):
+            s0 = W[r, 0]
+            s1 = W[r, 1]
+            s2 = W[r, 2]
+            s3 = W[r, 3]
+            s4 = W[r, 4]
+            s5 = W[r, 5]
+            s6 = W[r, 6]
+            s7 = W[r, 7]
             for i in range(nin):
                 b = buf[src + i]
-                s0 += flt[o0 + 1 + i] * b
-                s1 += flt[o1 + 1 + i] * b
-                s2 += flt[o2 + 1 + i] * b
-                s3 += flt[o3 + 1 + i] * b
-            buf[dst + j] = s0 if last else math.tanh(s0)
-            buf[dst + j + 1] = s1 if last else math.tanh(s1)
-            buf[dst + j + 2] = s2 if last else math.tanh(s2)
-            buf[dst + j + 3] = s3 if last else math.tanh(s3)
-            off += 4 * row
-            j += 4
-        while j < nout:
-            s = flt[off]
-            for i in range(nin):
-                s += flt[off + 1 + i] * buf[src + i]
-            off += row
-            buf[dst + j] = s if last else math.tanh(s)
-            j += 1
+                q = r + 1 + i
+                s0 += W[q, 0] * b
+                s1 += W[q, 1] * b
+                s2 += W[q, 2] * b
+                s3 += W[q, 3] * b
+                s4 += W[q, 4] * b
+                s5 += W[q, 5] * b
+                s6 += W[q, 6] * b
+                s7 += W[q, 7] * b
+            r += nin + 1
+            m = nout - j  # real neurons in this group (the rest are zero padding, not stored)
+            d = dst + j
+            buf[d] = s0 if last else math.tanh(s0)
+            if m > 1:
+                buf[d + 1] = s1 if last else math.tanh(s1)
+            if m > 2:
+                buf[d + 2] = s2 if last else math.tanh(s2)
+            if m > 3:
+                buf[d + 3] = s3 if last else math.tanh(s3)
+            if m > 4:
+                buf[d + 4] = s4 if last else math.tanh(s4)
+            if m > 5:
+                buf[d + 5] = s5 if last else math.tanh(s5)
+            if m > 6:
+                buf[d + 6] = s6 if last else math.tanh(s6)
+            if m > 7:
+                buf[d + 7] = s7 if last else math.tanh(s7)
         src, dst = dst, src
         nin = nout
     return buf[src] * flt[0]
+
+
+def pack_layer(w: np.ndarray) -> np.ndarray:
+    """Layer ``w`` (out, in + 1; column 0 the bias) as :func:`_forward` reads it: the neurons in
+    groups of :data:`LANES` (the last group padded with zero neurons), each group (in + 1) rows
+    of LANES values, row 0 the biases and row 1 + i input i's weights; flat."""
+    n_out, row = w.shape
+    groups = -(-n_out // LANES)
+    packed = np.zeros((groups, row, LANES))
+    for g in range(groups):
+        lanes = w[g * LANES:(g + 1) * LANES]  # (lanes, in + 1)
+        packed[g, :, :lanes.shape[0]] = lanes.T
+    return packed.ravel()
 
 
 @dataclass
@@ -145,8 +171,9 @@ class SlipNet:
         self.cols = np.array([NET_INPUTS.index(n) for n in self.inputs], np.int64)
         sizes = [w.shape[0] for w in self.weights]
         self._ints = np.array([len(self.weights), len(self.inputs), *sizes, *self.cols], np.int64)
-        self._flt = np.concatenate([[self.y_scale], self.x_mean, 1.0 / self.x_scale,
-                                    *[w.ravel() for w in self.weights]])
+        head = np.concatenate([[self.y_scale], self.x_mean, 1.0 / self.x_scale])
+        head = np.concatenate([head, np.zeros(-head.size % LANES)])
+        self._flt = np.concatenate([head, *[pack_layer(w) for w in self.weights]])
         self._buf = np.zeros(2 * max([len(self.inputs), *sizes]))
 
     # ---- structure
