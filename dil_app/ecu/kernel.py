@@ -255,9 +255,9 @@ def ecu_tick(t, block, P, C, CI, S, sig):
             S[K.F_GPS_NEXT] += C[K.K_GPS_PERIOD]
 
     # analog channels: value -> volts + noise -> ADC -> value, saturated; out of band -> adc_fault
-    volts = np.empty(K.N_CHANNELS)
-    flag = np.zeros(K.N_CHANNELS, np.bool_)
-    vals = np.empty(K.N_ANALOG)
+    volts = S[K.F_TICK_VOLTS:K.F_TICK_VOLTS + K.N_CHANNELS]  # scratch slots: no array allocated a tick
+    flag = S[K.F_TICK_FLAG:K.F_TICK_FLAG + K.N_CHANNELS]  # 1.0: outside the valid range
+    vals = S[K.F_TICK_VALS:K.F_TICK_VALS + K.N_ANALOG]
     for j in range(K.N_ANALOG):
         if j == K.CH_STEERING:
             truth = block[last, L.O_STEER_WHEEL] * C[K.K_RAD_TO_DEG]  # math.degrees
@@ -277,7 +277,7 @@ def ecu_tick(t, block, P, C, CI, S, sig):
         x = value_lo + (vq - volts_lo) * (value_hi - value_lo) / (volts_hi - volts_lo)
         vals[j] = _pymin(_pymax(x, C[K.K_CH_SAT_LO + j]), C[K.K_CH_SAT_HI + j])
         volts[j] = vq
-        flag[j] = not C[K.K_CH_VALID_LO + j] <= vq <= C[K.K_CH_VALID_HI + j]
+        flag[j] = 0.0 if C[K.K_CH_VALID_LO + j] <= vq <= C[K.K_CH_VALID_HI + j] else 1.0
 
     # gear: the drum follows the model's gear (neutral only after neutral_hold), ladder voltage + noise
     hold = C[K.K_GEAR_NEUTRAL_HOLD] - _EPS_T
@@ -295,7 +295,7 @@ def ecu_tick(t, block, P, C, CI, S, sig):
     gi = min(max(int(S[K.F_DRUM]), 0), ng - 1)
     vg = _adc(C, C[K.K_GEAR_VOLTS + gi] + C[K.K_GEAR_DRIFT] + C[K.K_GEAR_NOISE] * _noise(S))
     volts[K.CH_GEAR] = vg
-    flag[K.CH_GEAR] = _gear_band(C, vg) < 0
+    flag[K.CH_GEAR] = 1.0 if _gear_band(C, vg) < 0 else 0.0
     # GearSensor.update: low-pass, band, debounce
     if math.isnan(S[K.F_GS_FILTERED]):
         S[K.F_GS_FILTERED] = vg
@@ -472,9 +472,9 @@ def ecu_tick(t, block, P, C, CI, S, sig):
     bad_analog = 0
     for j in range(K.N_CHANNELS):
         if C[K.K_FLT_HAS_BAND + j] != 0.0:
-            bad = flag[j] or not C[K.K_FLT_BAND_LO + j] <= volts[j] <= C[K.K_FLT_BAND_HI + j]
+            bad = flag[j] != 0.0 or not C[K.K_FLT_BAND_LO + j] <= volts[j] <= C[K.K_FLT_BAND_HI + j]
         else:  # no band calibrated: only the sensor layer's flag counts
-            bad = flag[j]
+            bad = flag[j] != 0.0
         if bad:
             S[K.F_FLT_COUNT + j] += 1.0
             if S[K.F_FLT_COUNT + j] >= n_deb:

@@ -231,10 +231,16 @@ F_TD_VALID = 1146         # [s] transport delay: model time each command is vali
                           #   delay) (1146..1273: 128 slots)
 F_TD_VALUE = 1274         # [MBengt] transport delay: the shaped command of each
                           #   entry (1274..1401: 128 slots)
-F_ERR_VALUE = 1402        # [MBengt] the non-finite raw command an ERR_NOT_FINITE return is about
-F_NOISE = 1403            # [-] standard normals pre-drawn from the sensors' Generator
-                          #   (EcuKernel.refill) (1403..5498: 4096 slots)
-F_SIZE = 5499
+F_TICK_VOLTS = 1402       # [V] this tick's converted channel
+                          #   voltages (1402..1406: STEERING BRAKE_FRONT BRAKE_REAR THROTTLE GEAR)
+F_TICK_FLAG = 1407        # [-] this tick's adc fault flags: 1 outside the valid
+                          #   range (1407..1411: STEERING BRAKE_FRONT BRAKE_REAR THROTTLE GEAR)
+F_TICK_VALS = 1412        # [deg, psi, psi, %] this tick's analog readings,
+                          #   saturated (1412..1415: STEERING BRAKE_FRONT BRAKE_REAR THROTTLE)
+F_ERR_VALUE = 1416        # [MBengt] the non-finite raw command an ERR_NOT_FINITE return is about
+F_NOISE = 1417            # [-] standard normals pre-drawn from the sensors' Generator
+                          #   (EcuKernel.refill) (1417..5512: 4096 slots)
+F_SIZE = 5513
 
 # ------ G_: ECU signals sig, one row per tick (dil_app.ecu.ecu.SIGNALS order)
 G_ECU_TIME = 0                # [s] ECU time of the tick
