@@ -284,13 +284,41 @@ def run(laps: int = 5, repeat: int = 2, vehicle: str | None = None, say: Callabl
     return figs
 
 
+def drive(seconds: float, controller: str | None, estimator: str = "net", vehicle: str | None = None,
+          say: Callable[[str], None] = print, course: str = "autocross_2007") -> int:
+    """One learning run of ``seconds`` simulated (its timeout) through the session path, nothing
+    timed: a fixed amount of work to count instructions over, e.g. ``valgrind --tool=callgrind
+    python -m dil_app.bench_session --drive 20 --controller svc`` (load-independent, unlike the
+    wall-clock figures; A/B between commits). Returns the model steps run."""
+    from dil_app.driver.autopilot import Autopilot, AutopilotParams
+    from dil_app.runtime import fastloop
+    from dil_app.runtime.session import drive_lap
+
+    car = Car.from_vehicle(load_vehicle(vehicle))
+    track = load_course(course)
+    cap = _Capture()
+    src = _source(car, controller, estimator)
+    lap = drive_lap(car, track, Autopilot(car, track, AutopilotParams()), src, 1, seconds, record=False,
+                    recorder=cap)
+    getattr(src, "close", lambda: None)()
+    say(f"{controller or 'fixed command'}: {cap.steps} steps, {lap.reason}, blocks {dict(fastloop.BLOCKS)}")
+    return cap.steps
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the session benchmark (``python -m dil_app.bench_session``); return the exit status."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.bench_session", description=__doc__.splitlines()[0])
     ap.add_argument("--laps", type=int, default=5, help="learning laps a session (default 5)")
     ap.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported")
     ap.add_argument("--vehicle", default=None, help="vehicle file (default: the shipped AWD car)")
+    ap.add_argument("--drive", type=float, default=None, metavar="SECONDS",
+                    help="only drive one run of SECONDS simulated, untimed (for callgrind's instruction counts)")
+    ap.add_argument("--controller", default="svc", help="with --drive: the ECU's controller, or 'fixed' (default svc)")
+    ap.add_argument("--estimator", default="net", help="with --drive: oracle or net (default net)")
     args = ap.parse_args(argv)
+    if args.drive is not None:
+        drive(args.drive, None if args.controller == "fixed" else args.controller, args.estimator, args.vehicle)
+        return 0
     run(args.laps, args.repeat, args.vehicle)
     return 0
 

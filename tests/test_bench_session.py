@@ -21,3 +21,16 @@ def test_session_bench_replays_the_same_laps_and_names_every_part():
                  "ECU: output shaping", "lap timer", "rest of the loop tick", "compiled ECU", "Python ECU"):
         assert part in text, part
     assert "x physics" in text and "1.00x" in text
+
+
+def test_drive_runs_a_fixed_amount_of_session_on_the_compiled_path():
+    """--drive (the fixed work callgrind counts over) runs its seconds through the compiled block
+    loop with the ECU's compiled tick, and ends by its timeout."""
+    from dil_app.runtime import fastloop
+
+    lines: list[str] = []
+    before = fastloop.BLOCKS["compiled"]
+    steps = B.drive(2.0, "svc", "net", say=lines.append, course="acceleration")
+    assert steps == 2001  # the first step's row, then 200 blocks of 10
+    assert fastloop.BLOCKS["compiled"] - before == 200
+    assert "timeout" in lines[0] and "svc" in lines[0]
