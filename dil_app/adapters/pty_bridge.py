@@ -12,6 +12,10 @@ a write that would block is dropped (and counted), so a dead ECU never blocks th
 
 Run on its own, ``python -m dil_app.adapters.pty_bridge`` prints the two paths and joins
 them until SIGINT or SIGTERM.
+
+Pseudo-terminals are POSIX (Linux, macOS): ``tty`` is imported when a bridge opens, so the module
+imports everywhere, and on Windows opening one is a one-line error that names the equivalent (a
+virtual serial-port pair such as com0com, given to both sides as ``serial:COMn``).
 """
 
 from __future__ import annotations
@@ -20,14 +24,24 @@ import errno
 import os
 import select
 import threading
-import tty
+
+from dil_app.errors import DilError
 
 
 class PtyBridge:
     """Two pseudo-terminals whose masters are joined: bytes written on one slave arrive on the other."""
 
     def __init__(self) -> None:
-        """Open both pairs (raw, no echo) and start copying."""
+        """Open both pairs (raw, no echo) and start copying.
+
+        Raises:
+            DilError: The OS has no pseudo-terminals (Windows).
+        """
+        try:
+            import tty
+        except ImportError:
+            raise DilError("pty bridge: this OS has no pseudo-terminals; join the two sides with a virtual "
+                           "serial-port pair (e.g. com0com) as serial:COMn instead") from None
         self._fds: list[int] = []
         self.paths: tuple[str, str]
         self.dropped = 0  # [bytes] written towards a side that did not read them
