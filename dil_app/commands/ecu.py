@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     config = EcuConfig(controller=args.controller, estimator=args.estimator, net_path=args.net)
     cal = load_ecu_calibration(config, vname)
     node = EcuNode(car.P, cal, args.controller, args.estimator)
+    node.warm_up()  # compiled and loaded before it says it is waiting: the first set is answered in time
     dbc = dbc_of(cfg)
     port = open_port(cfg, load_can_codecs(dbc), source, str(dbc))
     try:

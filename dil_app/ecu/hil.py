@@ -620,6 +620,16 @@ class EcuNode:
         self.volts = {name: 0.0 for name in ADC_ORDER}
         self.answer: float = math.nan
 
+    def warm_up(self) -> None:
+        """Tick once on an empty set, then power up afresh: ready before the first real set.
+
+        The first tick loads and compiles what the estimators call (the slip network's kernel:
+        seconds on a fresh machine, where numba's cache is empty); an ECU that did that on the
+        car's first set would miss it. Counts nothing.
+        """
+        self._compute(0.0)
+        self.reset()
+
     def take(self, name: str, values: tuple) -> None:
         """Keep one decoded frame of the set being received (the newest of each message)."""
         self.frames[name] = values

@@ -239,3 +239,22 @@ def test_split_link_with_svc_follows_the_in_process_ecu_within_the_speed_frames_
     assert ref.ecu[:, _CMD].max() > 10.0 and 0.05 < diff.max() <= 1.0  # more than the command's rounding
     for k in ("peak_beta", "peak_beta_rate", "peak_ay", "final_speed"):
         assert getattr(res.figures, k) == pytest.approx(getattr(ref.figures, k), rel=1e-3), k
+
+
+def test_warm_up_leaves_the_node_as_powered_up(car):
+    """``dil ecu`` ticks once on an empty set before it says it is ready (the slip network's kernel
+    compiles then, not on the car's first set); the node afterwards answers a run exactly as a
+    node that never warmed up."""
+    from dil_app.ecu import hil
+
+    cal = load_ecu_calibration(EcuConfig(controller="svc", estimator="net"))
+    cold = EcuNode(car.P, cal, "svc", "net")
+    warm = EcuNode(car.P, cal, "svc", "net")
+    warm.warm_up()
+    assert warm.ticks == 0 and warm.run is None and warm.resets == 0
+    frames = {hil.HIL_WHEELS: (10.0, 10.0, 10.0, 10.0), hil.HIL_ENGINE: (600.0,)}
+    for tick in range(3):
+        for node in (cold, warm):
+            for name, values in frames.items():
+                node.take(name, values)
+        assert warm.tick(tick, 1) == cold.tick(tick, 1)
