@@ -161,7 +161,12 @@ def test_sim_to_dev_full_is_one_line_and_exit_2(tmp_path):
 
 @pytest.mark.slow
 def test_drive_on_a_full_disk_says_so_once_and_drives_on_unrecorded(tmp_path, monkeypatch, capsys):
-    """dil drive keeps the session (a person may be driving): one message, laps go on, stats written."""
+    """dil drive keeps the session (a person may be driving): one message, laps go on, stats written.
+
+    Unpaced, the loop runs a few hundred times real time while the journal is written by a thread
+    of its own: beside other jobs the failed write of lap 2 may be seen only after lap 3 (seen once
+    in a fresh-check run). Both are right and both lose nothing but lap 2's unflushed end: seen while
+    driving, laps after it are unrecorded; seen at the end, lap 3 is kept as well, and it says so."""
     from dil_app import cli
 
     _full_after(monkeypatch, "lap_02.partial", writes=1)
@@ -171,9 +176,13 @@ def test_drive_on_a_full_disk_says_so_once_and_drives_on_unrecorded(tmp_path, mo
     assert rc == 0, (out, err)
     (folder,) = tmp_path.iterdir()
     stopped = [ln for ln in out.splitlines() if ln.startswith("recording stopped:")]
-    assert stopped == [f"recording stopped: {folder}: No space left on device; laps 1 kept; lap 2 is in "
-                       f"lap_02.partial up to its last flushed second: dil recover {folder}; driving on unrecorded"]
+    tail = (f"lap 2 is in lap_02.partial up to its last flushed second: dil recover {folder}")
+    seen_while_driving = [f"recording stopped: {folder}: No space left on device; laps 1 kept; {tail}; "
+                          "driving on unrecorded"]
+    seen_at_the_end = [f"recording stopped: {folder}: No space left on device; laps 1, 3 kept; {tail}"]
+    assert stopped in (seen_while_driving, seen_at_the_end), stopped
     assert sum(ln.startswith("lap ") for ln in out.splitlines()) == 3  # the session went on
     assert (folder / "lap_01.mf4").exists() and not (folder / "lap_03.partial").exists()
+    assert (folder / "lap_03.mf4").exists() == (stopped == seen_at_the_end)
     assert (folder / "stats.json").exists() and len((folder / "laps.csv").read_text().splitlines()) == 4
     assert "Traceback" not in err
