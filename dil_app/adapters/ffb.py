@@ -39,13 +39,12 @@ from typing import Any
 
 import numpy as np
 
-from dil_app.adapters.haptic_sdl import SdlHaptic, level_for
+from dil_app.adapters.ffb_base import DEFAULT_MAX_TORQUE, ForceFeedbackBase
+from dil_app.adapters.haptic_sdl import SdlHaptic
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.steering_feel import NO_GEOMETRY, SteeringFeel, SteeringRate, has_geometry, steering_feel
 
-LEVEL_MAX = 32767  # int16 level of an FF_CONSTANT effect (linux/input.h struct ff_constant_effect)
 DIRECTION_LEFT = 0x4000  # linux ff.rst: 0x4000 = 90 deg = left
-DEFAULT_MAX_TORQUE = 2.5  # [N m] peak torque of a Logitech G25/G27 (presets/g25.yaml)
 
 
 def _steering(car: Any) -> Any:
@@ -77,13 +76,8 @@ class TorqueModel:
         return f.total - f.damping if damping_in_device else f.total
 
 
-def torque_level(torque: float, gain: float, max_torque: float, invert: bool = False) -> int:
-    """FF_CONSTANT level for a steering-wheel torque [N m]: gain, clipped at the device's peak."""
-    return level_for(torque, gain, max_torque, invert)
-
-
-class ForceFeedback:
-    """A constant-force effect on the wheel that follows :func:`steering_torque`."""
+class ForceFeedback(ForceFeedbackBase):
+    """A constant-force effect on the wheel that follows :func:`steering_torque`, through evdev."""
 
     backend = "evdev"
 
@@ -93,22 +87,12 @@ class ForceFeedback:
         """``device``: a substring of the wheel's evdev name ("G25") or a /dev/input/event path;
         None = the first device with FF_CONSTANT. ``max_torque`` [N m]: the device's peak
         (a preset's ``ffb.max_torque``), ``invert``: a preset's ``ffb.invert``."""
+        super().__init__(torque_model or TorqueModel(car), gain=gain, max_torque=max_torque, invert=invert)
         self.car = car
-        self.gain = float(gain)
-        self.max_torque = float(max_torque)
-        self.invert = bool(invert)
-        self.available = False
-        self.message = ""
-        self.torque = 0.0  # [N m] last steering-wheel torque
-        self.level = 0  # last level written
-        self.torque_model = torque_model or TorqueModel(car)
         self._dev: Any = None
         self._effect: Any = None
         self._ev: Any = None
-        try:
-            self._open(device, evdev_module)
-        except Exception as e:  # noqa: BLE001 - any device trouble: off with a message
-            self._fail(f"force feedback off: {e}")
+        self._start(device, evdev_module)
 
     @classmethod
     def for_preset(cls, car: Any, preset: Any, *, gain: float = 1.0, evdev_module: Any = None,
@@ -191,37 +175,17 @@ class ForceFeedback:
             ff.EffectType(ff_constant_effect=ff.Constant(level, ff.Envelope(0, 0, 0, 0))),
         )
 
-    def _fail(self, message: str) -> None:
-        self.available = False
-        self.message = message
-        dev = self._dev
-        self._dev = None
-        if dev is not None:
-            try:
-                dev.close()
-            except Exception:  # noqa: BLE001 - already gone
-                pass
-
-    # ------------------------------------------------------------------ public
-    def update(self, out_row: np.ndarray) -> None:
-        """Set the effect to the torque of this output row (call at <= 100 Hz); never raises."""
-        self.torque = self.torque_model(out_row)
-        if not self.available:
-            return
-        level = torque_level(self.torque, self.gain, self.max_torque, self.invert)
-        if level == self.level:
-            return  # unchanged: no ioctl
+    def _send_level(self, level: int) -> str | None:
         try:
             eff = self._make_effect(level)
             eff.id = self._effect.id
             self._dev.upload_effect(eff)  # same id: the kernel updates the playing effect
-            self._effect = eff
-            self.level = level
         except OSError as e:
-            self._fail(f"force feedback off: the wheel went away ({e.strerror or e})")
+            return str(e.strerror or e)
+        self._effect = eff
+        return None
 
-    def close(self) -> None:
-        """Stop and remove the effect and release the device."""
+    def _stop_effects(self) -> None:
         dev = self._dev
         if dev is not None and self._effect is not None:
             try:
@@ -229,7 +193,14 @@ class ForceFeedback:
                 dev.erase_effect(self._effect.id)
             except Exception:  # noqa: BLE001 - unplugged meanwhile
                 pass
-        self._fail(self.message if not self.available else "force feedback closed")
+
+    def _release(self) -> None:
+        dev, self._dev = self._dev, None
+        if dev is not None:
+            try:
+                dev.close()
+            except Exception:  # noqa: BLE001 - already gone
+                pass
 
 
 class WheelForceFeedback:
@@ -309,7 +280,7 @@ class WheelForceFeedback:
             fb = BACKENDS[name](self, key)
             if fb.available:
                 return fb
-            why = fb.message.removeprefix("force feedback off: ").removeprefix("force feedback (SDL) off: ")
+            why = fb.message.removeprefix(fb.off)
             reasons.append(f"{fb.backend}: {why}")
             fb.close()
         if fb is not None:

@@ -36,9 +36,8 @@ import ctypes
 import warnings
 from typing import Any, NamedTuple
 
-import numpy as np
+from dil_app.adapters.ffb_base import DEFAULT_MAX_TORQUE, ForceFeedbackBase
 
-LEVEL_MAX = 32767  # SDL_HapticConstant.level is a Sint16
 COEFF_MAX = 32767  # SDL_HapticCondition.right_coeff / left_coeff are Sint16
 SAT_MAX = 0xFFFF  # SDL_HapticCondition.right_sat / left_sat are Uint16
 
@@ -64,13 +63,6 @@ def load_sdl() -> tuple[Any, str]:
     return sdl2, ""
 
 
-def level_for(torque: float, gain: float, max_torque: float, invert: bool = False) -> int:
-    """The constant effect's Sint16 level for a steering-wheel torque [N m], clipped at the device's peak."""
-    x = min(max(gain * torque / max_torque, -1.0), 1.0)
-    level = round(LEVEL_MAX * x)
-    return -level if invert else level
-
-
 def damper_coefficient(damping: float, gain: float, max_torque: float, full_speed: float) -> int:
     """The DAMPER condition's coefficient for ``damping`` [N m s/rad] at the steering wheel.
 
@@ -82,7 +74,7 @@ def damper_coefficient(damping: float, gain: float, max_torque: float, full_spee
     return round(COEFF_MAX * min(gain * damping * full_speed / max_torque, 1.0))
 
 
-class SdlHaptic:
+class SdlHaptic(ForceFeedbackBase):
     """A constant force on the wheel through SDL's haptic API, following a torque model.
 
     ``torque_model(out_row, damping_in_device) -> N m`` gives the steering-wheel torque of one
@@ -91,18 +83,13 @@ class SdlHaptic:
     """
 
     backend = "SDL"
+    off = "force feedback (SDL) off: "
 
-    def __init__(self, torque_model: Any, joystick: JoystickId | None, *, gain: float = 1.0, max_torque: float = 2.5,
-                 invert: bool = False, damping: float = 0.0, damper_speed: float = 0.0, sdl_module: Any = None) -> None:
-        self.torque_model = torque_model
+    def __init__(self, torque_model: Any, joystick: JoystickId | None, *, gain: float = 1.0,
+                 max_torque: float = DEFAULT_MAX_TORQUE, invert: bool = False, damping: float = 0.0,
+                 damper_speed: float = 0.0, sdl_module: Any = None) -> None:
+        super().__init__(torque_model, gain=gain, max_torque=max_torque, invert=invert)
         self.joystick = joystick
-        self.gain = float(gain)
-        self.max_torque = float(max_torque)
-        self.invert = bool(invert)
-        self.available = False
-        self.message = ""
-        self.torque = 0.0  # [N m] last steering-wheel torque
-        self.level = 0  # last level written
         self.features: tuple[str, ...] = ()  # what the device offers: constant, damper, spring, gain, autocenter
         self.damper_coeff = 0  # the firmware damper's coefficient (0: damping in the constant force)
         self._damping = float(damping)
@@ -114,10 +101,12 @@ class SdlHaptic:
         self._effect: Any = None
         self._eid = -1
         self._damper_id = -1
-        try:
-            self._open(sdl_module)
-        except Exception as e:  # noqa: BLE001 - any device trouble: off with a message
-            self._fail(f"force feedback (SDL) off: {e}")
+        self._start(sdl_module)
+
+    @property
+    def damping_in_device(self) -> bool:
+        """Whether the wheel's DAMPER condition runs the steering's damping (see the module's text)."""
+        return bool(self.damper_coeff)
 
     # ------------------------------------------------------------------ device
     def _error(self) -> str:
@@ -219,32 +208,32 @@ class SdlHaptic:
             return None
         return want.index if want.index in pool else pool[0]
 
-    def _constant(self, level: int) -> Any:
+    def _effect_on_the_axis(self, kind: int, part: str) -> tuple[Any, Any]:
+        """An ``SDL_HapticEffect`` of type ``kind`` and its ``part`` (the union's member of that type:
+        ``constant``, ``condition``) with what every effect here shares: on the steering axis, infinite
+        length, no delay, no trigger button (so no interval); the rest zero (ctypes clears a new struct)."""
         sdl = self._sdl
         eff = sdl.SDL_HapticEffect()
-        eff.type = sdl.SDL_HAPTIC_CONSTANT
-        c = eff.constant
-        c.type = sdl.SDL_HAPTIC_CONSTANT
+        eff.type = kind
+        c = getattr(eff, part)
+        c.type = kind
         c.direction.type = sdl.SDL_HAPTIC_STEERING_AXIS
         c.length = sdl.SDL_HAPTIC_INFINITY
+        c.delay = c.button = c.interval = 0
+        return eff, c
+
+    def _constant(self, level: int) -> Any:
+        eff, c = self._effect_on_the_axis(self._sdl.SDL_HAPTIC_CONSTANT, "constant")
         c.level = level
         return eff
 
     def _damper(self, coeff: int) -> Any:
-        sdl = self._sdl
-        eff = sdl.SDL_HapticEffect()
-        eff.type = sdl.SDL_HAPTIC_DAMPER
-        c = eff.condition
-        c.type = sdl.SDL_HAPTIC_DAMPER
-        c.direction.type = sdl.SDL_HAPTIC_STEERING_AXIS
-        c.length = sdl.SDL_HAPTIC_INFINITY
+        eff, c = self._effect_on_the_axis(self._sdl.SDL_HAPTIC_DAMPER, "condition")
         c.right_sat[0] = c.left_sat[0] = SAT_MAX
         c.right_coeff[0] = c.left_coeff[0] = coeff
         return eff
 
-    def _fail(self, message: str) -> None:
-        self.available = False
-        self.message = message
+    def _release(self) -> None:
         sdl, haptic, js = self._sdl, self._haptic, self._js
         self._haptic = self._js = None
         for call in ((lambda: sdl.SDL_HapticClose(haptic)) if haptic else None,
@@ -261,30 +250,16 @@ class SdlHaptic:
             except Exception:  # noqa: BLE001
                 pass
 
-    # ------------------------------------------------------------------ public
-    def update(self, out_row: np.ndarray) -> None:
-        """Set the effect to the torque of this output row (call at <= 100 Hz); never raises."""
-        self.torque = self.torque_model(out_row, bool(self.damper_coeff))
-        if not self.available:
-            return
-        level = level_for(self.torque, self.gain, self.max_torque, self.invert)
-        if level == self.level:
-            return  # unchanged: no call into the driver
+    def _send_level(self, level: int) -> str | None:
         eff = self._effect
         eff.constant.level = level
         try:
             ok = self._sdl.SDL_HapticUpdateEffect(self._haptic, self._eid, ctypes.byref(eff)) == 0
         except Exception as e:  # noqa: BLE001
-            ok, err = False, str(e)
-        else:
-            err = "" if ok else self._error()
-        if not ok:
-            self._fail(f"force feedback (SDL) off: the wheel went away ({err})")
-            return
-        self.level = level
+            return str(e)
+        return None if ok else self._error()
 
-    def close(self) -> None:
-        """Stop and destroy the effects, close the haptic device and the joystick, quit the subsystems."""
+    def _stop_effects(self) -> None:
         sdl, haptic = self._sdl, self._haptic
         if haptic:
             for eid in (self._eid, self._damper_id):
@@ -295,4 +270,3 @@ class SdlHaptic:
                     except Exception:  # noqa: BLE001 - unplugged meanwhile
                         pass
         self._eid = self._damper_id = -1
-        self._fail(self.message if not self.available else "force feedback closed")
