@@ -19,6 +19,10 @@ follows the wheel's hot-plug:
   the wheel as having no force feedback; evdev names the node and the permission (add a udev
   rule or the input group). It also drives the wheel when PySDL2 or its SDL library is missing.
 
+Both are :class:`~dil_app.adapters.ffb_base.ForceFeedbackBase`: the level, sending it only when it
+changes, turning off with a one-line message and closing are the base's; each backend has only its
+device calls.
+
 evdev's effect: it finds the wheel's ``/dev/input/event*`` with EV_FF and FF_CONSTANT, turns the
 wheel's own spring (FF_AUTOCENTER) off, uploads one FF_CONSTANT effect of infinite length and,
 at each :meth:`ForceFeedback.update`, re-uploads it with the new level: level = round(32767
@@ -113,13 +117,13 @@ class ForceFeedback(ForceFeedbackBase):
             try:
                 import evdev as evdev_module  # noqa: PLC0415 - optional, Linux only
             except ImportError:
-                self.message = "force feedback off: python-evdev is not installed (Linux only)"
+                self.message = f"{self.off}python-evdev is not installed (Linux only)"
                 return
         ev = self._ev = evdev_module
         ec = ev.ecodes
         paths = list(ev.list_devices())
         if not paths:
-            self.message = "force feedback off: no input devices (/dev/input/event*) readable"
+            self.message = f"{self.off}no input devices (/dev/input/event*) readable"
             return
         denied = []
         for path in paths:
@@ -152,7 +156,7 @@ class ForceFeedback(ForceFeedbackBase):
                 dev.write(ec.EV_FF, eid, 1)  # play (length 0 = until stopped)
             except PermissionError:
                 dev.close()
-                self.message = (f"force feedback off: no write permission on {path} ({name}): add a udev rule "
+                self.message = (f"{self.off}no write permission on {path} ({name}): add a udev rule "
                                 "or the input group")
                 return
             self._dev = dev
@@ -160,10 +164,10 @@ class ForceFeedback(ForceFeedbackBase):
             self.message = f"force feedback on: {name} ({path}), peak {self.max_torque:.1f} N m, gain {self.gain:g}"
             return
         if denied:
-            self.message = f"force feedback off: no permission to open {', '.join(denied)}"
+            self.message = f"{self.off}no permission to open {', '.join(denied)}"
         else:
             want = f" named '{device}'" if device else ""
-            self.message = f"force feedback off: no device{want} with a constant-force effect (EV_FF FF_CONSTANT)"
+            self.message = f"{self.off}no device{want} with a constant-force effect (EV_FF FF_CONSTANT)"
 
     def _make_effect(self, level: int) -> Any:
         ff = self._ev.ff

@@ -116,13 +116,13 @@ class SdlHaptic(ForceFeedbackBase):
 
     def _open(self, sdl_module: Any) -> None:
         if self.joystick is None:  # a wheel adapter that cannot name its joystick: nothing to match
-            self.message = "force feedback (SDL) off: the wheel adapter does not name its joystick"
+            self.message = f"{self.off}the wheel adapter does not name its joystick"
             return
         sdl = sdl_module
         if sdl is None:
             sdl, why = load_sdl()
             if sdl is None:
-                self.message = f"force feedback (SDL) off: {why}"
+                self.message = f"{self.off}{why}"
                 return
         self._sdl = sdl
         sdl.SDL_SetHint(sdl.SDL_HINT_NO_SIGNAL_HANDLERS, b"1")
@@ -133,26 +133,26 @@ class SdlHaptic(ForceFeedbackBase):
         sdl.SDL_SetHint(sdl.SDL_HINT_JOYSTICK_RAWINPUT, b"0")
         flags = sdl.SDL_INIT_JOYSTICK | sdl.SDL_INIT_HAPTIC
         if sdl.SDL_InitSubSystem(flags) != 0:
-            self.message = f"force feedback (SDL) off: SDL's joystick/haptic subsystem would not start ({self._error()})"
+            self.message = f"{self.off}SDL's joystick/haptic subsystem would not start ({self._error()})"
             return
         self._flags = flags
         sdl.SDL_JoystickEventState(sdl.SDL_IGNORE)  # pygame reads the wheel; this instance queues nothing
         want = self.joystick
         index = self._find(want)
         if index is None:
-            self._fail(f"force feedback (SDL) off: SDL lists no joystick named '{want.name}'")
+            self._fail(f"{self.off}SDL lists no joystick named '{want.name}'")
             return
         js = sdl.SDL_JoystickOpen(index)
         if not js:
-            self._fail(f"force feedback (SDL) off: cannot open joystick {index} '{want.name}' ({self._error()})")
+            self._fail(f"{self.off}cannot open joystick {index} '{want.name}' ({self._error()})")
             return
         self._js = js
         if sdl.SDL_JoystickIsHaptic(js) != 1:
-            self._fail(f"force feedback (SDL) off: '{want.name}' has no force feedback SDL can drive")
+            self._fail(f"{self.off}'{want.name}' has no force feedback SDL can drive")
             return
         haptic = sdl.SDL_HapticOpenFromJoystick(js)
         if not haptic:
-            self._fail(f"force feedback (SDL) off: cannot open the haptic device of '{want.name}' ({self._error()})")
+            self._fail(f"{self.off}cannot open the haptic device of '{want.name}' ({self._error()})")
             return
         self._haptic = haptic
         caps = int(sdl.SDL_HapticQuery(haptic))
@@ -161,7 +161,7 @@ class SdlHaptic(ForceFeedbackBase):
                  ("autocenter", sdl.SDL_HAPTIC_AUTOCENTER))
         self.features = tuple(n for n, bit in names if caps & bit)
         if "constant" not in self.features:
-            self._fail(f"force feedback (SDL) off: '{want.name}' has no constant-force effect "
+            self._fail(f"{self.off}'{want.name}' has no constant-force effect "
                        f"(offers: {', '.join(self.features) or 'nothing'})")
             return
         if "gain" in self.features:
@@ -171,11 +171,11 @@ class SdlHaptic(ForceFeedbackBase):
         self._effect = self._constant(0)
         eid = sdl.SDL_HapticNewEffect(haptic, ctypes.byref(self._effect))
         if eid < 0:
-            self._fail(f"force feedback (SDL) off: '{want.name}' refused the constant-force effect ({self._error()})")
+            self._fail(f"{self.off}'{want.name}' refused the constant-force effect ({self._error()})")
             return
         self._eid = eid
         if sdl.SDL_HapticRunEffect(haptic, eid, sdl.SDL_HAPTIC_INFINITY) != 0:
-            self._fail(f"force feedback (SDL) off: '{want.name}' would not play the effect ({self._error()})")
+            self._fail(f"{self.off}'{want.name}' would not play the effect ({self._error()})")
             return
         coeff = damper_coefficient(self._damping, self.gain, self.max_torque, self._damper_speed)
         if coeff > 0 and "damper" in self.features:
