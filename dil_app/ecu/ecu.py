@@ -30,13 +30,13 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from dil_app.ecu import kernel_host as kernel
 from dil_app.ecu.can_link import CanConfig, CanLink, MessageCodec
-from dil_app.ecu.contract import ECU_PERIOD, ControllerInput
+from dil_app.ecu.contract import ECU_PERIOD, ControllerInput, Estimates, Readings
 from dil_app.ecu.controllers import ControllerCalibration, make_controller
 from dil_app.ecu.estimators import Estimator
 from dil_app.ecu.faults import FaultMonitor, FaultParams, fault_names
@@ -90,7 +90,64 @@ class EcuCalibration:
     provenance: Mapping[str, Any] = field(default_factory=dict)
 
 
-class Ecu(CouplingSource):
+class Decision(NamedTuple):
+    """What :meth:`EcuCore.decide` makes of one tick's readings."""
+
+    estimates: Estimates  # the estimators' outputs (the slip network's among them)
+    faults: int  # the fault monitor's active bits (dil_app.ecu.faults)
+    raw: float  # [MBengt] the controller's command
+    shaped: float  # [MBengt] the command sent: the safe one if a fault asks, then shaped
+
+
+class EcuCore:
+    """The ECU's tick from its readings on, in its one order (steps 3 to 5 of the module docstring).
+
+    The estimators (speed, torques, yaw reference, the slip-angle velocity), the fault monitor on
+    the readings' ages, ranges and status bits, the controller, the fault monitor's safe command
+    in place of the controller's when a fault asks, the output shaping. :class:`Ecu` has its
+    readings from the sensor models and the in-process link, :class:`dil_app.ecu.hil.EcuNode`
+    from the frames of a real bus; both are one of these, so the order cannot differ between
+    them. The compiled tick (:mod:`dil_app.ecu.kernel`) runs the same order in numba, checked
+    bit for bit against this path by tests/ecu/test_ecu_kernel.py.
+    """
+
+    _slip = None  # the slip estimator (stateless: a network or the oracle), kept over power-ups
+
+    def power_up(self, P: np.ndarray, calibration: EcuCalibration, controller: str, estimator: str) -> None:
+        """Fresh estimators, controller, output shaping and fault monitor (the slip estimator kept).
+
+        Args:
+            P: The car's packed parameters (the estimators use its engine maps, wheelbase, ...).
+            calibration: The ECU's calibration.
+            controller: A controller registry name or ``module:Class``.
+            estimator: The slip-angle-velocity estimator, ``net`` or ``oracle`` (at the first power-up).
+        """
+        cal = calibration
+        self.estimator = Estimator(P, cal.estimators, slip=self._slip or estimator, net=cal.net)
+        self._slip = self.estimator.slip
+        self.controller = make_controller(controller, cal.controllers)
+        self.shaping = OutputShaping(cal.controllers.shaping)
+        self.faults = FaultMonitor(cal.faults)
+
+    def decide(self, t: float, readings: Readings, row: np.ndarray | None, imu_status: int,
+               coupling_status: int) -> Decision:
+        """The command for one tick's ``readings`` at ``t`` [s].
+
+        Args:
+            t: Time of the tick [s].
+            readings: What the ECU's inputs hold this tick.
+            row: The model's newest output row, for the ``oracle`` slip estimator only (None: no oracle).
+            imu_status: The IMU frames' status bits.
+            coupling_status: The coupling's feedback frame's status bits.
+        """
+        est = self.estimator.update(readings, row)
+        faults = self.faults.update_readings(readings, imu_status, coupling_status, speed=est.speed)
+        raw = float(self.controller.command(ControllerInput(readings=readings, estimates=est)))
+        shaped = self.shaping.step(self.faults.command(raw), t)
+        return Decision(est, faults, raw, shaped)
+
+
+class Ecu(EcuCore, CouplingSource):
     """The ECU for one car: a :class:`~dil_app.vehicle.coupling_source.CouplingSource`.
 
     A tick runs compiled (:mod:`dil_app.ecu.kernel`, bit for bit the Python objects) whenever
@@ -124,11 +181,7 @@ class Ecu(CouplingSource):
             self.link.close()
         cal = self.calibration
         self.sensors = Sensors(cal.sensors, seed=cfg.seed)
-        self.estimator = Estimator(car.P, cal.estimators, slip=self._slip or cfg.estimator, net=cal.net)
-        self._slip = self.estimator.slip  # stateless (a network, or the oracle): kept for the next run
-        self.controller = make_controller(cfg.controller, cal.controllers)
-        self.shaping = OutputShaping(cal.controllers.shaping)
-        self.faults = FaultMonitor(cal.faults)
+        self.power_up(car.P, cal, cfg.controller, cfg.estimator)
         self.link = CanLink(cfg.can, cal.codecs)
         self._sig = np.zeros(len(SIGNALS))  # the signals of the last tick, SIGNALS order
         self.last = SignalView(self._sig)  # the same by name
@@ -218,12 +271,7 @@ class Ecu(CouplingSource):
         readings.imu_age = mb["imu_age"]
         readings.coupling_feedback = mb["coupling_feedback"]
         readings.coupling_age = mb["coupling_age"]
-        est = self.estimator.update(readings, row)
-        faults = self.faults.update_readings(readings, int(mb["imu_status"]), int(mb["coupling_status"]),
-                                             speed=est.speed)
-        raw = float(self.controller.command(ControllerInput(readings=readings, estimates=est)))
-        cmd = self.faults.command(raw)
-        shaped = self.shaping.step(cmd, t)
+        est, faults, raw, shaped = self.decide(t, readings, row, int(mb["imu_status"]), int(mb["coupling_status"]))
         self.link.send_command(t, shaped)
         self.link.receive_coupling(t)  # the coupling's mailbox (its delay is the shaping's)
         # the signals, in SIGNALS order
@@ -281,4 +329,4 @@ def ecu_columns() -> list[tuple[str, str]]:
     return [(k, SIGNAL_UNITS[k]) for k in SIGNALS]
 
 
-__all__ = ["Ecu", "EcuCalibration", "EcuConfig", "SIGNALS", "ecu_columns", "ECU_PERIOD", "math"]
+__all__ = ["Decision", "Ecu", "EcuCalibration", "EcuConfig", "EcuCore", "SIGNALS", "ecu_columns", "ECU_PERIOD", "math"]

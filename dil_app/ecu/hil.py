@@ -60,7 +60,10 @@ from dil_app.ecu.can_link import (
     open_bus,
     open_logger,
 )
-from dil_app.ecu.contract import ECU_PERIOD, ControllerInput, Readings
+from dil_app.ecu.contract import ECU_PERIOD, Readings
+from dil_app.ecu.ecu import SIGNALS, EcuCalibration, EcuCore
+from dil_app.ecu.sensors import PSI_PER_MPA, GearSensor, Sensors
+from dil_app.ecu.shaping import TransportDelay
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import CouplingSource
 
@@ -305,8 +308,6 @@ class ExternalEcu(CouplingSource):
             describe: What the recorder stores about the link (interface, channel, ...).
             notice: Where to say that the car waits on the ECU (one line per wait).
         """
-        from dil_app.ecu.shaping import TransportDelay
-
         self.params = sensors
         self.port = port
         self.timing = timing
@@ -324,8 +325,6 @@ class ExternalEcu(CouplingSource):
         self.waited_s = 0.0  # [s] wall time spent waiting for commands
         self._run = 0
         self._connected = False
-        from dil_app.ecu.ecu import SIGNALS
-
         self._sig = np.zeros(len(SIGNALS))  # the ECU's signals, SIGNALS order
         self._i = {name: k for k, name in enumerate(SIGNALS)}
         self.reset()
@@ -333,8 +332,6 @@ class ExternalEcu(CouplingSource):
     # -- the CouplingSource protocol ---------------------------------------------------------
     def reset(self) -> None:
         """A new run: fresh sensors and delay line, the next run number (the ECU powers up afresh)."""
-        from dil_app.ecu.sensors import Sensors
-
         self.sensors = Sensors(self.params, seed=self.seed)
         self.delay.reset()
         self._run = (self._run + 1) & 255
@@ -556,17 +553,19 @@ class ExternalEcu(CouplingSource):
 # --------------------------------------------------------------------------- the ECU's side
 
 
-class EcuNode:
+class EcuNode(EcuCore):
     """The ECU at the far end of the bus: a sensor set in, the shaped command out (``dil ecu``).
 
-    Runs the in-process ECU's Python parts in its order (:meth:`dil_app.ecu.ecu.Ecu.tick`)
-    from the frames instead of the car: the readings as the frames carry them (ADC codes
-    converted with the sensor calibration, the gear decoded and debounced), the estimators,
-    the fault monitor on the frame ages and status bits, the controller, the output shaping.
-    The transport delay is the car's (the shaping's delay line is not read here).
+    The in-process ECU's tick from the frames instead of the car: :meth:`readings` decodes the
+    set into :class:`~dil_app.ecu.contract.Readings` as the frames carry them (ADC codes converted
+    with the sensor calibration, the gear decoded and debounced, the frames' ages), and
+    :meth:`~dil_app.ecu.ecu.EcuCore.decide`, the very code :meth:`dil_app.ecu.ecu.Ecu.tick` runs,
+    makes the command of them: the estimators, the fault monitor on the frame ages and status
+    bits, the controller, the output shaping. The transport delay is the car's (the shaping's
+    delay line is not read here).
     """
 
-    def __init__(self, P: np.ndarray, calibration: Any, controller: str, estimator: str):
+    def __init__(self, P: np.ndarray, calibration: EcuCalibration, controller: str, estimator: str):
         """Build it.
 
         Args:
@@ -585,7 +584,6 @@ class EcuNode:
         self.cal = calibration
         self.controller_name = controller
         self.estimator_name = estimator
-        self._slip = None
         self.run: int | None = None
         self.last_tick: int | None = None
         self.ticks = 0
@@ -595,18 +593,8 @@ class EcuNode:
 
     def reset(self) -> None:
         """Power up afresh (a new run on the car's side)."""
-        from dil_app.ecu.controllers import make_controller
-        from dil_app.ecu.estimators import Estimator
-        from dil_app.ecu.faults import FaultMonitor
-        from dil_app.ecu.sensors import GearSensor
-        from dil_app.ecu.shaping import OutputShaping
-
         cal = self.cal
-        self.estimator = Estimator(self.P, cal.estimators, slip=self._slip or self.estimator_name, net=cal.net)
-        self._slip = self.estimator.slip
-        self.controller = make_controller(self.controller_name, cal.controllers)
-        self.shaping = OutputShaping(cal.controllers.shaping)
-        self.faults = FaultMonitor(cal.faults)
+        self.power_up(self.P, cal, self.controller_name, self.estimator_name)
         self.gear = GearSensor(cal.sensors.gear, cal.sensors.adc)
         self.frames: dict[str, tuple] = {}
         self._last = {IMU_RATE: -1, IMU_AX: -1, LSC_FEEDBACK: -1, HIL_GPS: -1}
@@ -659,6 +647,17 @@ class EcuNode:
         return True
 
     def _compute(self, t: float) -> float:
+        """The shaped command [MBengt] for the set received, at ``t`` [s]."""
+        rd = self.readings(t)
+        return float(self.decide(t, rd, None, self.st_rate | self.st_ax, self.st_fb).shaped)
+
+    def readings(self, t: float) -> Readings:
+        """The set received (the frames :meth:`take` kept, then cleared) as the ECU's readings at ``t`` [s].
+
+        A message missing from the set holds its last value; a frame whose alive counter has not
+        moved is not fresh (its age goes on growing). Updates the frame ages and status bits
+        :meth:`_compute` gives the fault monitor.
+        """
         f, self.frames = self.frames, {}
         s = self.cal.sensors
         if IMU_RATE in f:
@@ -695,10 +694,8 @@ class EcuNode:
         if s.gear.band(volts["gear"]) is None:
             adc_fault.append("gear")
         gear = self.gear.update(t, volts["gear"])
-        from dil_app.ecu.sensors import PSI_PER_MPA
-
         t_imu = min(self._t[IMU_RATE], self._t[IMU_AX])
-        rd = Readings(
+        return Readings(
             t=t, ax=self.ax, ay=self.ay, yaw_rate=self.yaw_rate, imu_age=t - t_imu,
             wheel_speed=self.wheels.copy(), engine_speed=self.engine, gps_speed=self.gps, gps_new=gps_new,
             steer_angle=math.radians(vals["steering"]),
@@ -708,10 +705,6 @@ class EcuNode:
             gear=gear, coupling_feedback=self.feedback, coupling_age=t - self._t[LSC_FEEDBACK],
             adc_volts=volts, adc_fault=tuple(adc_fault),
         )
-        est = self.estimator.update(rd, None)
-        self.faults.update_readings(rd, self.st_rate | self.st_ax, self.st_fb, speed=est.speed)
-        raw = float(self.controller.command(ControllerInput(readings=rd, estimates=est)))
-        return float(self.shaping.step(self.faults.command(raw), t))
 
 
 def serve(port: Port, node: EcuNode, stopped: Callable[[], bool], poll: float = 0.1,
