@@ -7,6 +7,7 @@ The two-process runs over a pseudo-terminal are in tests/commands/test_hil_proce
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
 
 import cantools
 import numpy as np
@@ -20,7 +21,7 @@ from dil_app.config.ecu_calibration import (
     load_sensor_params,
 )
 from dil_app.config.maneuver_file import load_maneuver
-from dil_app.driver.maneuver_driver import run_maneuver
+from dil_app.driver.maneuver_driver import ManeuverResult, run_maneuver
 from dil_app.ecu.can_link import CanConfig
 from dil_app.ecu.ecu import SIGNALS, EcuConfig
 from dil_app.ecu.hil import (
@@ -69,6 +70,37 @@ def _car_port(channel):
     return open_port(CanConfig(interface="virtual", channel=channel), load_can_codecs(), "test")
 
 
+@dataclass
+class _Both:
+    """One maneuver driven twice: ``ref`` with the in-process ECU, ``res`` across the bus."""
+
+    ref: ManeuverResult  # the in-process ECU (network estimator)
+    res: ManeuverResult  # the car's ExternalEcu against an EcuNode served on a virtual channel, lock-step
+    ext: ExternalEcu  # the car's side (closed), for its counts and stats
+    node: EcuNode  # the ECU's side (stopped), for its counts
+    diff: np.ndarray  # [MBengt] |command across the bus - in-process command| at each tick
+
+
+def _in_process_and_across_the_bus(car, maneuver: str, controller: str) -> _Both:
+    """Drive ``maneuver`` with the in-process ECU and with the external one running ``controller``.
+
+    Asserts what every such comparison needs: the bus ECU answered every tick in time (no
+    watchdog trip) and both runs have the same ticks.
+    """
+    m = load_maneuver(maneuver)
+    ref = run_maneuver(car, m, load_ecu(car, EcuConfig(controller=controller, estimator="net")))
+    ch = f"hil_{controller}_{next(_channels)}"
+    served = _Served(car, ch, controller=controller)
+    ext = _external(_car_port(ch))
+    try:
+        res = run_maneuver(car, m, ext)
+    finally:
+        ext.close()
+        served.stop()
+    assert ext.watchdog_trips == 0 and len(res.ecu) == len(ref.ecu)
+    return _Both(ref, res, ext, served.node, np.abs(res.ecu[:, _CMD] - ref.ecu[:, _CMD]))
+
+
 def test_frame_bits_is_the_worst_case_stuffed_2a_frame():
     # 47 + 8n bits, plus floor((34 + 8n - 1) / 4) stuff bits: 55 bits empty, 135 bits with 8 bytes
     assert frame_bits(0) == 55
@@ -111,28 +143,19 @@ def test_split_link_equals_the_in_process_ecu_within_the_command_frame_quantum(c
     GPS and ADC, carried exactly). 0.05 in ~2000 MBengt moves the coupling torque by ~2.5e-5
     relative, so the figures agree to 1e-4 relative. Bit for bit is not asked: the frame rounds.
     """
-    m = load_maneuver("step_steer_left")
-    ref = run_maneuver(car, m, load_ecu(car, EcuConfig(controller="ytdc", estimator="net")))
-    ch = f"hil_eq_{next(_channels)}"
-    served = _Served(car, ch)
-    ext = _external(_car_port(ch))
-    try:
-        res = run_maneuver(car, m, ext)
-    finally:
-        ext.close()
-        served.stop()
-    assert ext.watchdog_trips == 0 and ext.commands_received == len(res.ecu) == len(ref.ecu)
-    cmd_ref, cmd = ref.ecu[:, _CMD], res.ecu[:, _CMD]
-    assert cmd_ref.max() > 1000.0  # the controller acts: the comparison is not of zeros
-    assert np.abs(cmd - cmd_ref).max() <= 0.05 + 1e-6
+    both = _in_process_and_across_the_bus(car, "step_steer_left", "ytdc")
+    ref, res, ext, node = both.ref, both.res, both.ext, both.node
+    assert ext.commands_received == len(res.ecu)
+    assert ref.ecu[:, _CMD].max() > 1000.0  # the controller acts: the comparison is not of zeros
+    assert both.diff.max() <= 0.05 + 1e-6
     for k in ("peak_beta", "peak_beta_rate", "yaw_rate_settled", "peak_ay", "settled_ay", "final_speed"):
         a, b = getattr(ref.figures, k), getattr(res.figures, k)
         assert b == pytest.approx(a, rel=1e-4), k
     st = ext.stats()
     assert st["latency"]["count"] == ext.commands_received - 1  # the first answer waits for the ECU: not timed
     # a set: 2 IMU frames, wheel speeds, engine speed, ADC, coupling feedback, sync; GPS every 20th
-    assert st["frames_out"] == served.node.ticks * 7 + served.node.ticks // 20
-    assert st["frames_in"] == st["commands_received"] == served.node.commands
+    assert st["frames_out"] == node.ticks * 7 + node.ticks // 20
+    assert st["frames_in"] == st["commands_received"] == node.commands
     # with the command, 8 frames of 8 bytes every 10 ms (135 bits each) and GPS at 5 Hz: 10.9 % of 1 Mbit/s
     assert st["bus_load_percent_1mbit"] == pytest.approx(100 * (8 * 135 * 100 + 5 * 135) / 1e6, rel=0.01)
 
@@ -224,19 +247,9 @@ def test_split_link_with_svc_follows_the_in_process_ecu_within_the_speed_frames_
     so the command, moves by more than the command's half bit (measured 0.39 MBengt at most, in a
     mean of 28 MBengt); the figures stay within 1.3e-4 relative (peak slip-angle velocity). Bound
     here: 1 MBengt and 1e-3 relative, a factor ~2.5-8 above what was measured."""
-    m = load_maneuver("lane_change_left")
-    ref = run_maneuver(car, m, load_ecu(car, EcuConfig(controller="svc", estimator="net")))
-    ch = f"hil_svc_{next(_channels)}"
-    served = _Served(car, ch, controller="svc")
-    ext = _external(_car_port(ch))
-    try:
-        res = run_maneuver(car, m, ext)
-    finally:
-        ext.close()
-        served.stop()
-    assert ext.watchdog_trips == 0
-    diff = np.abs(res.ecu[:, _CMD] - ref.ecu[:, _CMD])
-    assert ref.ecu[:, _CMD].max() > 10.0 and 0.05 < diff.max() <= 1.0  # more than the command's rounding
+    both = _in_process_and_across_the_bus(car, "lane_change_left", "svc")
+    ref, res = both.ref, both.res
+    assert ref.ecu[:, _CMD].max() > 10.0 and 0.05 < both.diff.max() <= 1.0  # more than the command's rounding
     for k in ("peak_beta", "peak_beta_rate", "peak_ay", "final_speed"):
         assert getattr(res.figures, k) == pytest.approx(getattr(ref.figures, k), rel=1e-3), k
 
