@@ -625,14 +625,17 @@ class EcuNode(EcuCore):
     def tick(self, tick: int, run: int) -> float | None:
         """The set ``tick`` of run ``run`` is complete: the command to send, None when it was already answered.
 
-        A new run number, or a tick number that went back, powers the ECU up afresh; the same
-        tick again (the car resending its first set while it waits) gets the same answer.
+        A new run number, or a tick number that went back, powers the ECU up afresh (and the set
+        just taken is that run's first); the same tick again (the car resending its first set
+        while it waits) gets the same answer.
         """
         if self.run is not None and run == self.run and tick == self.last_tick:
             self.frames = {}
             return self.answer
         if self.run is not None and (run != self.run or self.last_tick is None or tick < self.last_tick):
+            frames = self.frames  # the new run's first set, taken before its HIL_Sync said it was one
             self.reset()
+            self.frames = frames
             self.resets += 1
         self.run, self.last_tick = run, tick
         t = tick * ECU_PERIOD

@@ -218,6 +218,29 @@ def test_the_node_answers_a_repeated_set_once_and_powers_up_on_a_new_run(car):
         EcuNode(car.P, cal, "ytdc", "oracle")
 
 
+def test_a_second_run_across_the_bus_is_answered_as_the_first(car):
+    """The car starts a new run (a lap of an autopilot session, ``ExternalEcu.reset``): the node
+    powers up afresh on the new run's first set and must still read that set's frames. Same
+    maneuver, same sensor seed, lock-step: the two runs' commands are the same, bit for bit. (The node
+    once powered up after it had taken the new run's first set, and threw that set away: the
+    first tick of every later run decoded no frame at all, 0 V on every ADC line, and on this
+    maneuver the commands of the next 89 ticks differed from the first run's.)"""
+    m = load_maneuver("step_steer_left")
+    ch = f"hil_rerun_{next(_channels)}"
+    served = _Served(car, ch)
+    ext = _external(_car_port(ch))
+    try:
+        first = run_maneuver(car, m, ext)
+        ext.reset()
+        second = run_maneuver(car, m, ext)
+    finally:
+        ext.close()
+        served.stop()
+    assert served.node.resets == 1 and ext.watchdog_trips == 0
+    assert first.ecu[:, _CMD].max() > 1000.0
+    assert np.array_equal(second.ecu[:, _CMD], first.ecu[:, _CMD])
+
+
 def test_can_target_reads_a_spec_or_a_file(tmp_path):
     cfg = load_can_target("serial:/dev/pts/9")
     assert (cfg.interface, cfg.channel, cfg.watchdog_timeout) == ("serial", "/dev/pts/9", 0.05)
