@@ -100,7 +100,8 @@ class Decision(NamedTuple):
 
 
 class EcuCore:
-    """The ECU's tick from its readings on, in its one order (steps 3 to 5 of the module docstring).
+    """The ECU's tick from its readings on, in its one order (steps 3 to 5 of the module docstring,
+    up to the command going out, which is the caller's).
 
     The estimators (speed, torques, yaw reference, the slip-angle velocity), the fault monitor on
     the readings' ages, ranges and status bits, the controller, the fault monitor's safe command
