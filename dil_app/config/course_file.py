@@ -162,8 +162,12 @@ def resolve_course_path(path_or_name: str | Path) -> Path:
 
 
 def shipped_courses() -> list[str]:
-    """Names of the course files in ``tracks/`` (sorted)."""
-    return sorted(p.stem for p in TRACKS_DIR.glob("*.yaml"))
+    """Names of the course files in ``tracks/`` (sorted): those with a top-level ``segments:`` (the
+    folder also holds the claims and sensitivity files, which are not courses)."""
+    def is_course(p) -> bool:
+        return any(line.startswith("segments:") for line in p.read_text(encoding="utf-8").splitlines())
+
+    return sorted(p.stem for p in TRACKS_DIR.glob("*.yaml") if is_course(p))
 
 
 def load_course(path_or_name: str | Path) -> Course:

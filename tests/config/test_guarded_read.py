@@ -104,8 +104,7 @@ def test_every_shipped_file_is_within_its_ranges():
     for p in sorted(vehicle_file.VEHICLES_DIR.glob("*.yaml")):
         assert vehicle_file.load_vehicle(p).params.body.mass > 0
     for name in course_file.shipped_courses():
-        if name not in ("claims", "sensitivity"):  # not courses: the claims and their guesses
-            course_file.load_course(name)
+        course_file.load_course(name)
     for p in maneuver_file.maneuver_files():
         maneuver_file.load_maneuver(p)
     for p in sorted((root / "tracks" / "inputs").glob("*.yaml")):

@@ -37,6 +37,22 @@ def test_shipped_courses_load():
     assert load_course(ROOT / "tracks" / "skidpad.yaml").name == "FSAE skid pad"
 
 
+def test_the_shipped_course_names_are_the_courses_only(capsys):
+    from dil_app.config.course_file import TRACKS_DIR, shipped_courses
+
+    names = shipped_courses()
+    assert {"autocross_2007", "skidpad", "acceleration", "test_area"} <= set(names)
+    assert "claims" not in names and "sensitivity" not in names  # in tracks/, but not courses
+    # every other YAML beside them is one of those two (a course file that lost its segments would
+    # vanish from the list rather than fail: this keeps the two lists honest)
+    assert sorted(p.stem for p in TRACKS_DIR.glob("*.yaml")) == sorted(names + ["claims", "sensitivity"])
+    from dil_app.cli import main
+
+    assert main(["laptime", "--track", "no_such_course"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "autocross_2007" in err and "claims" not in err
+
+
 def test_autocross_uses_every_listed_segment(ax):
     kinds = [s.kind for s in ax.segments]
     assert len(ax.segments) == 44
