@@ -217,6 +217,8 @@ def course_from_mapping(data: Any, file: str) -> Course:
         start_s=cf.timing.start_line, finish_s=cf.timing.finish_line, sectors=cf.timing.sectors,
         cone_spacing=cf.cones.spacing, cone_offset=cf.cones.offset, runoff=cf.runoff,
         placed_cones=cf.cones.placed or None,
+        placed_colours=(("blue",) * len(cf.cones.left) + ("yellow",) * len(cf.cones.right)
+                        + ("orange",) * len(cf.cones.orange)) if cf.cones.placed else None,
         allow_self_overlap=cf.allow_self_overlap, description=cf.description,
     )
 

@@ -58,12 +58,16 @@ class Segment:
 # --------------------------------------------------------------------------- course
 
 
+EDGE_CONE = "edge"  # a cone the course file spaces along the road edges (or placed without a colour)
+CONE_COLOURS = (EDGE_CONE, "blue", "yellow", "orange")  # a cone map's: blue left, yellow right, orange start/finish
+
+
 class Course:
     """Loaded course geometry; immutable. See the module docstring for conventions."""
 
     __slots__ = ("name", "path", "segments", "road_width", "margin_width", "mu_road", "mu_margin",
                  "mu_outside", "start_pose", "length", "closed", "start_s", "finish_s", "sectors",
-                 "cones", "cone_s", "runoff", "description", "_arrs", "_frozen")
+                 "cones", "cone_s", "cone_colours", "runoff", "description", "_arrs", "_frozen")
 
     #: half-width [m] of the local search window of ``project`` around ``s_hint``
     SEARCH_WINDOW = 15.0
@@ -71,7 +75,8 @@ class Course:
     def __init__(self, segments, *, name="course", path="", road_width=4.0, margin_width=6.0,
                  mu_road=0.8, mu_margin=0.7, mu_outside=0.5, start_pose=(0.0, 0.0, 0.0),
                  closed=False, start_s=0.0, finish_s=None, sectors=(), cone_spacing=5.0,
-                 cone_offset=0.0, runoff=50.0, allow_self_overlap=False, description="", placed_cones=None):
+                 cone_offset=0.0, runoff=50.0, allow_self_overlap=False, description="", placed_cones=None,
+                 placed_colours=None):
         file = str(path) or name
         self.name = name
         self.path = str(path)
@@ -139,15 +144,21 @@ class Course:
 
         if placed_cones is not None:  # where they stand (a cone map's); s by projection
             cones = np.array(placed_cones, dtype=float).reshape(-1, 2)
+            colours = tuple(placed_colours) if placed_colours is not None else (EDGE_CONE,) * len(cones)
+            if len(colours) != len(cones):
+                raise ValueError(f"{len(colours)} cone colours for {len(cones)} placed cones")
             cone_s = self.project(cones[:, 0], cones[:, 1])[0] if len(cones) else np.zeros(0)
             cone_s = np.asarray(cone_s, dtype=float)
             order = np.argsort(cone_s, kind="stable")
             cones, cone_s = np.ascontiguousarray(cones[order]), np.ascontiguousarray(cone_s[order])
+            colours = tuple(colours[i] for i in order)
         else:
             cones, cone_s = self._place_cones(float(cone_spacing), float(cone_offset))
+            colours = (EDGE_CONE,) * len(cones)
         cones.setflags(write=False)
         cone_s.setflags(write=False)
         self.cones, self.cone_s = cones, cone_s
+        self.cone_colours = colours  # one a cone, in the order of ``cones``: see CONE_COLOURS
         self._frozen = True
 
     def __setattr__(self, key, value):

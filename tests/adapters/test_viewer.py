@@ -104,6 +104,24 @@ def test_cones_start_and_finish_lines(course):
     assert cone.faces.max() < len(cone.vertices)
 
 
+def test_a_cone_maps_cones_keep_their_colours_and_spaced_cones_their_own(course):
+    from dil_app.config.course_file import load_course
+
+    fs = load_course("eufs_small_track")  # blue left, yellow right, orange at the start (a cone map's)
+    geo = sc.course_geometry(fs)
+    assert geo.cone_colours.shape == (len(fs.cones), 3) and geo.cone_colours.dtype == np.uint8
+    _, d = fs.project(fs.cones[:, 0], fs.cones[:, 1])
+    by = {c: np.array([k == c for k in fs.cone_colours]) for c in ("blue", "yellow", "orange")}
+    assert by["blue"].sum() > 10 and by["yellow"].sum() > 10 and by["orange"].sum() >= 2
+    assert (d[by["blue"]] > 0).all() and (d[by["yellow"]] < 0).all()  # ISO 8855: + left
+    assert (geo.cone_colours[by["blue"]] == sc.COLOURS["cone_blue"]).all()
+    assert (geo.cone_colours[by["yellow"]] == sc.COLOURS["cone_yellow"]).all()
+    assert (geo.cone_colours[by["orange"]] == sc.COLOURS["cone_orange"]).all()
+    # the 2007 course's cones are spaced along its edges: the one traffic-cone colour
+    assert set(course.cone_colours) == {"edge"}
+    assert (sc.course_geometry(course).cone_colours == sc.COLOURS["cone"]).all()
+
+
 # --------------------------------------------------------------------------- car transforms
 
 

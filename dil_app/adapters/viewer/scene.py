@@ -27,7 +27,10 @@ COLOURS = {
     "start_line": (250, 250, 250),
     "finish_line": (20, 20, 20),
     "sector_line": (250, 200, 40),
-    "cone": (255, 106, 0),
+    "cone": (255, 106, 0),  # a cone spaced along the edges (the 2007 course's traffic cones)
+    "cone_blue": (22, 72, 200),  # a cone map's left edge (FS driverless convention)
+    "cone_yellow": (250, 204, 20),  # its right edge
+    "cone_orange": (255, 106, 0),  # its start and finish
     "body": (196, 24, 36),  # Gryphon Racing red
     "body_dark": (28, 28, 32),
     "tire": (24, 24, 26),
@@ -124,6 +127,7 @@ class CourseGeometry:
     finish_line: tuple[Mesh, Mesh] | None  # chequered (white, black); None = the start line
     sector_lines: Mesh | None
     cones: np.ndarray  # (N, 3) cone base positions [m]
+    cone_colours: np.ndarray  # (N, 3) uint8 RGB of each cone (its course colour: COLOURS["cone_<colour>"])
     ground_centre: tuple[float, float]  # [m]
     ground_size: tuple[float, float]  # [m] x, y extent of the grass plane
     centreline: np.ndarray  # (N, 3) for a thin centre line / minimap
@@ -179,11 +183,14 @@ def course_geometry(course, ds: float = 1.0) -> CourseGeometry:
     cones = np.zeros((len(course.cones), 3))
     if len(course.cones):
         cones[:, :2] = course.cones
+    colours = np.array([COLOURS.get(f"cone_{c}", COLOURS["cone"]) for c in course.cone_colours],
+                       dtype=np.uint8).reshape(-1, 3)
     pts = np.column_stack([x, y])
     lo, hi = pts.min(0) - (m + 60.0), pts.max(0) + (m + 60.0)
     return CourseGeometry(
         road=road, margins=margins, edge_lines=edge_lines, start_line=start_line,
         finish_line=finish_line, sector_lines=_merge(*sectors) if sectors else None, cones=cones,
+        cone_colours=colours,
         ground_centre=(float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2)),
         ground_size=(float(hi[0] - lo[0]), float(hi[1] - lo[1])),
         centreline=np.column_stack([x, y, np.full_like(x, Z_LINES)]),

@@ -271,7 +271,7 @@ class Viewer:
             n = len(geo.cones)
             scene.add_batched_meshes_simple("/course/cones", cone.vertices, cone.faces,
                                             batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
-                                            batched_positions=geo.cones, batched_colors=sc.COLOURS["cone"],
+                                            batched_positions=geo.cones, batched_colors=geo.cone_colours,
                                             cast_shadow=True, receive_shadow=False, lod="off")
         self._course_geo = geo
 
