@@ -38,7 +38,7 @@ diagnoses:
     Within their ranges no single guess takes the body slip of a completed run past 0.065 rad
     (LKY 1.3 the most; the other yaw-error reading gives YTDC 0.09 in the lane change, but spins
     it in the corner exit and the step steer) (`dil maneuver
-    corner_exit_left --controller ytdc --balance 2:4`, `... step_steer_left --balance`,
+    corner_exit_left --controller ytdc --balance 2:4`, `... step_steer_left --controller ytdc --balance`,
     `dil validate --tornado`)
   authority: &authority >-
     the coupling's authority ends near 300 MBengt: above it the car no longer changes (peak

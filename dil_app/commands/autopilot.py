@@ -10,12 +10,16 @@ from dil_app.commands.options import (
     add_ecu_options,
     add_record_options,
     add_vehicle_option,
-    coupling_source,
+    default_coupling_source,
     record_folder,
 )
 from dil_app.commands.recorded_run import RecordedRun
 from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
+
+
+# dil_app.driver.autopilot.LINES, spelled out so that parsing imports no numba (a test keeps them equal)
+LINES = ("band", "min-curvature")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fixed Haldex command [MBengt] instead of a controller (default: none; with neither "
                              "this nor --controller the Haldex car drives with the shipped controller, ytdc, "
                              "as dil drive)")
+    parser.add_argument("--line", default="band", choices=LINES,
+                        help="the autopilot's path: band (its elastic band, the shortest path; default) or "
+                             "min-curvature (the minimum-curvature line within the road)")
     add_record_options(parser)
     add_ecu_options(parser)
 
@@ -45,19 +52,11 @@ def run(args: argparse.Namespace) -> int:
         raise DilError("--laps: must be at least 1")
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "autopilot", car, course)
-    why = ""
-    if not args.controller and args.coupling is None:  # neither named: the car's default (as dil drive)
-        from dil_app.analysis.driver_eval import default_coupling
-
-        args.controller, why = default_coupling(car)
-    if args.coupling is None:
-        args.coupling = 0.0
-    source, what = coupling_source(args, car, folder)
-    if why:
-        what = f"{what} ({why})" if args.controller else why
+    source, what = default_coupling_source(args, car, folder)  # neither named: the car's default (as dil drive)
 
     def meta() -> dict:
-        return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session")
+        return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session",
+                            extra={"line": args.line})
 
     # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 10 s simulated, ~40 ms wall),
     # the recorder closes, one line and exit 128 + signum on leaving the outer block
@@ -73,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) -> int:
     """The session inside the signal handlers; its exit status (1: no valid lap)."""
+    from dil_app.driver.autopilot import AutopilotParams
     from dil_app.runtime.session import best_lap, learning_session
 
     vehicle = car.vehicle
@@ -81,7 +81,7 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) 
     # write stops the session at once (RecordedRun raises the recorder's one line)
     with RecordedRun(folder, meta, source=source, background=True) as rec:
         print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
-              f"{args.laps} laps, {what}", flush=True)
+              f"{args.laps} laps, line {args.line}, {what}", flush=True)
         t0 = time.perf_counter()
 
         def on_lap(lap) -> None:
@@ -95,8 +95,8 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) 
             else:
                 print(f"lap {lap.number:2d}  DNF ({lap.reason})   [{time.perf_counter() - t0:5.1f} s]", flush=True)
 
-        laps, _pilot = learning_session(car, course, args.laps, source, on_lap=on_lap,
-                                        record=False, recorder=rec, stop=stop)
+        laps, _pilot = learning_session(car, course, args.laps, source, params=AutopilotParams(line=args.line),
+                                        on_lap=on_lap, record=False, recorder=rec, stop=stop)
         done = sum(1 for x in laps if x.reason != "interrupted")
         stop.kept = f"{done} completed lap{'s' if done != 1 else ''} kept"
         if laps and laps[-1].reason == "interrupted":

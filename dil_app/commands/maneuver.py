@@ -9,7 +9,7 @@ from dil_app.commands.options import (
     add_ecu_options,
     add_record_options,
     add_vehicle_option,
-    coupling_source,
+    default_coupling_source,
     record_folder,
 )
 from dil_app.commands.outputs import add_force_option, check_output, vehicle_inputs
@@ -22,7 +22,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``dil maneuver``."""
     parser.add_argument("maneuver", help="maneuver file or shipped name, e.g. corner_exit_left")
     add_vehicle_option(parser)
-    parser.add_argument("--coupling", type=float, default=0.0, help="fixed Haldex command [MBengt] (default 0)")
+    parser.add_argument("--coupling", type=float, default=None,
+                        help="fixed Haldex command [MBengt] instead of a controller (default: none; with neither "
+                             "this nor --controller the Haldex car drives with the shipped controller, ytdc, "
+                             "as dil drive and dil autopilot)")
     parser.add_argument("--out", default=None,
                         help="write the run's 100 Hz time series (and ECU signals) to this CSV "
                              "(an existing one needs --force)")
@@ -62,9 +65,8 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.out, inputs=(*vehicle_inputs(vehicle), args.maneuver, args.net, args.can), force=args.force)
     car = Car.from_vehicle(vehicle)
     folder = record_folder(args, "maneuver", car, name=maneuver.name)
-    source, what = coupling_source(args, car, folder)
-    if args.ecu == "external":
-        print(f"maneuver {maneuver.name}: {what}", flush=True)
+    source, what = default_coupling_source(args, car, folder)  # neither named: the car's default (as dil drive)
+    print(f"maneuver {maneuver.name}: {what}", flush=True)
     try:
         return _run(args, car, maneuver, source, folder, window)
     finally:

@@ -151,3 +151,31 @@ def coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = No
                                      notice=notice)
     return build_coupling_source(car, coupling=args.coupling, controller=args.controller, estimator=args.estimator,
                                  net=args.net, can=args.can, can_log=can_log)
+
+
+def default_coupling_source(args: argparse.Namespace, car: Car, folder: Path | None = None,
+                            lockstep: bool = True) -> tuple[CouplingSource, str]:
+    """:func:`coupling_source` with the car's default when neither ``--controller`` nor ``--coupling`` is named.
+
+    The one place the headless commands (``dil autopilot``, ``dil maneuver``) pick that default, as
+    ``dil drive`` does: the Haldex car drives with the shipped controller (YTDC), a car whose
+    coupling takes no command (passive viscous, RWD) with none
+    (:func:`dil_app.analysis.driver_eval.default_coupling`). With ``--ecu external`` the external
+    ECU runs its own controller, so no default is chosen here. ``args.controller`` and
+    ``args.coupling`` are set to what runs (``--coupling`` 0 without one).
+
+    Returns:
+        The source and a few words saying what drives the coupling, and why when it is the default.
+    """
+    why = ""
+    external = getattr(args, "ecu", "internal") == "external"
+    if not args.controller and args.coupling is None and not external:  # neither named: the car's default
+        from dil_app.analysis.driver_eval import default_coupling
+
+        args.controller, why = default_coupling(car)
+    if args.coupling is None:
+        args.coupling = 0.0
+    source, what = coupling_source(args, car, folder, lockstep=lockstep)
+    if why:
+        what = f"{what} ({why})" if args.controller else why
+    return source, what

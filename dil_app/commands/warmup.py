@@ -47,14 +47,14 @@ _MANEUVER = ("step_steer_left", "--no-record")
 # the controllers the ECU kernel runs (ecu/kernel_host.py _CONTROLLERS) and both estimators of SVC;
 # fuzzy and plug-ins run in Python and compile nothing
 JOBS = (
-    Job("the car (a maneuver, fixed coupling)", "maneuver", _MANEUVER),
+    Job("the car (a maneuver, fixed coupling)", "maneuver", (*_MANEUVER, "--coupling", "0")),
     *(Job(f"the ECU with {c} (a maneuver)", "maneuver", (*_MANEUVER, "--controller", c))
       for c in ("ytdc", "ytc", "ydc", "legacy-map", "open", "locked")),
     Job("the ECU with svc, oracle estimator (a maneuver)", "maneuver", (*_MANEUVER, "--controller", "svc")),
     Job("the ECU with svc, network estimator (a maneuver)", "maneuver",
         (*_MANEUVER, "--controller", "svc", "--estimator", "net")),
     Job("the autopilot, the lap timer and the block loop (1 lap, fixed coupling)", "autopilot",
-        ("--laps", "1", "--no-record")),
+        ("--laps", "1", "--no-record", "--coupling", "0")),
     Job("the block loop with the ECU (1 lap, ytdc)", "autopilot", ("--laps", "1", "--no-record", "--controller", "ytdc")),
     Job("the block loop with the network (1 lap, svc net)", "autopilot",
         ("--laps", "1", "--no-record", "--controller", "svc", "--estimator", "net")),

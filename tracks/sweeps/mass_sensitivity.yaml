@@ -7,7 +7,7 @@
 #
 # body.mass is the sprung mass without the driver, 207 kg in table 4.5 (vehicles/fs_racecar.yaml),
 # the thesis's mean. The thesis car's coupling in the study is not stated; we run the main
-# vehicle file with the Haldex open (command 0), as `dil autopilot` does by default.
+# vehicle file with the Haldex open (command 0), as `dil autopilot --coupling 0` does.
 # Each run is a 30-lap learning session from the cautious start (about 13 s on one core here);
 # `dil sweep mass_sensitivity --samples 40` runs the first 40 runs only (their masses are the
 # same as in the full study, which then resumes from them).
