@@ -45,3 +45,11 @@ def test_an_unknown_line_is_argparses_one_error(capsys):
     err = capsys.readouterr().err
     assert "argument --line: invalid choice: 'racing' (choose from 'band', 'min-curvature')" in err
     assert "Traceback" not in err
+
+
+def test_with_an_external_ecu_no_default_controller_is_chosen(capsys):
+    """The external ECU runs its own controller: the default (YTDC) is not put on the command line
+    for it (which the external ECU would refuse as a --controller); the bus is what is missing."""
+    assert main(["autopilot", "--ecu", "external", "--laps", "1", "--no-record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--ecu external needs a bus the external ECU can reach" in err[0], err
