@@ -134,6 +134,7 @@ OURS = re.compile("|".join([
     r"(result|events) +.+",
     r"(peak|yaw|yaw-rate|settled|lateral|final|lost) .+",
     r"recorded \(MDF4.*\) -> .+/",
+    r"ECU faults +.+",  # dil maneuver with the ECU in the loop (the Haldex car's default, YTDC)
     r"replay .+\.mf4: .+",  # dil replay
     r"  (vehicle|coupling|note:) .+",
     r"  \d+ of \d+ steps in [\d.]+ s wall.*",
