@@ -83,7 +83,8 @@ def add_ecu_options(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("--controller", default=None, type=controller_option,
                         help="AWD controller in the loop: ytc, ydc, ytdc, svc, legacy-map, fuzzy, open, locked, "
-                             "or module:Class (default: none, a fixed --coupling command)")
+                             "or module:Class (default: with no --coupling either, the car's default: ytdc on the "
+                             "Haldex car, as dil drive; none on the passive and RWD cars)")
     parser.add_argument("--estimator", default="oracle", choices=("net", "oracle"),
                         help="slip-angle-velocity estimator for svc (default oracle)")
     parser.add_argument("--net", default=None, help="slip-velocity network file for --estimator net "
