@@ -93,9 +93,12 @@ diagnoses:
     the thesis's YTDC, RWD and passive lie 0.2-0.43 s apart, at our noise floor, so one session
     cannot order them. A fixed command moves the best lap as little (0 MBengt 66.26 s, 5000
     MBengt 66.13 s: `dil autopilot --coupling 5000 --laps 55`). These figures are of the
-    autopilot before issue 18's learning rule; with it, one session each (`dil validate
-    --sessions`): SVC 64.51, passive 64.53, YTDC 64.82, RWD 64.94 s, laps to the best 27, 28, 31,
-    9; its noise floor is not remeasured yet
+    autopilot before issue 18's learning rule. With it, five sessions per configuration (`dil
+    validate --sessions --repeat 5`): SVC 64.51-64.65 s (spread 0.15), passive 64.50-64.63
+    (0.13), YTDC 64.81-64.89 (0.08), RWD 64.92-64.94 (0.02); laps to the best SVC 24-28, passive
+    26-28, YTDC 30-32, RWD 9-10. SVC and passive now overlap (SVC is the fastest in run 1 by
+    0.03 s, passive in run 2): "SVC fastest" holds in the scored run within the noise, not beyond
+    it; YTDC and RWD are 0.2-0.4 s slower in every run, and RWD, not SVC, learns quickest
   driver_pace: &driver_pace >-
     the learning autopilot of issue 18 (every bin gains by its margin or backs off by its excess;
     no coasting behind its braking curve) drives its own line within 0.6-1.7 % of that line's QSS

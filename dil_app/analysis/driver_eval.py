@@ -127,8 +127,12 @@ class Evaluation:
                 f"no cones after lap {CLEAN_AFTER}": not any(self.cones[CLEAN_AFTER:])}
 
 
-def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band") -> Evaluation:
-    """Drive one learning session of ``laps`` laps and compute the bound (a worker's job)."""
+def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band",
+             settings: tuple[tuple[str, float], ...] = ()) -> Evaluation:
+    """Drive one learning session of ``laps`` laps and compute the bound (a worker's job).
+
+    ``settings``: (``AutopilotParams`` field, value) pairs the session's driver takes instead of
+    its defaults (``dil evaluate-driver --set autopilot.FIELD=VALUE``)."""
     from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.autopilot import AutopilotParams
@@ -142,7 +146,8 @@ def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band") -> E
     source, what = build_coupling_source(car, controller=controller)
     ggv, _ = bound_envelope(car, course.mu_road)
     res = LT.lap(course, ggv, bound_line(course, car))
-    done, pilot = learning_session(car, course, laps, source, params=AutopilotParams(line=line), record=False)
+    params = replace(AutopilotParams(line=line), **dict(settings))
+    done, pilot = learning_session(car, course, laps, source, params=params, record=False)
     times = tuple(x.total if x.finished else math.nan for x in done)
     ev = Evaluation(vehicle=car.vehicle.params.name, course=course.name,
                     coupling=f"{what}, {why}" if controller else why, line=line,

@@ -26,6 +26,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--line", choices=("band", "min-curvature"), default="band",
                         help="the line the autopilot drives: its elastic band (default) or the minimum-curvature line")
     parser.add_argument("--workers", type=int, default=2, help="sessions in parallel (default 2; 1: in this process)")
+    parser.add_argument("--set", action="append", metavar="autopilot.FIELD=VALUE",
+                        help="drive every session with this autopilot setting instead of its default, e.g. "
+                             "autopilot.edge_margin=1.25 or autopilot.learn_rate=0.1001 (repeatable; the "
+                             "fields are AutopilotParams', numbers only)")
+
+
+def _settings(texts: list[str] | None) -> tuple[tuple[str, float], ...]:
+    """``--set autopilot.FIELD=VALUE`` -> ((FIELD, VALUE), ...), each checked (one line, exit 2, if not)."""
+    from dil_app.analysis.study import autopilot_params
+    from dil_app.commands.validate import _setting
+
+    pairs = []
+    for text in texts or ():
+        path, value, vehicles = _setting(text)
+        if vehicles or not path.startswith("autopilot."):
+            raise DilError(f"--set: evaluate-driver takes autopilot.FIELD=VALUE settings only, got {text!r}")
+        pairs.append((path, value))
+    params = autopilot_params(tuple(pairs))  # unknown fields and non-numbers: one line naming the setting
+    return tuple((p[len("autopilot."):], getattr(params, p[len("autopilot."):])) for p, _ in pairs)
 
 
 def _names(text: str, what: str) -> list[str]:
@@ -53,7 +72,7 @@ def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
     from dil_app.analysis.driver_eval import evaluate
 
     if args.workers == 1 or len(jobs) == 1:
-        return [evaluate(v, t, args.laps, args.line) for v, t in jobs]
+        return [evaluate(v, t, args.laps, args.line, args.settings) for v, t in jobs]
     import multiprocessing
 
     from dil_app.proc import child_args
@@ -61,7 +80,7 @@ def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
     ctx = multiprocessing.get_context("spawn")
     pool = ctx.Pool(processes=min(args.workers, len(jobs)), initializer=_init_worker, initargs=child_args())
     try:
-        pending = [pool.apply_async(evaluate, (v, t, args.laps, args.line)) for v, t in jobs]
+        pending = [pool.apply_async(evaluate, (v, t, args.laps, args.line, args.settings)) for v, t in jobs]
         rows = [r.get() for r in pending]
     except BaseException:
         pool.terminate()  # a signal or a failed job: end the running sessions, do not wait for them
@@ -81,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         raise DilError("--laps: must be at least 1")
     if args.workers < 1:
         raise DilError("--workers: must be at least 1")
+    args.settings = _settings(args.set)
     vehicles = _names(args.vehicles, "--vehicles")
     tracks = _names(args.tracks, "--tracks")
     for v in vehicles:  # bad input stops here, in one line naming the file, before any worker starts
@@ -89,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
         load_course(t)
     jobs = [(v, t) for t in tracks for v in vehicles]
     print(f"evaluate-driver: {len(vehicles)} car(s) x {len(tracks)} course(s), {args.laps} laps each, "
-          f"line {args.line}, {min(args.workers, len(jobs))} worker(s)", flush=True)
+          f"line {args.line}, {min(args.workers, len(jobs))} worker(s)"
+          + "".join(f", autopilot.{k}={v:g}" for k, v in args.settings), flush=True)
     t0 = time.perf_counter()
     # SIGINT, SIGTERM, SIGHUP end it at once (nothing is written before the table): one line, 128 + signum;
     # the workers exit with this process

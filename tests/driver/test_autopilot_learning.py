@@ -149,11 +149,34 @@ def test_evaluate_driver_prints_its_table(capsys):
     assert "no controller: no centre coupling" in out and "within 4 % by lap 15" in out
 
 
+def test_evaluate_driver_set_drives_the_sessions_with_that_setting(capsys, monkeypatch):
+    import dil_app.analysis.driver_eval as DE
+
+    seen = []
+
+    def fake_session(car, course, laps, source, params=None, record=True):  # the session, not the device: the
+        seen.append(params)  # driver's parameters are what is checked here, so the session is not driven
+        raise SystemExit(0)
+
+    monkeypatch.setattr("dil_app.runtime.session.learning_session", fake_session)
+    with pytest.raises(SystemExit):
+        DE.evaluate("fs_racecar_rwd", "skidpad", 1, "band", (("edge_margin", 1.25), ("learn_rate", 0.1001)))
+    assert seen[0].edge_margin == 1.25 and seen[0].learn_rate == 0.1001 and seen[0].line == "band"
+    from dil_app.commands.evaluate_driver import _settings
+
+    assert _settings(["autopilot.edge_margin=1.25", "autopilot.lateral_gain=5"]) == (
+        ("edge_margin", 1.25), ("lateral_gain", 5.0))
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--vehicles", "no_such_car"], "no_such_car"),
     (["--tracks", "no_such_course"], "no_such_course"),
     (["--laps", "0"], "--laps"),
     (["--vehicles", ","], "--vehicles"),
+    (["--set", "autopilot.no_such_field=1"], "autopilot.no_such_field"),
+    (["--set", "autopilot.edge_margin=wide"], "autopilot.edge_margin"),
+    (["--set", "tires.scaling.LMUY=0.7"], "autopilot.FIELD=VALUE settings only"),
+    (["--set", "edge_margin"], "--set"),
 ])
 def test_evaluate_driver_bad_input_is_one_line_and_exit_2(argv, words, capsys):
     assert main(["evaluate-driver", *argv]) == 2
