@@ -287,7 +287,7 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     d_end = np.hypot(X - x1, Y - y1)
     sgn = np.where(ext >= 0.0, 1.0, -1.0)
     clipped = np.where(u < 0.0, sgn * d_start, np.where(u > Lc, sgn * d_end, ext))
-    return clipped, ext
+    return clipped, ext, u
 
 
 class _Chain:
@@ -322,7 +322,7 @@ class _Chain:
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         m = L.shape[1]
         cand = self.candidates(owner, m)
-        clipped, ext = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, ext, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         best = np.argmin(np.abs(clipped), axis=2)[..., None]
         r = np.take_along_axis(ext, best, axis=2)[..., 0]
         if not self.closed:  # beyond the open chain's ends: the distance to its end point
@@ -342,12 +342,118 @@ class _Chain:
             parts.append(_CLOSE_W * np.column_stack([xs[:, -1] - x0, ys[:, -1] - y0, hs[:, -1] - h0 - self.turns]))
         return np.concatenate(parts, axis=1)
 
+    def jacobian(self, p, straight, owner):
+        """The residuals (R,) of one parameter vector (n,) and their exact derivatives (R, n).
+
+        A point's residual is its distance to one piece (its best candidate, as in
+        :meth:`residuals`), a function of that piece's start pose (x, y, h) and own curvature,
+        or, beyond an open chain's end, of the end pose; call it the point's reference pose q.
+        A change of segment j's length or curvature moves every later pose rigidly: segment
+        j's end pose by a translation t and a rotation w about it, so pose q (q > j) by
+        ``(t_x - w (y_q - y_e), t_y + w (x_q - x_e), w)``. The derivative of a residual is its
+        gradient g with respect to its reference pose dotted with that: one (P, 3) x (3, n)
+        product instead of n evaluations of every point's distance (the forward differences
+        this replaced cost O(n P) distance evaluations an iteration).
+        """
+        x0, y0, h0, L, k = self.unpack(p, straight)
+        xs, ys, hs = _chain(x0, y0, h0, L, k)
+        m = L.shape[1]
+        cand = self.candidates(owner, m)
+        clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, ext, uu = clipped[0], ext[0], uu[0]
+        rows = np.arange(len(self.px))
+        best = np.argmin(np.abs(clipped), axis=1)
+        c = cand[rows, best]
+        r = ext[rows, best]
+        u_c = uu[rows, best]
+        xs, ys, hs, L, k = xs[0], ys[0], hs[0], L[0], k[0]
+        X, Y = self.px, self.py
+        mode = np.zeros(len(c), int)  # 0 the piece's extension, 1 its start point, 2 its end point
+        if not self.closed:
+            end = (c == 0) | (c == m - 1)
+            r = np.where(end, clipped[rows, best], r)
+            mode = np.where(end & (u_c < 0.0), 1, np.where(end & (u_c > L[c]), 2, 0))
+        q = np.where(mode == 2, c + 1, c)
+        xq, yq, hq = xs[q], ys[q], hs[q]
+        kc = k[c]
+        cs, sn = np.cos(hq), np.sin(hq)
+        flat = np.abs(kc) < 1e-9
+        ks = np.where(flat, 1.0, kc)
+        # the extension: an arc's signed distance sgn(k) (1/|k| - |X - centre|), a line's lateral offset
+        cx, cy = xq - sn / ks, yq + cs / ks
+        R = np.maximum(np.hypot(X - cx, Y - cy), 1e-300)
+        gx_a, gy_a = np.sign(ks) * (X - cx) / R, np.sign(ks) * (Y - cy) / R
+        gh_a = -(gx_a * cs + gy_a * sn) / ks
+        gk_a = -1.0 / ks ** 2 + (gx_a * sn - gy_a * cs) / ks ** 2
+        u_l = (X - xq) * cs + (Y - yq) * sn
+        e_l = -(X - xq) * sn + (Y - yq) * cs
+        gx = np.where(flat, sn, gx_a)
+        gy = np.where(flat, -cs, gy_a)
+        gh = np.where(flat, -u_l, gh_a)
+        gk = np.where(flat, -(u_l ** 2 + e_l ** 2) / 2, gk_a)
+        # beyond an end: the distance to the end point, with the side's sign
+        d = np.maximum(np.hypot(X - xq, Y - yq), 1e-300)
+        sgn = np.where(ext[rows, best] >= 0.0, 1.0, -1.0)
+        pt = mode > 0
+        gx = np.where(pt, -sgn * (X - xq) / d, gx)
+        gy = np.where(pt, -sgn * (Y - yq) / d, gy)
+        gh = np.where(pt, 0.0, gh)
+        gk = np.where(pt, 0.0, gk)
+        # each segment's length and curvature: the translation and rotation of its end pose
+        xe, ye, he = xs[1:], ys[1:], hs[1:]
+        te = np.column_stack([np.cos(he), np.sin(he)])
+        chord = np.column_stack([xe - xs[:-1], ye - ys[:-1]])
+        kL = k * L
+        tiny = np.abs(kL) < 1e-4
+        kd = np.where(tiny, 1.0, k)
+        hm = hs[:-1] + 2.0 * kL / 3.0  # d(end)/dk = int_0^L s n(s) ds; small kL: L^2/2 n(h + 2kL/3)
+        dk = np.where(tiny[:, None], (L ** 2 / 2)[:, None] * np.column_stack([-np.sin(hm), np.cos(hm)]),
+                      (L[:, None] * te - chord) / kd[:, None])
+        AL = np.column_stack([te[:, 0] + k * ye, te[:, 1] - k * xe, k])
+        Ak = np.column_stack([dk[:, 0] + L * ye, dk[:, 1] - L * xe, L])
+        A0 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [y0[0], -x0[0], 1.0]])
+        w0 = np.array([0.0, 0.0, 1.0])
+        arcs = ~straight
+        A = np.vstack([A0, AL, Ak[arcs]])  # (n, 3): the parameters' rigid moves of later poses
+        w = np.concatenate([w0, k, L[arcs]])
+        seg = np.concatenate([[-1, -1, -1], np.arange(m), np.nonzero(arcs)[0]])
+
+        def moved(gx, gy, gh, q):
+            """Derivatives (len(q), n) of quantities with gradients (gx, gy, gh) in poses q."""
+            G = np.column_stack([gx, gy, gh])
+            s = gy * xs[q] - gx * ys[q]
+            return np.where(q[:, None] > seg[None, :], G @ A.T + s[:, None] * w[None, :], 0.0)
+
+        Jp = moved(gx, gy, gh, q)
+        own = (mode == 0) & arcs[c]
+        col = 3 + m + np.cumsum(arcs) - 1  # segment -> its curvature's column
+        Jp[rows[own], col[c[own]]] += gk[own]
+        # the joints' distance along the points: the lengths before them
+        first = np.searchsorted(owner, np.arange(1, m))
+        joints = _JOINT_W * (np.cumsum(L)[:-1] - self.u[np.minimum(first, len(self.u) - 1)])
+        Jj = np.zeros((m - 1, len(p)))
+        Jj[:, 3:3 + m] = _JOINT_W * np.tril(np.ones((m - 1, m)))
+        one, zero = np.ones(1), np.zeros(1)
+        qm = np.array([m])
+        if not self.closed:
+            r_end = np.array([xs[0] - X[0], ys[0] - Y[0], xs[-1] - X[-1], ys[-1] - Y[-1]])
+            Je = np.zeros((4, len(p)))
+            Je[0, 0] = Je[1, 1] = 1.0
+            Je[2] = moved(one, zero, zero, qm)[0]
+            Je[3] = moved(zero, one, zero, qm)[0]
+        else:
+            r_end = _CLOSE_W * np.array([xs[-1] - x0[0], ys[-1] - y0[0], hs[-1] - h0[0] - self.turns])
+            Je = np.vstack([moved(one, zero, zero, qm), moved(zero, one, zero, qm), moved(zero, zero, one, qm)])
+            Je[:, :3] -= np.eye(3)
+            Je *= _CLOSE_W
+        return np.concatenate([r, joints, r_end]), np.vstack([Jp, Jj, Je])
+
     def deviation(self, p, straight, owner):
         """Each point's distance to the chain (its candidates' pieces) and the piece, for one vector."""
         x0, y0, h0, L, k = self.unpack(p, straight)
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         cand = self.candidates(owner, L.shape[1])
-        clipped, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, _, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         clipped = clipped[0]
         best = np.argmin(np.abs(clipped), axis=1)
         rows = np.arange(len(best))
@@ -355,7 +461,7 @@ class _Chain:
 
 
 def _lm(chain, p, straight, owner, iters=40):
-    """Levenberg-Marquardt on the chain's parameters (forward-difference Jacobian, one batch)."""
+    """Levenberg-Marquardt on the chain's parameters (the exact Jacobian of :meth:`_Chain.jacobian`)."""
     m = len(straight)
     n = len(p)
     lo = np.concatenate([[-np.inf] * 3, np.full(m, 0.2 * LENGTH_MIN), np.full(n - 3 - m, -1.0 / RADIUS_MIN)])
@@ -364,10 +470,8 @@ def _lm(chain, p, straight, owner, iters=40):
     r = chain.residuals(p, straight, owner)[0]
     cost = r @ r
     lam = 1e-3
-    steps = np.where(np.arange(n) < 3 + m, 1e-6, 1e-8)
     for _ in range(iters):
-        Q = p[None, :] + np.diag(steps)
-        J = ((chain.residuals(Q, straight, owner) - r[None, :]) / steps[:, None]).T
+        r, J = chain.jacobian(p, straight, owner)
         A = J.T @ J
         g = J.T @ r
         diag = np.diag(A).copy() + 1e-12
