@@ -1,6 +1,6 @@
 """A centreline fitted with straights and constant-radius arcs, and the centreline of a cone map.
 
-Pure geometry (numpy only): points in, segments out; the files are read by
+Pure geometry (numpy; threadpoolctl keeps BLAS on one thread): points in, segments out; the files are read by
 :mod:`dil_app.config.cone_map` and :mod:`dil_app.config.gpx_file`.
 
 :func:`fit_arcs` fits a tangent-continuous chain of straights and arcs (the segment types of
@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 #: smallest radius [m] a fitted arc may have (the course file's own limit is 1 m)
 RADIUS_MIN = 2.0
@@ -511,6 +512,10 @@ def fit_arcs(points: np.ndarray, *, closed: bool, tolerance: float = 0.10,
              start_length: float = 10.0, merge: bool = True) -> ArcFit:
     """Fit straights and arcs to ordered centreline points within ``tolerance``.
 
+    BLAS runs on one thread meanwhile: the fit's matrices are small (the 52-point Oschersleben
+    route: ~230 parameters), where threads only synchronise, and on a loaded machine a solve
+    with two threads took 50 times as long as with one.
+
     Args:
         points: Centreline points (N, 2) [m] in driving order, roughly evenly spaced (a closed
             course without its repeated first point). The chain starts at the first point.
@@ -526,7 +531,11 @@ def fit_arcs(points: np.ndarray, *, closed: bool, tolerance: float = 0.10,
         FitError: Fewer than 4 points, or the tolerance is not reached with segments of
             at least ``LENGTH_MIN``.
     """
-    pts = np.asarray(points, float)
+    with threadpool_limits(1, user_api="blas"):
+        return _fit_arcs(np.asarray(points, float), closed, tolerance, start_length, merge)
+
+
+def _fit_arcs(pts, closed, tolerance, start_length, merge):
     if len(pts) < 4:
         raise FitError(f"{len(pts)} centreline points; at least 4 are needed")
     u = arc_length(np.vstack([pts, pts[:1]]) if closed else pts)
