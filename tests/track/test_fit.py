@@ -96,3 +96,37 @@ def test_cones_are_ordered_along_the_course_and_the_centreline_lies_between_them
     # cones of the 7 m inner edge would cut it by 4^2 / (8 x 7) = 0.29 m
     _, dl = truth.project(lc[:, 0], lc[:, 1])
     assert np.abs(dl - 2.0).max() < 0.10
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_the_chains_jacobian_is_the_derivative_of_its_residuals(closed):
+    """The fitter's exact Jacobian (rigid moves of the later poses) against central differences,
+    on a chain far from fitted: noisy points, straights among the arcs, an open chain's points
+    beyond its ends."""
+    from dil_app.track.fit import _Chain, arc_length
+
+    rng = np.random.default_rng(0)
+    segs = [Segment("straight", 40.0), Segment("turn_right", math.pi * 8.0, 8.0, 180.0), Segment("straight", 30.0)]
+    if closed:
+        segs = [Segment("straight", 50.0), Segment("turn_left", math.pi * 10, 10.0, 180.0),
+                Segment("straight", 50.0), Segment("turn_left", math.pi * 10, 10.0, 180.0)]
+    truth = Course(segs, closed=closed, cone_spacing=0.0)
+    pts = sampled(truth) + rng.normal(0.0, 0.3, (int(math.ceil(truth.length)), 2))
+    u = arc_length(np.vstack([pts, pts[:1]]) if closed else pts)[:len(pts)]
+    chain = _Chain(pts, u, closed, 2 * math.pi if closed else 0.0)
+    m = 15
+    straight = np.zeros(m, bool)
+    straight[[2, 7]] = True
+    owner = np.minimum((u / u[-1] * m).astype(int), m - 1)
+    L = truth.length / m * (1.0 + rng.normal(0.0, 0.05, m))
+    p = np.concatenate([[pts[0, 0] + 0.5, pts[0, 1] - 0.3, 0.05], L, rng.normal(0.0, 0.05, m)[~straight]])
+    r, J = chain.jacobian(p, straight, owner)
+    np.testing.assert_array_equal(r, chain.residuals(p, straight, owner)[0])
+    h = 1e-6
+    E = np.eye(len(p)) * h
+    fd = (chain.residuals(p + E, straight, owner) - chain.residuals(p - E, straight, owner)).T / (2 * h)
+    assert np.abs(J).max() > 100.0  # the lever arms of the start pose and the early segments
+    scale = np.abs(fd).max(axis=0)  # each parameter's largest derivative
+    assert np.all(scale > 0.0)  # every parameter moves some residual
+    err = np.abs(J - fd) / scale
+    assert err.max() < 1e-5, f"parameter {np.unravel_index(err.argmax(), err.shape)[1]}: {err.max():.2e}"
