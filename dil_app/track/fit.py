@@ -42,6 +42,12 @@ LENGTH_MIN = 1.0
 _CLOSE_W = 1.0e3
 #: weight of a joint's distance along the course from its segment's first point (m per m)
 _JOINT_W = 0.01
+#: weight of a point's distance beyond the ends of its piece, along it (m per m): with the
+#: lateral distance to the piece's extension alone, a piece could shrink away from its points
+#: while they stayed on its extended line or circle (a fit of the route's first 20 points ended
+#: with 10 points on a 4 m arc, 7.3 m from it); with it, a point's two residuals are its offset
+#: from the piece itself
+_OVER_W = 1.0
 
 
 class FitError(ValueError):
@@ -323,19 +329,22 @@ class _Chain:
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         m = L.shape[1]
         cand = self.candidates(owner, m)
-        clipped, ext, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         best = np.argmin(np.abs(clipped), axis=2)[..., None]
         r = np.take_along_axis(ext, best, axis=2)[..., 0]
+        seg = np.take_along_axis(cand[None, :, :].repeat(len(x0), 0), best, axis=2)[..., 0]
+        u_b = np.take_along_axis(uu, best, axis=2)[..., 0]
+        L_b = np.take_along_axis(L, seg, axis=1)
+        over = _OVER_W * np.where(u_b < 0.0, u_b, np.where(u_b > L_b, u_b - L_b, 0.0))
         if not self.closed:  # beyond the open chain's ends: the distance to its end point
-            seg = cand[None, :, :].repeat(len(x0), 0)
-            seg = np.take_along_axis(seg, best, axis=2)[..., 0]
             end = (seg == 0) | (seg == m - 1)
             r = np.where(end, np.take_along_axis(clipped, best, axis=2)[..., 0], r)
+            over = np.where(end, 0.0, over)
         # the joints stay near the first point of their segment along the points (weakly:
         # a joint slid along a constant curvature changes nothing else, and must not drift)
         first = np.searchsorted(owner, np.arange(1, m))
         joints = _JOINT_W * (np.cumsum(L, axis=1)[:, :-1] - self.u[np.minimum(first, len(self.u) - 1)][None, :])
-        parts = [r, joints]
+        parts = [r, over, joints]
         if not self.closed:  # an open chain runs from the first point to the last, no farther
             parts.append(np.column_stack([xs[:, 0] - self.px[0], ys[:, 0] - self.py[0],
                                           xs[:, -1] - self.px[-1], ys[:, -1] - self.py[-1]]))
@@ -400,6 +409,21 @@ class _Chain:
         gy = np.where(pt, -sgn * (Y - yq) / d, gy)
         gh = np.where(pt, 0.0, gh)
         gk = np.where(pt, 0.0, gk)
+        # beyond the piece's ends, along it: u (before its start) or u - L (after its end)
+        Lc = L[c]
+        before, after = (u_c < 0.0) & (mode == 0), (u_c > Lc) & (mode == 0)
+        if not self.closed:
+            before, after = before & ~end, after & ~end
+        over = _OVER_W * np.where(before, u_c, np.where(after, u_c - Lc, 0.0))
+        ux_a = np.sign(ks) * (Y - cy) / R ** 2 / np.abs(ks)  # u = a / |k|, a the angle about the centre
+        uy_a = -np.sign(ks) * (X - cx) / R ** 2 / np.abs(ks)
+        uh_a = ux_a * (-cs / ks) + uy_a * (-sn / ks) - 1.0 / ks
+        uk_a = (ux_a * sn - uy_a * cs) / ks ** 2 - u_c / ks
+        on = before | after
+        ox = _OVER_W * np.where(on, np.where(flat, -cs, ux_a), 0.0)
+        oy = _OVER_W * np.where(on, np.where(flat, -sn, uy_a), 0.0)
+        oh = _OVER_W * np.where(on, np.where(flat, e_l, uh_a), 0.0)
+        ok = _OVER_W * np.where(on, np.where(flat, 0.0, uk_a), 0.0)
         # each segment's length and curvature: the translation and rotation of its end pose
         xe, ye, he = xs[1:], ys[1:], hs[1:]
         te = np.column_stack([np.cos(he), np.sin(he)])
@@ -429,6 +453,9 @@ class _Chain:
         own = (mode == 0) & arcs[c]
         col = 3 + m + np.cumsum(arcs) - 1  # segment -> its curvature's column
         Jp[rows[own], col[c[own]]] += gk[own]
+        Jo = moved(ox, oy, oh, c)
+        Jo[rows[own], col[c[own]]] += ok[own]
+        Jo[rows[after], 3 + c[after]] -= _OVER_W
         # the joints' distance along the points: the lengths before them
         first = np.searchsorted(owner, np.arange(1, m))
         joints = _JOINT_W * (np.cumsum(L)[:-1] - self.u[np.minimum(first, len(self.u) - 1)])
@@ -447,7 +474,7 @@ class _Chain:
             Je = np.vstack([moved(one, zero, zero, qm), moved(zero, one, zero, qm), moved(zero, zero, one, qm)])
             Je[:, :3] -= np.eye(3)
             Je *= _CLOSE_W
-        return np.concatenate([r, joints, r_end]), np.vstack([Jp, Jj, Je])
+        return np.concatenate([r, over, joints, r_end]), np.vstack([Jp, Jo, Jj, Je])
 
     def deviation(self, p, straight, owner):
         """Each point's distance to the chain (its candidates' pieces) and the piece, for one vector."""
