@@ -266,19 +266,26 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     its ends), to its infinite extension (line or full circle), and the distance along the
     piece of the foot point [m], each (B, P, C).
     """
-    x0, y0, h0, Lc, kc = xs[:, cand], ys[:, cand], hs[:, cand], L[:, cand], k[:, cand]
-    X, Y = px[None, :, None], py[None, :, None]
+    m = L.shape[1]
+    x0, y0, h0 = xs[:, :m], ys[:, :m], hs[:, :m]
+    # what depends on the segment alone, once a segment (B, m), then picked for each candidate
     c, s = np.cos(h0), np.sin(h0)
-    straight = np.abs(kc) < 1e-9
-    ks = np.where(straight, 1.0, kc)
-    # arcs: centre, radius, angle from the start
-    cx, cy = x0 - s / ks, y0 + c / ks
+    straight = np.abs(k) < 1e-9
+    ks = np.where(straight, 1.0, k)
+    cx, cy = x0 - s / ks, y0 + c / ks  # an arc's centre
+    sweep = np.abs(ks) * L
+    phi0 = np.arctan2(y0 - cy, x0 - cx)
+    gap = (2 * np.pi - np.minimum(sweep, 2 * np.pi)) / 2
+    h1 = h0 + k * L
+    x1 = np.where(straight, x0 + L * c, cx + np.sin(h1) / ks)
+    y1 = np.where(straight, y0 + L * s, cy - np.cos(h1) / ks)
+    x0, y0, c, s, straight, ks, cx, cy, phi0, gap, x1, y1, Lc = (
+        v[:, cand] for v in (x0, y0, c, s, straight, ks, cx, cy, phi0, gap, x1, y1, L))
+    X, Y = px[None, :, None], py[None, :, None]
+    # arcs: radius and angle from the start
     r = np.hypot(X - cx, Y - cy)
     ext_arc = np.sign(ks) * (1.0 / np.abs(ks) - r)
-    sweep = np.abs(ks) * Lc
-    phi = np.arctan2(Y - cy, X - cx) - np.arctan2(y0 - cy, x0 - cx)
-    a = np.sign(ks) * phi
-    gap = (2 * np.pi - np.minimum(sweep, 2 * np.pi)) / 2
+    a = np.sign(ks) * (np.arctan2(Y - cy, X - cx) - phi0)
     a = np.mod(a + gap, 2 * np.pi) - gap  # in [-gap, sweep + gap)
     u_arc = a / np.abs(ks)
     # straights
@@ -287,9 +294,6 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     u = np.where(straight, u_st, u_arc)
     ext = np.where(straight, ext_st, ext_arc)
     # beyond an end: the distance to that end point, with the sign of the lateral side
-    h1 = h0 + kc * Lc
-    x1 = np.where(straight, x0 + Lc * c, cx + np.sin(h1) / ks)
-    y1 = np.where(straight, y0 + Lc * s, cy - np.cos(h1) / ks)
     d_start = np.hypot(X - x0, Y - y0)
     d_end = np.hypot(X - x1, Y - y1)
     sgn = np.where(ext >= 0.0, 1.0, -1.0)
@@ -352,8 +356,10 @@ class _Chain:
             parts.append(_CLOSE_W * np.column_stack([xs[:, -1] - x0, ys[:, -1] - y0, hs[:, -1] - h0 - self.turns]))
         return np.concatenate(parts, axis=1)
 
-    def jacobian(self, p, straight, owner):
-        """The residuals (R,) of one parameter vector (n,) and their exact derivatives (R, n).
+    def jacobian(self, p, straight, owner, compact=True):
+        """The residuals (R,) of one parameter vector (n,) and their exact derivatives (R, n);
+        ``compact``: without the along-the-piece rows of points within their pieces (zero, as
+        their derivatives: they add nothing to J'J or J'r, and are most of those rows).
 
         A point's residual is its distance to one piece (its best candidate, as in
         :meth:`residuals`), a function of that piece's start pose (x, y, h) and own curvature,
@@ -453,9 +459,12 @@ class _Chain:
         own = (mode == 0) & arcs[c]
         col = 3 + m + np.cumsum(arcs) - 1  # segment -> its curvature's column
         Jp[rows[own], col[c[own]]] += gk[own]
-        Jo = moved(ox, oy, oh, c)
-        Jo[rows[own], col[c[own]]] += ok[own]
+        Jo = np.zeros((len(c), len(p)))
+        Jo[on] = moved(ox[on], oy[on], oh[on], c[on])
+        Jo[rows[own & on], col[c[own & on]]] += ok[own & on]
         Jo[rows[after], 3 + c[after]] -= _OVER_W
+        if compact:
+            Jo, over = Jo[on], over[on]
         # the joints' distance along the points: the lengths before them
         first = np.searchsorted(owner, np.arange(1, m))
         joints = _JOINT_W * (np.cumsum(L)[:-1] - self.u[np.minimum(first, len(self.u) - 1)])

@@ -120,7 +120,7 @@ def test_the_chains_jacobian_is_the_derivative_of_its_residuals(closed):
     owner = np.minimum((u / u[-1] * m).astype(int), m - 1)
     L = truth.length / m * (1.0 + rng.normal(0.0, 0.05, m))
     p = np.concatenate([[pts[0, 0] + 0.5, pts[0, 1] - 0.3, 0.05], L, rng.normal(0.0, 0.05, m)[~straight]])
-    r, J = chain.jacobian(p, straight, owner)
+    r, J = chain.jacobian(p, straight, owner, compact=False)
     np.testing.assert_array_equal(r, chain.residuals(p, straight, owner)[0])
     h = 1e-6
     E = np.eye(len(p)) * h
@@ -130,3 +130,9 @@ def test_the_chains_jacobian_is_the_derivative_of_its_residuals(closed):
     assert np.all(scale > 0.0)  # every parameter moves some residual
     err = np.abs(J - fd) / scale
     assert err.max() < 1e-5, f"parameter {np.unravel_index(err.argmax(), err.shape)[1]}: {err.max():.2e}"
+    # the compact form leaves out rows that are zero in r and J alike, and only those
+    rc, Jc = chain.jacobian(p, straight, owner)
+    zero = (r == 0.0) & np.all(J == 0.0, axis=1)
+    assert 0 < len(r) - len(rc) == np.count_nonzero(zero)
+    np.testing.assert_array_equal(Jc, J[~zero])
+    np.testing.assert_array_equal(rc, r[~zero])
