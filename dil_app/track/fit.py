@@ -11,7 +11,9 @@ distance of any point from the chain is within a tolerance:
    whose curvature is the slope of the points' heading over it;
 2. the whole chain (start pose, every length and curvature; a closed course also its closure,
    end pose = start pose, as heavily weighted residuals) is refined by Levenberg-Marquardt on
-   the points' signed lateral distances;
+   the points' signed lateral distances from their pieces' extensions and, for a point beyond
+   its piece's ends, its distance beyond them along the piece, with the exact Jacobian (a
+   change of one segment moves every later pose rigidly: :meth:`_Chain.jacobian`);
 3. every piece whose points lie farther than the tolerance is split in two and 2. repeats;
 4. neighbours are merged, and flat arcs made straights, one at a time, each kept only if the
    refitted chain still holds the tolerance: the fewest segments found this way, not a global

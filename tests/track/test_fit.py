@@ -47,7 +47,6 @@ def test_a_straight_and_a_hairpin_come_back_as_such():
     assert fit.max_deviation <= 0.10
 
 
-@pytest.mark.slow  # ~15 s under load: the merging tries many chains
 def test_a_closed_stadium_with_noise_holds_the_tolerance_and_closes():
     truth = Course([Segment("straight", 50.0), Segment("turn_left", math.pi * 10, 10.0, 180.0),
                     Segment("straight", 50.0), Segment("turn_left", math.pi * 10, 10.0, 180.0)],

@@ -69,3 +69,35 @@ def test_the_gpx_course_is_made_from_the_shipped_source_and_follows_it():
     assert abs(np.abs(d).max() - stated) < 2e-3  # the stated deviation is the course's, as written
     _, d = c.project(xy[:, 0], xy[:, 1])  # the drawn points themselves: within the import's --tolerance
     assert np.abs(d).max() <= 2.5
+
+
+def test_the_gpx_routes_first_20_points_fit_within_the_tolerance():
+    """An open stretch of the route, the case where a piece used to shrink away from its points
+    (10 points left on the extension of a 4 m arc, 7.3 m from it: no fit at 2.5 m); each point
+    is now also pulled along its piece when beyond its ends."""
+    from dil_app.config.course_import import POINT_SPACING
+    from dil_app.config.gpx_file import read_gpx
+    from dil_app.track.fit import fit_arcs, resample
+
+    xy, _ = read_gpx(TRACKS_DIR / "sources" / "oschersleben_ccourse-ONTRACK.gpx")
+    pts = resample(xy[:20], POINT_SPACING, False)
+    fit = fit_arcs(pts, closed=False, tolerance=2.5)
+    assert fit.max_deviation <= 2.5
+    assert 2 <= len(fit.segments) <= 10  # ~400 m of a straight, two corners and a straight
+    assert sum(s.length for s in fit.segments) == pytest.approx(
+        float(np.hypot(*np.diff(pts, axis=0).T).sum()), rel=0.01)
+
+
+@pytest.mark.slow  # ~30 s on the shared 2-core machine (python -m dil_app.config.bench_import times it)
+def test_the_gpx_course_reimports_with_the_shipped_segments_within_its_tolerance():
+    """`dil import-course` of the shipped GPX as the header says it was made: the shipped
+    course's segment kinds in its order, within --tolerance 2.5, as close as the shipped one."""
+    from dil_app.config.course_import import import_gpx
+
+    imp = import_gpx(TRACKS_DIR / "sources" / "oschersleben_ccourse-ONTRACK.gpx", width=10.0, tolerance=2.5)
+    shipped = load_course("oschersleben_c_course")
+    assert [s.kind for s in imp.course.segments] == [s.kind for s in shipped.segments]
+    assert imp.max_deviation <= 2.5
+    _, d = shipped.project(imp.points[:, 0], imp.points[:, 1])
+    assert imp.max_deviation <= np.abs(d).max() + 0.01
+    assert imp.course.length == pytest.approx(shipped.length, abs=1.0)
