@@ -47,6 +47,7 @@ def _kinds(segments) -> str:
 
 
 def run(points: int | None = None, repeat: int = 1) -> None:
+    """Import the route (all of it, or its first ``points`` points) ``repeat`` times and print the figures."""
     raw, _ = read_gpx(GPX)
     what = f"{GPX.name}, {len(raw)} points" if points is None else f"{GPX.name}, its first {points} points (open)"
     print(f"dil import-course {what}, --width {WIDTH:g} --tolerance {TOLERANCE:g}")
@@ -80,6 +81,7 @@ def run(points: int | None = None, repeat: int = 1) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``python -m dil_app.config.bench_import [--points N] [--repeat N]``."""
     ap = argparse.ArgumentParser(prog="python -m dil_app.config.bench_import", description=__doc__.split("\n")[0])
     ap.add_argument("--points", type=int, default=None, help="the route's first N points only (open)")
     ap.add_argument("--repeat", type=int, default=1, help="imports to time (default 1)")
