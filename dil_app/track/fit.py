@@ -1,6 +1,6 @@
 """A centreline fitted with straights and constant-radius arcs, and the centreline of a cone map.
 
-Pure geometry (numpy only): points in, segments out; the files are read by
+Pure geometry (numpy; threadpoolctl keeps BLAS on one thread): points in, segments out; the files are read by
 :mod:`dil_app.config.cone_map` and :mod:`dil_app.config.gpx_file`.
 
 :func:`fit_arcs` fits a tangent-continuous chain of straights and arcs (the segment types of
@@ -11,7 +11,9 @@ distance of any point from the chain is within a tolerance:
    whose curvature is the slope of the points' heading over it;
 2. the whole chain (start pose, every length and curvature; a closed course also its closure,
    end pose = start pose, as heavily weighted residuals) is refined by Levenberg-Marquardt on
-   the points' signed lateral distances;
+   the points' signed lateral distances from their pieces' extensions and, for a point beyond
+   its piece's ends, its distance beyond them along the piece, with the exact Jacobian (a
+   change of one segment moves every later pose rigidly: :meth:`_Chain.jacobian`);
 3. every piece whose points lie farther than the tolerance is split in two and 2. repeats;
 4. neighbours are merged, and flat arcs made straights, one at a time, each kept only if the
    refitted chain still holds the tolerance: the fewest segments found this way, not a global
@@ -30,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 #: smallest radius [m] a fitted arc may have (the course file's own limit is 1 m)
 RADIUS_MIN = 2.0
@@ -41,6 +44,12 @@ LENGTH_MIN = 1.0
 _CLOSE_W = 1.0e3
 #: weight of a joint's distance along the course from its segment's first point (m per m)
 _JOINT_W = 0.01
+#: weight of a point's distance beyond the ends of its piece, along it (m per m): with the
+#: lateral distance to the piece's extension alone, a piece could shrink away from its points
+#: while they stayed on its extended line or circle (a fit of the route's first 20 points ended
+#: with 10 points on a 4 m arc, 7.3 m from it); with it, a point's two residuals are its offset
+#: from the piece itself
+_OVER_W = 1.0
 
 
 class FitError(ValueError):
@@ -259,19 +268,26 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     its ends), to its infinite extension (line or full circle), and the distance along the
     piece of the foot point [m], each (B, P, C).
     """
-    x0, y0, h0, Lc, kc = xs[:, cand], ys[:, cand], hs[:, cand], L[:, cand], k[:, cand]
-    X, Y = px[None, :, None], py[None, :, None]
+    m = L.shape[1]
+    x0, y0, h0 = xs[:, :m], ys[:, :m], hs[:, :m]
+    # what depends on the segment alone, once a segment (B, m), then picked for each candidate
     c, s = np.cos(h0), np.sin(h0)
-    straight = np.abs(kc) < 1e-9
-    ks = np.where(straight, 1.0, kc)
-    # arcs: centre, radius, angle from the start
-    cx, cy = x0 - s / ks, y0 + c / ks
+    straight = np.abs(k) < 1e-9
+    ks = np.where(straight, 1.0, k)
+    cx, cy = x0 - s / ks, y0 + c / ks  # an arc's centre
+    sweep = np.abs(ks) * L
+    phi0 = np.arctan2(y0 - cy, x0 - cx)
+    gap = (2 * np.pi - np.minimum(sweep, 2 * np.pi)) / 2
+    h1 = h0 + k * L
+    x1 = np.where(straight, x0 + L * c, cx + np.sin(h1) / ks)
+    y1 = np.where(straight, y0 + L * s, cy - np.cos(h1) / ks)
+    x0, y0, c, s, straight, ks, cx, cy, phi0, gap, x1, y1, Lc = (
+        v[:, cand] for v in (x0, y0, c, s, straight, ks, cx, cy, phi0, gap, x1, y1, L))
+    X, Y = px[None, :, None], py[None, :, None]
+    # arcs: radius and angle from the start
     r = np.hypot(X - cx, Y - cy)
     ext_arc = np.sign(ks) * (1.0 / np.abs(ks) - r)
-    sweep = np.abs(ks) * Lc
-    phi = np.arctan2(Y - cy, X - cx) - np.arctan2(y0 - cy, x0 - cx)
-    a = np.sign(ks) * phi
-    gap = (2 * np.pi - np.minimum(sweep, 2 * np.pi)) / 2
+    a = np.sign(ks) * (np.arctan2(Y - cy, X - cx) - phi0)
     a = np.mod(a + gap, 2 * np.pi) - gap  # in [-gap, sweep + gap)
     u_arc = a / np.abs(ks)
     # straights
@@ -280,14 +296,11 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     u = np.where(straight, u_st, u_arc)
     ext = np.where(straight, ext_st, ext_arc)
     # beyond an end: the distance to that end point, with the sign of the lateral side
-    h1 = h0 + kc * Lc
-    x1 = np.where(straight, x0 + Lc * c, cx + np.sin(h1) / ks)
-    y1 = np.where(straight, y0 + Lc * s, cy - np.cos(h1) / ks)
     d_start = np.hypot(X - x0, Y - y0)
     d_end = np.hypot(X - x1, Y - y1)
     sgn = np.where(ext >= 0.0, 1.0, -1.0)
     clipped = np.where(u < 0.0, sgn * d_start, np.where(u > Lc, sgn * d_end, ext))
-    return clipped, ext
+    return clipped, ext, u
 
 
 class _Chain:
@@ -322,19 +335,22 @@ class _Chain:
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         m = L.shape[1]
         cand = self.candidates(owner, m)
-        clipped, ext = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         best = np.argmin(np.abs(clipped), axis=2)[..., None]
         r = np.take_along_axis(ext, best, axis=2)[..., 0]
+        seg = np.take_along_axis(cand[None, :, :].repeat(len(x0), 0), best, axis=2)[..., 0]
+        u_b = np.take_along_axis(uu, best, axis=2)[..., 0]
+        L_b = np.take_along_axis(L, seg, axis=1)
+        over = _OVER_W * np.where(u_b < 0.0, u_b, np.where(u_b > L_b, u_b - L_b, 0.0))
         if not self.closed:  # beyond the open chain's ends: the distance to its end point
-            seg = cand[None, :, :].repeat(len(x0), 0)
-            seg = np.take_along_axis(seg, best, axis=2)[..., 0]
             end = (seg == 0) | (seg == m - 1)
             r = np.where(end, np.take_along_axis(clipped, best, axis=2)[..., 0], r)
+            over = np.where(end, 0.0, over)
         # the joints stay near the first point of their segment along the points (weakly:
         # a joint slid along a constant curvature changes nothing else, and must not drift)
         first = np.searchsorted(owner, np.arange(1, m))
         joints = _JOINT_W * (np.cumsum(L, axis=1)[:, :-1] - self.u[np.minimum(first, len(self.u) - 1)][None, :])
-        parts = [r, joints]
+        parts = [r, over, joints]
         if not self.closed:  # an open chain runs from the first point to the last, no farther
             parts.append(np.column_stack([xs[:, 0] - self.px[0], ys[:, 0] - self.py[0],
                                           xs[:, -1] - self.px[-1], ys[:, -1] - self.py[-1]]))
@@ -342,12 +358,141 @@ class _Chain:
             parts.append(_CLOSE_W * np.column_stack([xs[:, -1] - x0, ys[:, -1] - y0, hs[:, -1] - h0 - self.turns]))
         return np.concatenate(parts, axis=1)
 
+    def jacobian(self, p, straight, owner, compact=True):
+        """The residuals (R,) of one parameter vector (n,) and their exact derivatives (R, n);
+        ``compact``: without the along-the-piece rows of points within their pieces (zero, as
+        their derivatives: they add nothing to J'J or J'r, and are most of those rows).
+
+        A point's residual is its distance to one piece (its best candidate, as in
+        :meth:`residuals`), a function of that piece's start pose (x, y, h) and own curvature,
+        or, beyond an open chain's end, of the end pose; call it the point's reference pose q.
+        A change of segment j's length or curvature moves every later pose rigidly: segment
+        j's end pose by a translation t and a rotation w about it, so pose q (q > j) by
+        ``(t_x - w (y_q - y_e), t_y + w (x_q - x_e), w)``. The derivative of a residual is its
+        gradient g with respect to its reference pose dotted with that: one (P, 3) x (3, n)
+        product instead of n evaluations of every point's distance (the forward differences
+        this replaced cost O(n P) distance evaluations an iteration).
+        """
+        x0, y0, h0, L, k = self.unpack(p, straight)
+        xs, ys, hs = _chain(x0, y0, h0, L, k)
+        m = L.shape[1]
+        cand = self.candidates(owner, m)
+        clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, ext, uu = clipped[0], ext[0], uu[0]
+        rows = np.arange(len(self.px))
+        best = np.argmin(np.abs(clipped), axis=1)
+        c = cand[rows, best]
+        r = ext[rows, best]
+        u_c = uu[rows, best]
+        xs, ys, hs, L, k = xs[0], ys[0], hs[0], L[0], k[0]
+        X, Y = self.px, self.py
+        mode = np.zeros(len(c), int)  # 0 the piece's extension, 1 its start point, 2 its end point
+        if not self.closed:
+            end = (c == 0) | (c == m - 1)
+            r = np.where(end, clipped[rows, best], r)
+            mode = np.where(end & (u_c < 0.0), 1, np.where(end & (u_c > L[c]), 2, 0))
+        q = np.where(mode == 2, c + 1, c)
+        xq, yq, hq = xs[q], ys[q], hs[q]
+        kc = k[c]
+        cs, sn = np.cos(hq), np.sin(hq)
+        flat = np.abs(kc) < 1e-9
+        ks = np.where(flat, 1.0, kc)
+        # the extension: an arc's signed distance sgn(k) (1/|k| - |X - centre|), a line's lateral offset
+        cx, cy = xq - sn / ks, yq + cs / ks
+        R = np.maximum(np.hypot(X - cx, Y - cy), 1e-300)
+        gx_a, gy_a = np.sign(ks) * (X - cx) / R, np.sign(ks) * (Y - cy) / R
+        gh_a = -(gx_a * cs + gy_a * sn) / ks
+        gk_a = -1.0 / ks ** 2 + (gx_a * sn - gy_a * cs) / ks ** 2
+        u_l = (X - xq) * cs + (Y - yq) * sn
+        e_l = -(X - xq) * sn + (Y - yq) * cs
+        gx = np.where(flat, sn, gx_a)
+        gy = np.where(flat, -cs, gy_a)
+        gh = np.where(flat, -u_l, gh_a)
+        gk = np.where(flat, -(u_l ** 2 + e_l ** 2) / 2, gk_a)
+        # beyond an end: the distance to the end point, with the side's sign
+        d = np.maximum(np.hypot(X - xq, Y - yq), 1e-300)
+        sgn = np.where(ext[rows, best] >= 0.0, 1.0, -1.0)
+        pt = mode > 0
+        gx = np.where(pt, -sgn * (X - xq) / d, gx)
+        gy = np.where(pt, -sgn * (Y - yq) / d, gy)
+        gh = np.where(pt, 0.0, gh)
+        gk = np.where(pt, 0.0, gk)
+        # beyond the piece's ends, along it: u (before its start) or u - L (after its end)
+        Lc = L[c]
+        before, after = (u_c < 0.0) & (mode == 0), (u_c > Lc) & (mode == 0)
+        if not self.closed:
+            before, after = before & ~end, after & ~end
+        over = _OVER_W * np.where(before, u_c, np.where(after, u_c - Lc, 0.0))
+        ux_a = np.sign(ks) * (Y - cy) / R ** 2 / np.abs(ks)  # u = a / |k|, a the angle about the centre
+        uy_a = -np.sign(ks) * (X - cx) / R ** 2 / np.abs(ks)
+        uh_a = ux_a * (-cs / ks) + uy_a * (-sn / ks) - 1.0 / ks
+        uk_a = (ux_a * sn - uy_a * cs) / ks ** 2 - u_c / ks
+        on = before | after
+        ox = _OVER_W * np.where(on, np.where(flat, -cs, ux_a), 0.0)
+        oy = _OVER_W * np.where(on, np.where(flat, -sn, uy_a), 0.0)
+        oh = _OVER_W * np.where(on, np.where(flat, e_l, uh_a), 0.0)
+        ok = _OVER_W * np.where(on, np.where(flat, 0.0, uk_a), 0.0)
+        # each segment's length and curvature: the translation and rotation of its end pose
+        xe, ye, he = xs[1:], ys[1:], hs[1:]
+        te = np.column_stack([np.cos(he), np.sin(he)])
+        chord = np.column_stack([xe - xs[:-1], ye - ys[:-1]])
+        kL = k * L
+        tiny = np.abs(kL) < 1e-4
+        kd = np.where(tiny, 1.0, k)
+        hm = hs[:-1] + 2.0 * kL / 3.0  # d(end)/dk = int_0^L s n(s) ds; small kL: L^2/2 n(h + 2kL/3)
+        dk = np.where(tiny[:, None], (L ** 2 / 2)[:, None] * np.column_stack([-np.sin(hm), np.cos(hm)]),
+                      (L[:, None] * te - chord) / kd[:, None])
+        AL = np.column_stack([te[:, 0] + k * ye, te[:, 1] - k * xe, k])
+        Ak = np.column_stack([dk[:, 0] + L * ye, dk[:, 1] - L * xe, L])
+        A0 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [y0[0], -x0[0], 1.0]])
+        w0 = np.array([0.0, 0.0, 1.0])
+        arcs = ~straight
+        A = np.vstack([A0, AL, Ak[arcs]])  # (n, 3): the parameters' rigid moves of later poses
+        w = np.concatenate([w0, k, L[arcs]])
+        seg = np.concatenate([[-1, -1, -1], np.arange(m), np.nonzero(arcs)[0]])
+
+        def moved(gx, gy, gh, q):
+            """Derivatives (len(q), n) of quantities with gradients (gx, gy, gh) in poses q."""
+            G = np.column_stack([gx, gy, gh])
+            s = gy * xs[q] - gx * ys[q]
+            return np.where(q[:, None] > seg[None, :], G @ A.T + s[:, None] * w[None, :], 0.0)
+
+        Jp = moved(gx, gy, gh, q)
+        own = (mode == 0) & arcs[c]
+        col = 3 + m + np.cumsum(arcs) - 1  # segment -> its curvature's column
+        Jp[rows[own], col[c[own]]] += gk[own]
+        Jo = np.zeros((len(c), len(p)))
+        Jo[on] = moved(ox[on], oy[on], oh[on], c[on])
+        Jo[rows[own & on], col[c[own & on]]] += ok[own & on]
+        Jo[rows[after], 3 + c[after]] -= _OVER_W
+        if compact:
+            Jo, over = Jo[on], over[on]
+        # the joints' distance along the points: the lengths before them
+        first = np.searchsorted(owner, np.arange(1, m))
+        joints = _JOINT_W * (np.cumsum(L)[:-1] - self.u[np.minimum(first, len(self.u) - 1)])
+        Jj = np.zeros((m - 1, len(p)))
+        Jj[:, 3:3 + m] = _JOINT_W * np.tril(np.ones((m - 1, m)))
+        one, zero = np.ones(1), np.zeros(1)
+        qm = np.array([m])
+        if not self.closed:
+            r_end = np.array([xs[0] - X[0], ys[0] - Y[0], xs[-1] - X[-1], ys[-1] - Y[-1]])
+            Je = np.zeros((4, len(p)))
+            Je[0, 0] = Je[1, 1] = 1.0
+            Je[2] = moved(one, zero, zero, qm)[0]
+            Je[3] = moved(zero, one, zero, qm)[0]
+        else:
+            r_end = _CLOSE_W * np.array([xs[-1] - x0[0], ys[-1] - y0[0], hs[-1] - h0[0] - self.turns])
+            Je = np.vstack([moved(one, zero, zero, qm), moved(zero, one, zero, qm), moved(zero, zero, one, qm)])
+            Je[:, :3] -= np.eye(3)
+            Je *= _CLOSE_W
+        return np.concatenate([r, over, joints, r_end]), np.vstack([Jp, Jo, Jj, Je])
+
     def deviation(self, p, straight, owner):
         """Each point's distance to the chain (its candidates' pieces) and the piece, for one vector."""
         x0, y0, h0, L, k = self.unpack(p, straight)
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         cand = self.candidates(owner, L.shape[1])
-        clipped, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
+        clipped, _, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         clipped = clipped[0]
         best = np.argmin(np.abs(clipped), axis=1)
         rows = np.arange(len(best))
@@ -355,7 +500,7 @@ class _Chain:
 
 
 def _lm(chain, p, straight, owner, iters=40):
-    """Levenberg-Marquardt on the chain's parameters (forward-difference Jacobian, one batch)."""
+    """Levenberg-Marquardt on the chain's parameters (the exact Jacobian of :meth:`_Chain.jacobian`)."""
     m = len(straight)
     n = len(p)
     lo = np.concatenate([[-np.inf] * 3, np.full(m, 0.2 * LENGTH_MIN), np.full(n - 3 - m, -1.0 / RADIUS_MIN)])
@@ -364,10 +509,8 @@ def _lm(chain, p, straight, owner, iters=40):
     r = chain.residuals(p, straight, owner)[0]
     cost = r @ r
     lam = 1e-3
-    steps = np.where(np.arange(n) < 3 + m, 1e-6, 1e-8)
     for _ in range(iters):
-        Q = p[None, :] + np.diag(steps)
-        J = ((chain.residuals(Q, straight, owner) - r[None, :]) / steps[:, None]).T
+        r, J = chain.jacobian(p, straight, owner)
         A = J.T @ J
         g = J.T @ r
         diag = np.diag(A).copy() + 1e-12
@@ -407,6 +550,10 @@ def fit_arcs(points: np.ndarray, *, closed: bool, tolerance: float = 0.10,
              start_length: float = 10.0, merge: bool = True) -> ArcFit:
     """Fit straights and arcs to ordered centreline points within ``tolerance``.
 
+    BLAS runs on one thread meanwhile: the fit's matrices are small (the 52-point Oschersleben
+    route: ~230 parameters), where threads only synchronise, and on a loaded machine a solve
+    with two threads took 50 times as long as with one.
+
     Args:
         points: Centreline points (N, 2) [m] in driving order, roughly evenly spaced (a closed
             course without its repeated first point). The chain starts at the first point.
@@ -422,7 +569,11 @@ def fit_arcs(points: np.ndarray, *, closed: bool, tolerance: float = 0.10,
         FitError: Fewer than 4 points, or the tolerance is not reached with segments of
             at least ``LENGTH_MIN``.
     """
-    pts = np.asarray(points, float)
+    with threadpool_limits(1, user_api="blas"):
+        return _fit_arcs(np.asarray(points, float), closed, tolerance, start_length, merge)
+
+
+def _fit_arcs(pts, closed, tolerance, start_length, merge):
     if len(pts) < 4:
         raise FitError(f"{len(pts)} centreline points; at least 4 are needed")
     u = arc_length(np.vstack([pts, pts[:1]]) if closed else pts)
