@@ -48,7 +48,9 @@ _COURSE = ("track.kernels._seg_pose", "track.kernels._seg_pose", "track.kernels.
            "track.kernels.pose_many")
 _AUTOPILOT = ("driver.autopilot_kernel.racing_band", "driver.autopilot_kernel.profile_passes")
 KERNELS: dict[str, tuple[str, ...]] = {
-    "maneuver": _CAR,
+    # the default maneuver runs the shipped controller (YTDC) on the Haldex car: the ECU's two
+    # kernels between the car's (7; 5 with --coupling, as the sweep's and study's fixed runs)
+    "maneuver": (*_CAR[:3], "ecu.kernel.ecu_tick", "ecu.kernel.command_profile", *_CAR[3:]),
     "sim": ("vehicle.tire.rolling_radius", "vehicle.model.run"),  # the rest nested in run or not called
     "autopilot": (*_COURSE, *_AUTOPILOT, "vehicle.tire.mf_forces", *_CAR, "runtime.fastloop.run_blocks"),
     # the viewer's process draws the course (pose_many) beside it, unseen by this notice

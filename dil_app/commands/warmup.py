@@ -47,9 +47,12 @@ _MANEUVER = ("step_steer_left", "--no-record")
 # the controllers the ECU kernel runs (ecu/kernel_host.py _CONTROLLERS) and both estimators of SVC;
 # fuzzy and plug-ins run in Python and compile nothing
 JOBS = (
+    # first: dil maneuver as it runs by default (the shipped car with YTDC), so the first job's
+    # kernels are those its compile notice counts (jit_notice.KERNELS["maneuver"])
+    Job("the car and the ECU with ytdc (a maneuver, the default)", "maneuver", _MANEUVER),
     Job("the car (a maneuver, fixed coupling)", "maneuver", (*_MANEUVER, "--coupling", "0")),
     *(Job(f"the ECU with {c} (a maneuver)", "maneuver", (*_MANEUVER, "--controller", c))
-      for c in ("ytdc", "ytc", "ydc", "legacy-map", "open", "locked")),
+      for c in ("ytc", "ydc", "legacy-map", "open", "locked")),
     Job("the ECU with svc, oracle estimator (a maneuver)", "maneuver", (*_MANEUVER, "--controller", "svc")),
     Job("the ECU with svc, network estimator (a maneuver)", "maneuver",
         (*_MANEUVER, "--controller", "svc", "--estimator", "net")),
