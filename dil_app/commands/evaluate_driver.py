@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from dil_app.commands.autopilot import LINES
 from dil_app.commands.options import SHIPPED_VEHICLES
 from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
@@ -23,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tracks", default="autocross_2007",
                         help="comma list of course files or shipped names (default: autocross_2007)")
     parser.add_argument("--laps", type=int, default=30, help="laps of each learning session (default 30)")
-    parser.add_argument("--line", choices=("band", "min-curvature"), default="band",
+    parser.add_argument("--line", choices=LINES, default="band",
                         help="the line the autopilot drives: its elastic band (default) or the minimum-curvature line")
     parser.add_argument("--workers", type=int, default=2, help="sessions in parallel (default 2; 1: in this process)")
     parser.add_argument("--set", action="append", metavar="autopilot.FIELD=VALUE",
@@ -35,11 +36,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _settings(texts: list[str] | None) -> tuple[tuple[str, float], ...]:
     """``--set autopilot.FIELD=VALUE`` -> ((FIELD, VALUE), ...), each checked (one line, exit 2, if not)."""
     from dil_app.analysis.study import autopilot_params
-    from dil_app.commands.validate import _setting
+    from dil_app.commands.validate import parse_setting
 
     pairs = []
     for text in texts or ():
-        path, value, vehicles = _setting(text)
+        path, value, vehicles = parse_setting(text)
         if vehicles or not path.startswith("autopilot."):
             raise DilError(f"--set: evaluate-driver takes autopilot.FIELD=VALUE settings only, got {text!r}")
         pairs.append((path, value))

@@ -13,7 +13,7 @@ from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.errors import DilError
 
 
-def _setting(text: str) -> tuple[str, Any, tuple[str, ...]]:
+def parse_setting(text: str) -> tuple[str, Any, tuple[str, ...]]:
     """``[VEHICLE,...:]PATH=VALUE`` -> (path, value, vehicles)."""
     if "=" not in text:
         raise DilError(f"--set: expected [VEHICLE:]PATH=VALUE, got {text!r}")
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         claims = [c for c in claims if c.id in want]
     out = Path(args.out)
     if args.authority:
-        overrides = tuple(_setting(s) for s in args.set or ())
+        overrides = tuple(parse_setting(s) for s in args.set or ())
         h, rows = V.authority(overrides=overrides)
         print("What a fixed Haldex command does (fs_racecar, the claims' windows): a controller can change "
               "the handling only over the commands where these change")
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         index = V.write_tornado_report(base, rows, out)
         print(f"\ntornado -> {index}, {out / 'tornado.txt'}, {out / 'tornado.json'}")
         return 0
-    overrides = tuple(_setting(s) for s in args.set or ())
+    overrides = tuple(parse_setting(s) for s in args.set or ())
 
     def say(line: str) -> None:  # the study's first and last lines, and session laps only when asked
         if args.progress or line.startswith("study"):

@@ -171,7 +171,6 @@ class Ecu(EcuCore, CouplingSource):
         self.car = car
         self.calibration = calibration
         self.link: CanLink | None = None
-        self._slip = None  # the slip estimator, made by the first reset and kept
         self.reset()
 
     def reset(self) -> None:
