@@ -88,7 +88,7 @@ def test_the_gpx_routes_first_20_points_fit_within_the_tolerance():
         float(np.hypot(*np.diff(pts, axis=0).T).sum()), rel=0.01)
 
 
-@pytest.mark.slow  # ~30 s on the shared 2-core machine (python -m dil_app.config.bench_import times it)
+@pytest.mark.slow  # ~30 s on the shared 2-core machine (python -m dil_app.bench_import times it)
 def test_the_gpx_course_reimports_with_the_shipped_segments_within_its_tolerance():
     """`dil import-course` of the shipped GPX as the header says it was made: the shipped
     course's segment kinds in its order, within --tolerance 2.5, as close as the shipped one."""

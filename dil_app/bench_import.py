@@ -1,6 +1,6 @@
 """What `dil import-course` costs: the shipped GPX route imported as the shipped course was made.
 
-``python -m dil_app.config.bench_import`` imports ``tracks/sources/oschersleben_ccourse-ONTRACK.gpx``
+``python -m dil_app.bench_import`` imports ``tracks/sources/oschersleben_ccourse-ONTRACK.gpx``
 with ``--width 10 --tolerance 2.5`` (the command in ``tracks/oschersleben_c_course.yaml``'s
 header), prints the wall and CPU time beside the load average (the machine is shared: a time
 means nothing without it), the fit (segments, largest and rms deviation of the 1 m points from
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import time
 
 import numpy as np
@@ -21,6 +20,7 @@ import numpy as np
 from dil_app.config.course_file import TRACKS_DIR, load_course
 from dil_app.config.course_import import POINT_SPACING, import_gpx
 from dil_app.config.gpx_file import read_gpx
+from dil_app.proc import load_average
 from dil_app.track import fit as F
 
 GPX = TRACKS_DIR / "sources" / "oschersleben_ccourse-ONTRACK.gpx"
@@ -29,10 +29,8 @@ WIDTH, TOLERANCE = 10.0, 2.5  # as the shipped course's header says it was made
 
 
 def _load() -> str:
-    try:
-        return "load %.2f %.2f %.2f" % os.getloadavg()
-    except (AttributeError, OSError):  # Windows: no load average
-        return "load n/a"
+    la = load_average()  # None where the OS keeps none (Windows)
+    return "load %.2f %.2f %.2f" % la if la is not None else "load n/a"
 
 
 def _deviation(course, pts):
@@ -81,8 +79,8 @@ def run(points: int | None = None, repeat: int = 1) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m dil_app.config.bench_import [--points N] [--repeat N]``."""
-    ap = argparse.ArgumentParser(prog="python -m dil_app.config.bench_import", description=__doc__.split("\n")[0])
+    """``python -m dil_app.bench_import [--points N] [--repeat N]``."""
+    ap = argparse.ArgumentParser(prog="python -m dil_app.bench_import", description=__doc__.split("\n")[0])
     ap.add_argument("--points", type=int, default=None, help="the route's first N points only (open)")
     ap.add_argument("--repeat", type=int, default=1, help="imports to time (default 1)")
     args = ap.parse_args(argv)
