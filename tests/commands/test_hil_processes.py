@@ -247,7 +247,9 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, case):
 def test_dil_drive_with_an_external_ecu_writes_the_hil_section_of_stats_json(tmp_path):
     """``dil drive --ecu external`` in real time (the car never waits; unpaced here): the session
     completes (exit 0), and stats.json has the sync, the counts, the latency histogram and the bus
-    load. The first tick always trips the watchdog: in real time an answer comes at the next tick."""
+    load. The first tick usually trips the watchdog (in real time an answer comes at the next tick),
+    but not always: a car process preempted between sending the first set and looking for an answer
+    finds it there (CI saw 0 trips on a loaded machine), so the counts are checked for consistency."""
     import json
 
     with PtyBridge() as bridge:
@@ -265,6 +267,7 @@ def test_dil_drive_with_an_external_ecu_writes_the_hil_section_of_stats_json(tmp
     assert st["sets_sent"] == 300 and st["frames_out"] == 7 * 300 + 300 // 20
     h = st["latency"]
     assert sum(h["bins"].values()) == h["count"] == st["commands_received"] + st["late_answers"]
-    assert 0 < st["watchdog_trips"] <= st["sets_sent"]  # at least the first tick: no answer can be there yet
+    assert 0 <= st["watchdog_events"] <= st["watchdog_trips"] <= st["sets_sent"]
+    assert (st["watchdog_events"] == 0) == (st["watchdog_trips"] == 0)  # a trip starts an event
     assert st["commands_received"] > 0
     assert st["bus_load_percent_1mbit"] > 0
