@@ -114,6 +114,11 @@ def _replay(args: argparse.Namespace) -> int:
         source, closed = None, False
     same_source = (args.coupling is None and (controller in (None, rc.get("controller")))
                    and (args.estimator in (None, rc.get("estimator"))) and plugin_note is None)
+    flying = meta.get("launch") == "flying"
+    if flying and closed and rc.get("type") == "ecu":
+        notes.append("a flying lap: the recorded ECU ran on from the lap before, the rebuilt one powers up "
+                     "at the lap's start, so the replay is not the lap bit for bit (the open-loop replay is)")
+        same_source = False
     if closed and rc.get("type") == "ecu" and same_source:
         for name, info in (rc.get("calibration_files") or {}).items():
             now = file_info((info or {}).get("path"))
@@ -132,6 +137,11 @@ def _replay(args: argparse.Namespace) -> int:
     print(f"replay {lap.path}: {rveh.get('name')} on {rcourse.get('name', meta.get('maneuver', '-'))}, "
           f"driver {meta.get('driver')}; {lap_line(meta)}")
     print(f"  vehicle  {vehicle.path}{' (the recorded file)' if same_vehicle else ''}")
+    if flying:
+        st = lap.summary.get("start") or {}
+        print(f"  start    flying lap: from the state the lap before crossed the line in "
+              f"(t = {float(lap.t[0]) if len(lap.t) else math.nan:.3f} s, "
+              f"{3.6 * float(st.get('speed', math.nan)):.1f} km/h, gear {st.get('gear', '-')})")
     what = getattr(source, "config", None)
     if source is None:
         how = "recorded Haldex command, open loop"
@@ -166,8 +176,9 @@ def _replay(args: argparse.Namespace) -> int:
     cmp["identical"] = lap.reproduced_by(res.outputs, res.inputs)  # bit for bit: the rows' sha256
     print(f"  {len(res.outputs)} of {len(rec_out)} steps in {wall:.2f} s wall"
           + ("" if res.complete else f"; stopped: {res.message}"))
-    tr = time_lap(course, car, rec_out) if course is not None else None
-    tn = time_lap(course, car, res.outputs) if course is not None else None
+    start = meta.get("timer_start_t") if flying else None  # a flying lap's rows begin past its line
+    tr = time_lap(course, car, rec_out, start=start) if course is not None else None
+    tn = time_lap(course, car, res.outputs, start=start) if course is not None else None
     if recorder is not None:
         s = {"number": int(meta.get("number", 1)), "reason": "replay"}
         if tn is not None:

@@ -293,6 +293,11 @@ class Autopilot(Driver):
         self.steer = 0.0
         self.obs = LapObservation.empty(self.nbins)
 
+    def next_lap(self) -> None:
+        """A flying lap (closed courses): keep the hands', feet's and gear's state and what was
+        learned; only the new lap's observations start empty (the loop's hook, beside :meth:`reset`)."""
+        self.obs = LapObservation.empty(self.nbins)
+
     def _at(self, arr: np.ndarray, s: float) -> float:
         """Linear interpolation of a grid array at distance ``s`` (held at the ends)."""
         f = min(max(s / self.params.ds, 0.0), len(arr) - 1.000001)

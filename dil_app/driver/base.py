@@ -43,6 +43,12 @@ class Driver(abc.ABC):
     def reset(self) -> None:
         """A new run from standstill (default: nothing to forget)."""
 
+    def next_lap(self) -> None:
+        """A flying lap begins: the car drives on across the line (default: nothing to forget).
+
+        Unlike :meth:`reset` the driver keeps its hands', feet's and gear's state.
+        """
+
     def note_off_road(self) -> None:
         """A wheel left the road or a cone was hit where the car is now (default: ignored).
 

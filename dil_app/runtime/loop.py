@@ -31,6 +31,21 @@ the ECU on its compiled tick, no pacer, no observers; a recorder is fed after ea
 :meth:`Loop.run_blocks` runs many blocks in one compiled call (:mod:`dil_app.runtime.fastloop`), bit for bit what ``tick`` does;
 ``loop.path`` says which path the next blocks take, ``tick`` stays the reference.
 
+Laps. :meth:`Loop.begin_lap` starts a *standing* lap: the car at rest on the start line, a new
+run (the driver reset, the coupling source / ECU powered up, a new lap timer, the car's time
+from 0). On a closed course a lap can also be *flying* (:meth:`Loop.continue_lap`, what
+``learning_session`` does after a finished lap): the car has crossed the line and the next lap
+goes on from the same state, nothing reset but the lap's own bookkeeping (the rows kept,
+off-road time, largest slip, the driver's observations): the car state, the driver's hands,
+feet and gear, the coupling source (no power-up: its commands in flight keep arriving) and the
+lap timer, which started the new lap at the crossing it interpolated, so a flying lap is timed
+line to line. The car's time (``S_TIME``, the output rows' time, ``S_STEP``) *continues*
+across a flying start: the ECU's clock, its transport delay and its filters run on the car's
+time and must never see it go backwards (the ECU refuses a tick earlier than its last), and a
+flying lap is one stretch of driving, not a new run; its recording starts at that time
+(``t_start`` in its summary) from the state the car was in (``initial_state``), which ``dil
+replay`` starts from.
+
 ``drive_lap`` and ``learning_session`` (:mod:`dil_app.runtime.session`) are this loop,
 unpaced, with the autopilot; ``dil drive`` is this loop behind a :class:`~dil_app.runtime.pacer.Pacer`
 with the devices, the viewer and the sound as observers (:class:`~dil_app.runtime.app.LiveApp`,
@@ -78,7 +93,7 @@ class Observer(Protocol):
 
 @dataclass
 class LapResult:
-    """One lap (a run from the start line) as the loop closed it."""
+    """One lap (a standing start from the start line, or flying: line to line) as the loop closed it."""
 
     number: int
     time: float  # [s] nan if not finished
@@ -94,6 +109,7 @@ class LapResult:
     ecu: np.ndarray | None = field(default=None, repr=False)  # ECU signals per tick (ecu.SIGNALS)
     driver: str = ""  # who drove it ("autopilot", "wheel: ...", "keyboard", "mixed")
     controller: str = ""  # the coupling source's name at the lap's end
+    launch: str = "standing"  # "standing" (from rest on the start line) or "flying" (Loop.continue_lap)
 
     @property
     def total(self) -> float:
@@ -192,9 +208,11 @@ class Loop:
         self._handover = None
         self.coupling.reset()  # the ECU powers up with the car at t = 0
         self.timer = LapTimer(course)
+        self._timer_laps = 0  # the timer's records before this lap (a flying lap's timer goes on)
+        self.launch = "standing"
         if self.recorder is not None:
             self.recorder.begin_lap(self.lap_number, initial_state=self.S.copy(),
-                                    lap_meta={"controller": self.coupling_name})
+                                    lap_meta={"controller": self.coupling_name, "launch": "standing"})
         U = car.inputs(1, mu=course.mu_road)
         self.block_out = car.run(self.S, U, every=1)  # one step gives a first output row
         if self.recorder is not None:
@@ -204,6 +222,16 @@ class Loop:
         self._ecu_fill = 0  # rows of the ECU buffer filled (blocks shorter than the ECU period)
         self._ecu_left = 0  # steps of the current ECU period still to run (0: tick now)
         self._cc: np.ndarray | float = 0.0
+        self._new_lap_books()
+        self.dw = [0.0, 0.0, 0.0, 0.0]
+        self.s = self.d = 0.0
+        # a new run from the line: no step was due while the last lap was closed and this one
+        # set up (lap results, ECU power-up, journal, learning), so its schedule starts now;
+        # the pacer counts the gap apart from lateness
+        self.pacer.rebase(self.k)
+
+    def _new_lap_books(self) -> None:
+        """What each lap keeps of its own (either kind of start)."""
         self._rows: list[np.ndarray] = []
         self._ecu_list: list[np.ndarray] = []
         self.off_time = 0.0
@@ -213,11 +241,37 @@ class Loop:
         self.tainted = ""  # why the lap cannot count ("reset to the track")
         self._drivers: set[str] = set()
         self.in_lap = True
-        self.dw = [0.0, 0.0, 0.0, 0.0]
-        self.s = self.d = 0.0
-        # a new run from the line: no step was due while the last lap was closed and this one
-        # set up (lap results, ECU power-up, journal, learning), so its schedule starts now;
-        # the pacer counts the gap apart from lateness
+
+    def can_fly(self) -> bool:
+        """Whether the next lap can be flying: a closed course, the last lap ended on the line."""
+        return (bool(self.course.closed) and not self.in_lap and bool(self.laps) and self.laps[-1].finished
+                and self.laps[-1].number == self.lap_number)
+
+    def continue_lap(self, number: int | None = None) -> None:
+        """A flying lap (closed courses): the car goes on from the line it has just crossed.
+
+        Nothing is reset but the lap's own bookkeeping: the car state (its time continues: see
+        the module doc), the driver's hands, feet and gear (only :meth:`Driver.next_lap`: the
+        autopilot's new observations), the coupling source (no power-up; its schedule and the
+        commands in flight go on), the lap timer (it started this lap at the crossing it
+        interpolated, so the lap is timed line to line) and the rows the ECU samples next. The
+        recorder's lap starts from the state now (``initial_state``: what ``dil replay`` starts
+        from) with ``launch: flying``, ``tick_first_rows: 0`` (the lap starts with a block and
+        its ECU tick: no single first step) and ``timer_start_t``, the crossing's time [s].
+        """
+        if not self.can_fly():
+            raise ValueError("loop: a flying lap follows only a lap finished on a closed course")
+        self.lap_number = self.lap_number + 1 if number is None else int(number)
+        self._apply_pending()  # a switch asked for between laps takes effect now, as in begin_lap
+        self.driver.next_lap()
+        self._timer_laps = len(self.timer.laps)
+        self.launch = "flying"
+        if self.recorder is not None:
+            self.recorder.begin_lap(self.lap_number, initial_state=self.S.copy(),
+                                    lap_meta={"controller": self.coupling_name, "launch": "flying",
+                                              "tick_first_rows": 0, "timer_start_t": self.timer.lap_start_t})
+        self._new_lap_books()
+        # the learning between the laps took wall time with no step due: as begin_lap
         self.pacer.rebase(self.k)
 
     def end_lap(self, reason: str | None = None) -> LapResult:
@@ -225,7 +279,7 @@ class Loop:
         if reason is not None:
             self.reason = reason
         timer = self.timer
-        rec = timer.laps[-1] if timer.laps else None
+        rec = timer.laps[-1] if len(timer.laps) > self._timer_laps else None  # this lap's (a flying timer goes on)
         finished = self.finished
         ecu = np.array(self._ecu_list) if self._ecu_list else None
         drivers = sorted(self._drivers)
@@ -236,7 +290,7 @@ class Loop:
                         cones=rec.cones_hit if rec else 0, off_road_s=self.off_time, max_beta=self.max_beta,
                         reason=self.reason, outputs=np.array(self._rows) if self.keep_rows else None,
                         ecu=ecu, driver=drivers[0] if len(drivers) == 1 else "mixed" if drivers else "",
-                        controller=self.coupling_name)
+                        controller=self.coupling_name, launch=self.launch)
         self.in_lap = False
         self.laps.append(lap)
         if self.recorder is not None:
@@ -464,13 +518,18 @@ class Loop:
             self._paced = paced
 
     def run_lap(self, timeout: float, number: int | None = None,
-                stop: Callable[[], bool] | None = None) -> LapResult:
-        """Unpaced or paced: one run from the start line until the finish (or timeout, spin).
+                stop: Callable[[], bool] | None = None, flying: bool = False) -> LapResult:
+        """Unpaced or paced: one lap until the finish (or timeout, spin).
 
+        ``flying``: the lap goes on from where the last one crossed the line
+        (:meth:`continue_lap`; only when :meth:`can_fly`), else it starts from rest on the line.
         ``stop`` is asked every :data:`STOP_POLL_BLOCKS` blocks; when it says so the lap ends
         there as "interrupted" (a signal, a recording that stopped).
         """
-        self.begin_lap(number)
+        if flying:
+            self.continue_lap(number)
+        else:
+            self.begin_lap(number)
         left = int(timeout / self.block_dt)
         if stop is None:
             self.run_blocks(left)

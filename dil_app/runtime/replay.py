@@ -60,7 +60,10 @@ def rest_row(S: np.ndarray) -> np.ndarray:
 
 
 def initial_state_for(lap: RecordedLap, car: Car) -> np.ndarray:
-    """The state the lap started from: recorded exactly (same vehicle file) or rebuilt from its start pose."""
+    """The state the lap started from: recorded exactly (same vehicle file) or rebuilt from its start pose.
+
+    A flying lap (``launch: flying``, closed courses) starts where the lap before crossed the line,
+    at speed: its recorded state; on another vehicle, that car at the recorded pose, speed and gear."""
     s = lap.summary
     S0 = s.get("initial_state")
     same = car.vehicle.sha256 == (lap.meta.get("vehicle") or {}).get("sha256")
@@ -200,11 +203,19 @@ class LapTiming:
     sectors: tuple[float, ...]
 
 
-def time_lap(course, car: Car, outputs: np.ndarray, every: int = 10) -> LapTiming:
-    """Time a run's output rows on ``course`` the way the session loop does (every 10 ms)."""
+def time_lap(course, car: Car, outputs: np.ndarray, every: int = 10, start: float | None = None) -> LapTiming:
+    """Time a run's output rows on ``course`` the way the session loop does (every 10 ms).
+
+    ``start`` [s]: a flying lap's start (its recorded ``timer_start_t``): its rows begin past the
+    start line, crossed in the lap before, so the lap is timed from then to the next crossing.
+    The loop's timer reads each block's last row with the distance the driver projected at the
+    block's start, one block earlier, so its crossings come one block (``every`` steps) later
+    than these rows' own: the start is taken back by that block, and the lap time is the loop's."""
     from dil_app.track.timing import LapTimer
 
     timer = LapTimer(course)
+    if start is not None:
+        timer.start_at(float(start) - every * car.dt)
     hx = [float(v) for v in car.P[L.P_HPX:L.P_HPX + 4]]
     hy = [float(v) for v in car.P[L.P_HPY:L.P_HPY + 4]]
     s_prev = None

@@ -6,7 +6,16 @@ and the coupling source, their inputs are held over the block's steps, the timer
 surface lookup read the new row. ``dil drive`` runs the same loop behind a real-time pacer.
 
 An autocross course does not close on itself: each lap is a run from a standing start on
-the start line to the finish line, as IPG Driver's learning runs were.
+the start line to the finish line, as IPG Driver's learning runs were. A closed course is
+driven as a Formula Student trackdrive is: one standing start (lap 1, the out-lap, timed from
+the start line's crossing after the launch), then *flying* laps timed line to line, each going
+on from the state the last one crossed the line in (:meth:`Loop.continue_lap
+<dil_app.runtime.loop.Loop.continue_lap>`: the car, the driver's hands, feet and gear, the ECU
+without a power-up, the car's time continuing); the driver learns at the crossing
+(:meth:`Autopilot.learn <dil_app.driver.autopilot.Autopilot.learn>` rebuilds its speed profile
+between two blocks) without the car stopping. A lap that did not end on the line (a spin, a
+timeout, a diverged model) is followed by a standing start again. ``standing=True`` starts
+every lap from rest on a closed course too (the behaviour before flying laps).
 """
 
 from __future__ import annotations
@@ -42,8 +51,13 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
                      params: AutopilotParams | None = None,
                      on_lap: Callable[[LapResult], None] | None = None,
                      record: bool = True, recorder=None,
-                     stop: Callable[[], bool] | None = None) -> tuple[list[LapResult], Autopilot]:
+                     stop: Callable[[], bool] | None = None,
+                     standing: bool = False) -> tuple[list[LapResult], Autopilot]:
     """Drive ``laps`` learning laps; returns every lap and the driver (what it learned).
+
+    On a closed course the laps after a finished one are flying (see the module doc;
+    ``LapResult.launch`` says which each was); ``standing``: every lap from rest on the start
+    line (as on an open course, where it changes nothing).
 
     ``recorder`` (a :class:`dil_app.record.recorder.Recorder`, or None: nothing recorded)
     gets every block of every lap; the caller creates and closes it. A recorded lap is
@@ -89,7 +103,7 @@ def learning_session(car: Car, course, laps: int, coupling: CouplingSource | Non
         for n in range(1, laps + 1):
             if poll is not None and poll():
                 break
-            lap = loop.run_lap(timeout, n, stop=poll)
+            lap = loop.run_lap(timeout, n, stop=poll, flying=not standing and loop.can_fly())
             waiting.append((lap, durable(n) if durable is not None else None))
             report()
             if lap.reason == "interrupted":
@@ -131,4 +145,11 @@ def write_laps(laps: list[LapResult], folder: str | Path) -> list[Path]:
     return paths
 
 
-__all__ = ["TICK", "LapResult", "best_lap", "drive_lap", "lap_timeout", "learning_session", "write_laps"]
+def launch_mode(course, standing: bool = False) -> str:
+    """What a learning session on ``course`` does between laps: "flying laps" or "standing laps"
+    (an open course's are always standing; a closed one's unless ``standing``)."""
+    return "flying laps" if course.closed and not standing else "standing laps"
+
+
+__all__ = ["TICK", "LapResult", "best_lap", "drive_lap", "lap_timeout", "launch_mode", "learning_session",
+           "write_laps"]

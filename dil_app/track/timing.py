@@ -110,6 +110,19 @@ class LapTimer:
         return self._t_now - self._t_start if self._running else None
 
     @property
+    def lap_start_t(self) -> float | None:
+        """[s] When the current lap started (the start line's crossing, interpolated); None when no lap is running."""
+        return self._t_start if self._running else None
+
+    def start_at(self, t: float) -> TimingEvent:
+        """Time a lap already under way since ``t`` [s]: a flying lap's rows, which begin past its
+        start line (the crossing was in the lap before); its sectors, cones and validity from
+        the next update on. Only when no lap is running."""
+        if self._running or self._done:
+            raise ValueError("lap timer: a lap is already running (or the run is over)")
+        return self._start(float(t))
+
+    @property
     def current_penalty(self) -> float:
         """Cone penalty [s] of the current lap so far (0 when no lap is running)."""
         return self.cone_penalty * len(self._cones_lap) if self._running else 0.0
