@@ -97,6 +97,7 @@ class Evaluation:
     finished: tuple[bool, ...]
     valid: tuple[bool, ...]
     sector_gap: tuple[float, ...] = field(default=())  # [s] best lap's sectors minus the bound's
+    laps: str = "standing laps"  # how the session's laps began (runtime.session.launch_mode)
     believed: tuple[float, float, float] = (math.nan, math.nan, math.nan)  # [-] the lateral grip the
     # driver believes at the end, over the envelope's (both at 15 m/s): 10th, 50th, 90th percentile of the bins
 
@@ -128,16 +129,18 @@ class Evaluation:
 
 
 def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band",
-             settings: tuple[tuple[str, float], ...] = ()) -> Evaluation:
+             settings: tuple[tuple[str, float], ...] = (), standing: bool = False) -> Evaluation:
     """Drive one learning session of ``laps`` laps and compute the bound (a worker's job).
 
     ``settings``: (``AutopilotParams`` field, value) pairs the session's driver takes instead of
-    its defaults (``dil evaluate-driver --set autopilot.FIELD=VALUE``)."""
+    its defaults (``dil evaluate-driver --set autopilot.FIELD=VALUE``); ``standing``: every lap
+    from rest on a closed course too (else flying laps after the first, as the QSS lap of a
+    closed course is)."""
     from dil_app.config.course_file import load_course
     from dil_app.config.vehicle_file import load_vehicle
     from dil_app.driver.autopilot import AutopilotParams
     from dil_app.runtime.coupling_builder import build_coupling_source
-    from dil_app.runtime.session import learning_session
+    from dil_app.runtime.session import launch_mode, learning_session
     from dil_app.vehicle.pack import Car
 
     car = Car.from_vehicle(load_vehicle(vehicle))
@@ -147,13 +150,13 @@ def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band",
     ggv, _ = bound_envelope(car, course.mu_road)
     res = LT.lap(course, ggv, bound_line(course, car))
     params = replace(AutopilotParams(line=line), **dict(settings))
-    done, pilot = learning_session(car, course, laps, source, params=params, record=False)
+    done, pilot = learning_session(car, course, laps, source, params=params, record=False, standing=standing)
     times = tuple(x.total if x.finished else math.nan for x in done)
     ev = Evaluation(vehicle=car.vehicle.params.name, course=course.name,
                     coupling=f"{what}, {why}" if controller else why, line=line,
                     bound=float(res.lap_time), times=times, cones=tuple(x.cones for x in done),
                     off_road=tuple(float(x.off_road_s) for x in done), finished=tuple(x.finished for x in done),
-                    valid=tuple(bool(x.valid) for x in done))
+                    valid=tuple(bool(x.valid) for x in done), laps=launch_mode(course, standing))
     env = float(np.mean([ggv.ay_max(15.0, 1.0), ggv.ay_max(15.0, -1.0)]))
     ratio = pilot.grip[:-1] * pilot.grip_estimate / env  # the last bin: past the finish
     ev = replace(ev, believed=tuple(float(x) for x in np.percentile(ratio, (10, 50, 90))))
@@ -178,7 +181,7 @@ def table(rows: list[Evaluation]) -> list[str]:
     out.append("")
     for r in rows:
         fails = [k for k, v in r.goal.items() if not v]
-        out.append(f"{r.vehicle} on {r.course} ({r.coupling}; line {r.line}): "
+        out.append(f"{r.vehicle} on {r.course} ({r.coupling}; line {r.line}, {r.laps}): "
                    + ("goal holds" if not fails else "FAILS: " + ", ".join(fails))
                    + f"; best by lap {GOAL_LAP} {r.best(GOAL_LAP)[0]:.2f} s ({r.gap(GOAL_LAP):+.1f} %)"
                    + (("; best lap's sectors minus the bound's " + " ".join(f"{g:+.2f}" for g in r.sector_gap)

@@ -1,4 +1,10 @@
-"""``dil autopilot``: a headless learning session, the autopilot driving laps and getting faster."""
+"""``dil autopilot``: a headless learning session, the autopilot driving laps and getting faster.
+
+On a closed course the laps after the first are flying (one standing start, then laps timed line
+to line, the car driving on: :mod:`dil_app.runtime.session`); ``--standing-laps`` starts every lap
+from rest on the start line instead. The header says which, and so does each lap's recording
+(``launch``) and the run's metadata (``laps``).
+"""
 
 from __future__ import annotations
 
@@ -35,8 +41,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--line", default="band", choices=LINES,
                         help="the autopilot's path: band (its elastic band, the shortest path; default) or "
                              "min-curvature (the minimum-curvature line within the road)")
+    add_standing_laps_option(parser)
     add_record_options(parser)
     add_ecu_options(parser)
+
+
+def add_standing_laps_option(parser: argparse.ArgumentParser) -> None:
+    """``--standing-laps`` (``dil autopilot``, ``dil evaluate-driver``)."""
+    parser.add_argument("--standing-laps", action="store_true",
+                        help="on a closed course, start every lap from rest on the start line (default: one "
+                             "standing start, then flying laps timed line to line; an open course's laps "
+                             "are always standing)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,15 +69,19 @@ def run(args: argparse.Namespace) -> int:
     folder = record_folder(args, "autopilot", car, course)
     source, what = default_coupling_source(args, car, folder)  # neither named: the car's default (as dil drive)
 
+    from dil_app.runtime.session import launch_mode
+
+    mode = launch_mode(course, args.standing_laps)
+
     def meta() -> dict:
         return run_metadata(car=car, course=course, coupling=source, driver="autopilot", kind="session",
-                            extra={"line": args.line})
+                            extra={"line": args.line, "laps": mode})
 
     # SIGINT, SIGTERM, SIGHUP: the lap in progress ends "interrupted" (within 10 s simulated, ~40 ms wall),
     # the recorder closes, one line and exit 128 + signum on leaving the outer block
     try:
         with StopOnSignal("autopilot session", where=folder) as stop:
-            status = _session(args, car, course, source, folder, meta, what, stop)
+            status = _session(args, car, course, source, folder, meta, what, stop, mode)
     finally:
         if hasattr(source, "summary_line"):  # the external ECU's latency, watchdog and bus load
             print(source.summary_line(), flush=True)
@@ -70,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) -> int:
+def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal, mode: str) -> int:
     """The session inside the signal handlers; its exit status (1: no valid lap)."""
     from dil_app.driver.autopilot import AutopilotParams
     from dil_app.runtime.session import best_lap, learning_session
@@ -81,7 +100,7 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) 
     # write stops the session at once (RecordedRun raises the recorder's one line)
     with RecordedRun(folder, meta, source=source, background=True) as rec:
         print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
-              f"{args.laps} laps, line {args.line}, {what}", flush=True)
+              f"{args.laps} laps, line {args.line}, {mode}, {what}", flush=True)
         t0 = time.perf_counter()
 
         def on_lap(lap) -> None:
@@ -89,14 +108,16 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal) 
                 sectors = "  ".join(f"{x:6.2f}" for x in lap.sectors)
                 flags = "" if lap.valid else "  INVALID"
                 cones = f"  cones {lap.cones} (+{lap.penalty:.0f} s)" if lap.cones else ""
+                fly = "  from rest" if mode == "flying laps" and lap.launch == "standing" else ""
                 print(f"lap {lap.number:2d}  {lap.time:7.3f} s   sectors {sectors}   "
-                      f"max slip {math.degrees(lap.max_beta):4.1f} deg{cones}{flags}"
+                      f"max slip {math.degrees(lap.max_beta):4.1f} deg{cones}{flags}{fly}"
                       f"   [{time.perf_counter() - t0:5.1f} s]", flush=True)
             else:
                 print(f"lap {lap.number:2d}  DNF ({lap.reason})   [{time.perf_counter() - t0:5.1f} s]", flush=True)
 
         laps, _pilot = learning_session(car, course, args.laps, source, params=AutopilotParams(line=args.line),
-                                        on_lap=on_lap, record=False, recorder=rec, stop=stop)
+                                        on_lap=on_lap, record=False, recorder=rec, stop=stop,
+                                        standing=args.standing_laps)
         done = sum(1 for x in laps if x.reason != "interrupted")
         stop.kept = f"{done} completed lap{'s' if done != 1 else ''} kept"
         if laps and laps[-1].reason == "interrupted":

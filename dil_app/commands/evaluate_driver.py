@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from dil_app.commands.autopilot import LINES
+from dil_app.commands.autopilot import LINES, add_standing_laps_option
 from dil_app.commands.options import SHIPPED_VEHICLES
 from dil_app.commands.stopping import StopOnSignal
 from dil_app.errors import DilError
@@ -31,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="drive every session with this autopilot setting instead of its default, e.g. "
                              "autopilot.edge_margin=1.25 or autopilot.learn_rate=0.1001 (repeatable; the "
                              "fields are AutopilotParams', numbers only)")
+    add_standing_laps_option(parser)
 
 
 def _settings(texts: list[str] | None) -> tuple[tuple[str, float], ...]:
@@ -73,7 +74,7 @@ def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
     from dil_app.analysis.driver_eval import evaluate
 
     if args.workers == 1 or len(jobs) == 1:
-        return [evaluate(v, t, args.laps, args.line, args.settings) for v, t in jobs]
+        return [evaluate(v, t, args.laps, args.line, args.settings, args.standing_laps) for v, t in jobs]
     import multiprocessing
 
     from dil_app.proc import child_args
@@ -81,7 +82,8 @@ def _run_jobs(jobs: list[tuple[str, str]], args: argparse.Namespace) -> list:
     ctx = multiprocessing.get_context("spawn")
     pool = ctx.Pool(processes=min(args.workers, len(jobs)), initializer=_init_worker, initargs=child_args())
     try:
-        pending = [pool.apply_async(evaluate, (v, t, args.laps, args.line, args.settings)) for v, t in jobs]
+        pending = [pool.apply_async(evaluate, (v, t, args.laps, args.line, args.settings, args.standing_laps))
+                   for v, t in jobs]
         rows = [r.get() for r in pending]
     except BaseException:
         pool.terminate()  # a signal or a failed job: end the running sessions, do not wait for them
@@ -110,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
         load_course(t)
     jobs = [(v, t) for t in tracks for v in vehicles]
     print(f"evaluate-driver: {len(vehicles)} car(s) x {len(tracks)} course(s), {args.laps} laps each, "
-          f"line {args.line}, {min(args.workers, len(jobs))} worker(s)"
+          f"line {args.line}, {'standing laps on closed courses' if args.standing_laps else 'flying laps on closed courses'}, "
+          f"{min(args.workers, len(jobs))} worker(s)"
           + "".join(f", autopilot.{k}={v:g}" for k, v in args.settings), flush=True)
     t0 = time.perf_counter()
     # SIGINT, SIGTERM, SIGHUP end it at once (nothing is written before the table): one line, 128 + signum;

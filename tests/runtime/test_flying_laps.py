@@ -228,3 +228,34 @@ def test_dil_replay_of_a_flying_lap_is_bit_for_bit(recorded, capsys):
     assert main(["replay", str(two.path), "--closed-loop"]) == 0  # the rebuilt ECU powers up: says so
     out = capsys.readouterr().out
     assert "flying lap" in out and "powers up" in out
+
+
+# ----------------------------------------------------------------------------- the commands
+def test_standing_laps_is_an_option_of_autopilot_and_evaluate_driver():
+    import argparse
+
+    from dil_app.commands import autopilot, evaluate_driver
+
+    for mod in (autopilot, evaluate_driver):
+        p = argparse.ArgumentParser()
+        mod.add_arguments(p)
+        assert p.parse_args([]).standing_laps is False
+        assert p.parse_args(["--standing-laps"]).standing_laps is True
+
+
+@pytest.mark.slow  # two sessions of two laps of the 150 m EUFS course, recorded
+def test_dil_autopilot_on_a_closed_course_says_flying_or_standing(tmp_path, capsys):
+    from dil_app.cli import main
+
+    for extra, mode in (([], "flying laps"), (["--standing-laps"], "standing laps")):
+        rec = tmp_path / mode.split()[0]
+        assert main(["autopilot", "--track", "eufs_small_track", "--laps", "2", "--record", str(rec), *extra]) == 0
+        out = capsys.readouterr().out.splitlines()
+        assert f", {mode}, " in out[0], out[0]
+        laps = [read_lap(p) for p in sorted(rec.glob("*/lap_*.mf4"))]
+        assert [x.meta["laps"] for x in laps] == [mode, mode]
+        launches = [x.meta["launch"] for x in laps]
+        assert launches == (["standing", "flying"] if mode == "flying laps" else ["standing", "standing"])
+        v0 = laps[1].summary["start"]["speed"]
+        assert (v0 > 5.0) if mode == "flying laps" else (v0 == 0.0)
+        assert ("from rest" in out[1]) == (mode == "flying laps") and "from rest" not in out[2]
