@@ -154,13 +154,16 @@ def path_curvature(x: np.ndarray, y: np.ndarray, closed: bool) -> tuple[np.ndarr
     return sp, kappa
 
 
-def _smooth(a: np.ndarray, half: float, closed: bool) -> np.ndarray:
-    """Moving average with a Hann window of half-width ``half`` samples (ends held)."""
+def _smooth(a: np.ndarray, half: float, closed: bool, period: float = 0.0) -> np.ndarray:
+    """Moving average with a Hann window of half-width ``half`` samples (ends held; closed: wrapped).
+
+    ``period``: what ``a`` gains over one lap of a closed course (an unwrapped heading: the line's
+    whole turn, +-2 pi); the samples wrapped in from the other end are shifted by it."""
     k = max(int(round(half)), 1)
     w = np.hanning(2 * k + 3)[1:-1]
     w /= w.sum()
     if closed:
-        ext = np.concatenate((a[-k:], a, a[:k]))
+        ext = np.concatenate((a[-k:] - period, a, a[:k] + period))
     else:
         ext = np.concatenate((np.full(k, a[0]), a, np.full(k, a[-1])))
     return np.convolve(ext, w, mode="valid")
@@ -212,7 +215,12 @@ class Autopilot(Driver):
         # curvature spikes make the steering feed-forward pulse at v / ds (a 9 Hz limit cycle
         # in the hairpins). Smooth heading and curvature over +-p.smooth metres.
         self.kappa = _smooth(kappa, p.smooth / p.ds, c.closed)
-        self.line_heading = _smooth(heading, p.smooth / p.ds, c.closed)
+        # on a closed course the unwrapped heading ends a whole turn from where it starts: wrapped
+        # in unshifted, the last samples' heading (~ start + 2 pi) was averaged into the first
+        # ones' and theirs into the last (measured: 120 and 30 deg off at the seam's two grid
+        # points either side on the three shipped closed courses, where the flying laps cross at speed)
+        turn = 2 * math.pi * round((heading[-1] - heading[0]) / (2 * math.pi)) if c.closed else 0.0
+        self.line_heading = _smooth(heading, p.smooth / p.ds, c.closed, turn)
         # grip estimate from the tire file: peak friction at the static corner load on the road
         P = self.car.P
         self.grip_estimate = grip_estimate(self.car, c.mu_road)  # [m/s^2]

@@ -21,7 +21,10 @@ same order and with the same arithmetic:
 writes everything back into the same Python objects (the autopilot, its longitudinal
 controller and observations, the lap timer and its LapRecords, the loop's counters and rows,
 the recorder), so the Python path (``Loop.tick``) stays the reference implementation and the
-two can alternate block by block. :func:`why_python` says when the compiled path does not
+two can alternate block by block. A flying lap (:meth:`Loop.continue_lap
+<dil_app.runtime.loop.Loop.continue_lap>`) needs nothing of its own here: what it carries over
+(the car state and time, the autopilot's hands and feet, the lap timer, the ECU's state and the
+rows its next tick samples) is what a call packs from the loop anyway. :func:`why_python` says when the compiled path does not
 apply (then the loop ticks in Python): anything not built in (a driver other than the
 autopilot, a coupling source other than :class:`~dil_app.vehicle.coupling_source.FixedCoupling`
 or an :class:`~dil_app.ecu.ecu.Ecu` on its compiled tick, observers, a pacer, a switch in

@@ -175,7 +175,7 @@ class Loop:
         self.stop_spun = stop_spun
         self.dt = car.dt  # [s] model step
         self.block_dt = self.block * car.dt  # [s] driver period
-        self.k = 0  # model steps run since the loop started (the pacer's count; laps restart car time)
+        self.k = 0  # model steps run since the loop started (the pacer's count; a standing lap restarts car time, a flying one continues it)
         self.paused = False
         self.message = ""
         self.lap_number = 0
