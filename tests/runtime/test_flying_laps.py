@@ -94,6 +94,27 @@ def test_flying_laps_beat_the_standing_lap_on_an_unchanged_driver(car, oval):
     assert flying[1].time == pytest.approx(flying[2].time, abs=0.05)  # a steady state, at speed
 
 
+@pytest.mark.parametrize("name", ["eufs_small_track", "fsds_training"])
+def test_the_line_heading_is_whole_across_a_closed_courses_seam(car, name):
+    """The heading the autopilot steers to, smoothed over +-2 m, stays the line's own at s = 0, the
+    seam a flying lap crosses at speed (it was 120 and 30 deg off on the two grid points either side)."""
+    from dil_app.config.course_file import load_course
+
+    course = load_course(name)
+    assert course.closed
+    for line in ("band", "min-curvature"):
+        p = Autopilot(car, course, AutopilotParams(line=line))
+        raw = np.arctan2(np.gradient(p.line_y), np.gradient(p.line_x))
+        err = np.degrees(np.abs((p.line_heading - raw + math.pi) % (2 * math.pi) - math.pi))
+        assert err[:4].max() < 2.0 and err[-4:].max() < 2.0, (line, err[:4], err[-4:])
+
+
+def test_flying_laps_cross_the_seam_on_their_line(car, oval):
+    """At speed across s = 0 (0.3 m before the line) the car stays on its line: no cone, no wheel off."""
+    laps, _ = learning_session(car, oval, 3, params=AutopilotParams(learn_rate=0.0))
+    assert [(x.launch, x.cones, x.off_road_s) for x in laps[1:]] == [("flying", 0, 0.0)] * 2
+
+
 def test_a_lap_that_does_not_reach_the_line_is_followed_by_a_standing_start(car, oval):
     """Believing far more grip than the tires have, the autopilot spins or times out; the lap
     after such a lap starts from rest on the line, the lap after a finished one is flying."""
