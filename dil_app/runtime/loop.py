@@ -192,6 +192,7 @@ class Loop:
         self._handover: tuple[CouplingSource, float] | None = None  # (old source, until t [s]) after a switch
         self._pending: tuple[CouplingSource, str] | None = None
         self.in_lap = False
+        self.launch = "standing"  # how the lap under way began (begin_lap / continue_lap)
         # headless blocks may run many at a time in the compiled block loop (runtime/fastloop.py)
         # when everything in the loop is built in; False keeps every block in tick() (the reference)
         self.allow_compiled = True
@@ -262,7 +263,8 @@ class Loop:
         if not self.can_fly():
             raise ValueError("loop: a flying lap follows only a lap finished on a closed course")
         self.lap_number = self.lap_number + 1 if number is None else int(number)
-        self._apply_pending()  # a switch asked for between laps takes effect now, as in begin_lap
+        # (a coupling switch asked for between laps stays pending: the next ECU tick makes it, the
+        # new source powered up then and the old one's commands in flight kept, as within a lap)
         self.driver.next_lap()
         self._timer_laps = len(self.timer.laps)
         self.launch = "flying"

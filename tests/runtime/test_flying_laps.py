@@ -144,6 +144,18 @@ def test_open_courses_stay_standing_and_a_flying_lap_needs_a_closed_course(car, 
         loop.continue_lap(2)
 
 
+def test_a_coupling_switch_between_laps_is_made_in_the_flying_lap(car, oval):
+    """Asked for between a lap and the flying one after it, the switch is made at the flying lap's
+    first ECU tick (the new source powered up there), as within a lap."""
+    loop = Loop(car, oval, Autopilot(car, oval), FixedCoupling(0.0), coupling_name="fixed 0")
+    first = loop.run_lap(lap_timeout(oval), 1)
+    assert first.finished and first.outputs[:, L.O_CPL_COMMAND].max() == 0.0
+    loop.switch_coupling(FixedCoupling(3000.0), "fixed 3000")
+    lap = loop.run_lap(lap_timeout(oval), 2, flying=True)
+    assert lap.launch == "flying" and lap.controller == "fixed 3000"
+    assert np.all(lap.outputs[:, L.O_CPL_COMMAND] == 3000.0)
+
+
 # ----------------------------------------------------------------------------- both paths
 def _session(car, course, laps, compiled, controller=None, recorder=None):
     """A flying session on one loop, every lap's result and what the driver learned after it."""
