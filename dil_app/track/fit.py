@@ -303,6 +303,29 @@ def _distances(px, py, xs, ys, hs, L, k, cand):
     return clipped, ext, u
 
 
+@dataclass(frozen=True)
+class _Evaluation:
+    """One evaluation of a batch of B chains (:meth:`_Chain.evaluate`): the parameters (x0, y0,
+    h0 (B,), L, k (B, M)), the poses (xs, ys, hs (B, M + 1)), and for each of the P points its
+    best candidate piece ``seg``, its distances to it (``clipped``: to the piece, ``ext``: to its
+    extension), its distance ``u`` along it, and ``end``: the piece is an open chain's first or
+    last (each (B, P))."""
+
+    x0: np.ndarray
+    y0: np.ndarray
+    h0: np.ndarray
+    L: np.ndarray
+    k: np.ndarray
+    xs: np.ndarray
+    ys: np.ndarray
+    hs: np.ndarray
+    seg: np.ndarray
+    clipped: np.ndarray
+    ext: np.ndarray
+    u: np.ndarray
+    end: np.ndarray
+
+
 class _Chain:
     """The fitter's points and what the chain must do (close, or run from the first point to the last)."""
 
@@ -329,39 +352,54 @@ class _Chain:
             return cand % m
         return np.clip(cand, 0, m - 1)
 
-    def residuals(self, p, straight, owner):
-        """The residual vectors (B, R) of a batch of parameter vectors (B, n)."""
+    def evaluate(self, p, straight, owner):
+        """The chain of a batch of parameter vectors (B, n) and each point's best candidate: what
+        :meth:`residuals`, :meth:`jacobian` and :meth:`deviation` all start from (one evaluation)."""
         x0, y0, h0, L, k = self.unpack(p, straight)
         xs, ys, hs = _chain(x0, y0, h0, L, k)
         m = L.shape[1]
         cand = self.candidates(owner, m)
         clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
         best = np.argmin(np.abs(clipped), axis=2)[..., None]
-        r = np.take_along_axis(ext, best, axis=2)[..., 0]
+
+        def pick(v):
+            return np.take_along_axis(v, best, axis=2)[..., 0]
+
         seg = np.take_along_axis(cand[None, :, :].repeat(len(x0), 0), best, axis=2)[..., 0]
-        u_b = np.take_along_axis(uu, best, axis=2)[..., 0]
-        L_b = np.take_along_axis(L, seg, axis=1)
-        over = _OVER_W * np.where(u_b < 0.0, u_b, np.where(u_b > L_b, u_b - L_b, 0.0))
-        if not self.closed:  # beyond the open chain's ends: the distance to its end point
-            end = (seg == 0) | (seg == m - 1)
-            r = np.where(end, np.take_along_axis(clipped, best, axis=2)[..., 0], r)
-            over = np.where(end, 0.0, over)
+        end = ((seg == 0) | (seg == m - 1)) if not self.closed else np.zeros(seg.shape, bool)
+        return _Evaluation(x0, y0, h0, L, k, xs, ys, hs, seg, pick(clipped), pick(ext), pick(uu), end)
+
+    def parts(self, e, owner):
+        """The residual vector's parts, each (B, .), of an evaluation (:meth:`evaluate`): the
+        points' distances to their pieces' extensions (an open chain's end pieces: to the pieces
+        themselves), the points' distances beyond their pieces along them, the joints' distances
+        along the points, and the open chain's ends or the closed chain's closure."""
+        m = e.L.shape[1]
+        r = np.where(e.end, e.clipped, e.ext)  # beyond the open chain's ends: the distance to its end point
+        L_b = np.take_along_axis(e.L, e.seg, axis=1)
+        over = _OVER_W * np.where(e.u < 0.0, e.u, np.where(e.u > L_b, e.u - L_b, 0.0))
+        over = np.where(e.end, 0.0, over)
         # the joints stay near the first point of their segment along the points (weakly:
         # a joint slid along a constant curvature changes nothing else, and must not drift)
         first = np.searchsorted(owner, np.arange(1, m))
-        joints = _JOINT_W * (np.cumsum(L, axis=1)[:, :-1] - self.u[np.minimum(first, len(self.u) - 1)][None, :])
-        parts = [r, over, joints]
+        joints = _JOINT_W * (np.cumsum(e.L, axis=1)[:, :-1] - self.u[np.minimum(first, len(self.u) - 1)][None, :])
         if not self.closed:  # an open chain runs from the first point to the last, no farther
-            parts.append(np.column_stack([xs[:, 0] - self.px[0], ys[:, 0] - self.py[0],
-                                          xs[:, -1] - self.px[-1], ys[:, -1] - self.py[-1]]))
+            ends = np.column_stack([e.xs[:, 0] - self.px[0], e.ys[:, 0] - self.py[0],
+                                    e.xs[:, -1] - self.px[-1], e.ys[:, -1] - self.py[-1]])
         else:
-            parts.append(_CLOSE_W * np.column_stack([xs[:, -1] - x0, ys[:, -1] - y0, hs[:, -1] - h0 - self.turns]))
-        return np.concatenate(parts, axis=1)
+            ends = _CLOSE_W * np.column_stack([e.xs[:, -1] - e.x0, e.ys[:, -1] - e.y0,
+                                               e.hs[:, -1] - e.h0 - self.turns])
+        return r, over, joints, ends
+
+    def residuals(self, p, straight, owner):
+        """The residual vectors (B, R) of a batch of parameter vectors (B, n)."""
+        return np.concatenate(self.parts(self.evaluate(p, straight, owner), owner), axis=1)
 
     def jacobian(self, p, straight, owner, compact=True):
         """The residuals (R,) of one parameter vector (n,) and their exact derivatives (R, n);
-        ``compact``: without the along-the-piece rows of points within their pieces (zero, as
-        their derivatives: they add nothing to J'J or J'r, and are most of those rows).
+        the residuals are :meth:`residuals`' (one assembly, :meth:`parts`); ``compact``:
+        without the along-the-piece rows of points within their pieces (zero, as their
+        derivatives: they add nothing to J'J or J'r, and are most of those rows).
 
         A point's residual is its distance to one piece (its best candidate, as in
         :meth:`residuals`), a function of that piece's start pose (x, y, h) and own curvature,
@@ -373,24 +411,16 @@ class _Chain:
         product instead of n evaluations of every point's distance (the forward differences
         this replaced cost O(n P) distance evaluations an iteration).
         """
-        x0, y0, h0, L, k = self.unpack(p, straight)
-        xs, ys, hs = _chain(x0, y0, h0, L, k)
-        m = L.shape[1]
-        cand = self.candidates(owner, m)
-        clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
-        clipped, ext, uu = clipped[0], ext[0], uu[0]
+        e = self.evaluate(p, straight, owner)
+        r, over, joints, r_end = (v[0] for v in self.parts(e, owner))
+        xs, ys, hs, L, k = e.xs[0], e.ys[0], e.hs[0], e.L[0], e.k[0]
+        x0, y0 = e.x0[0], e.y0[0]
+        m = len(L)
+        c, u_c, end = e.seg[0], e.u[0], e.end[0]  # each point's piece, its distance along it, open ends
         rows = np.arange(len(self.px))
-        best = np.argmin(np.abs(clipped), axis=1)
-        c = cand[rows, best]
-        r = ext[rows, best]
-        u_c = uu[rows, best]
-        xs, ys, hs, L, k = xs[0], ys[0], hs[0], L[0], k[0]
         X, Y = self.px, self.py
-        mode = np.zeros(len(c), int)  # 0 the piece's extension, 1 its start point, 2 its end point
-        if not self.closed:
-            end = (c == 0) | (c == m - 1)
-            r = np.where(end, clipped[rows, best], r)
-            mode = np.where(end & (u_c < 0.0), 1, np.where(end & (u_c > L[c]), 2, 0))
+        # 0 the piece's extension, 1 its start point, 2 its end point (only beyond an open chain's ends)
+        mode = np.where(end & (u_c < 0.0), 1, np.where(end & (u_c > L[c]), 2, 0))
         q = np.where(mode == 2, c + 1, c)
         xq, yq, hq = xs[q], ys[q], hs[q]
         kc = k[c]
@@ -411,7 +441,7 @@ class _Chain:
         gk = np.where(flat, -(u_l ** 2 + e_l ** 2) / 2, gk_a)
         # beyond an end: the distance to the end point, with the side's sign
         d = np.maximum(np.hypot(X - xq, Y - yq), 1e-300)
-        sgn = np.where(ext[rows, best] >= 0.0, 1.0, -1.0)
+        sgn = np.where(e.ext[0] >= 0.0, 1.0, -1.0)
         pt = mode > 0
         gx = np.where(pt, -sgn * (X - xq) / d, gx)
         gy = np.where(pt, -sgn * (Y - yq) / d, gy)
@@ -419,10 +449,7 @@ class _Chain:
         gk = np.where(pt, 0.0, gk)
         # beyond the piece's ends, along it: u (before its start) or u - L (after its end)
         Lc = L[c]
-        before, after = (u_c < 0.0) & (mode == 0), (u_c > Lc) & (mode == 0)
-        if not self.closed:
-            before, after = before & ~end, after & ~end
-        over = _OVER_W * np.where(before, u_c, np.where(after, u_c - Lc, 0.0))
+        before, after = (u_c < 0.0) & ~end, (u_c > Lc) & ~end
         ux_a = np.sign(ks) * (Y - cy) / R ** 2 / np.abs(ks)  # u = a / |k|, a the angle about the centre
         uy_a = -np.sign(ks) * (X - cx) / R ** 2 / np.abs(ks)
         uh_a = ux_a * (-cs / ks) + uy_a * (-sn / ks) - 1.0 / ks
@@ -444,7 +471,7 @@ class _Chain:
                       (L[:, None] * te - chord) / kd[:, None])
         AL = np.column_stack([te[:, 0] + k * ye, te[:, 1] - k * xe, k])
         Ak = np.column_stack([dk[:, 0] + L * ye, dk[:, 1] - L * xe, L])
-        A0 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [y0[0], -x0[0], 1.0]])
+        A0 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [y0, -x0, 1.0]])
         w0 = np.array([0.0, 0.0, 1.0])
         arcs = ~straight
         A = np.vstack([A0, AL, Ak[arcs]])  # (n, 3): the parameters' rigid moves of later poses
@@ -468,20 +495,16 @@ class _Chain:
         if compact:
             Jo, over = Jo[on], over[on]
         # the joints' distance along the points: the lengths before them
-        first = np.searchsorted(owner, np.arange(1, m))
-        joints = _JOINT_W * (np.cumsum(L)[:-1] - self.u[np.minimum(first, len(self.u) - 1)])
         Jj = np.zeros((m - 1, len(p)))
         Jj[:, 3:3 + m] = _JOINT_W * np.tril(np.ones((m - 1, m)))
         one, zero = np.ones(1), np.zeros(1)
         qm = np.array([m])
         if not self.closed:
-            r_end = np.array([xs[0] - X[0], ys[0] - Y[0], xs[-1] - X[-1], ys[-1] - Y[-1]])
             Je = np.zeros((4, len(p)))
             Je[0, 0] = Je[1, 1] = 1.0
             Je[2] = moved(one, zero, zero, qm)[0]
             Je[3] = moved(zero, one, zero, qm)[0]
         else:
-            r_end = _CLOSE_W * np.array([xs[-1] - x0[0], ys[-1] - y0[0], hs[-1] - h0[0] - self.turns])
             Je = np.vstack([moved(one, zero, zero, qm), moved(zero, one, zero, qm), moved(zero, zero, one, qm)])
             Je[:, :3] -= np.eye(3)
             Je *= _CLOSE_W
@@ -489,14 +512,8 @@ class _Chain:
 
     def deviation(self, p, straight, owner):
         """Each point's distance to the chain (its candidates' pieces) and the piece, for one vector."""
-        x0, y0, h0, L, k = self.unpack(p, straight)
-        xs, ys, hs = _chain(x0, y0, h0, L, k)
-        cand = self.candidates(owner, L.shape[1])
-        clipped, _, _ = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
-        clipped = clipped[0]
-        best = np.argmin(np.abs(clipped), axis=1)
-        rows = np.arange(len(best))
-        return clipped[rows, best], cand[rows, best]
+        e = self.evaluate(p, straight, owner)
+        return e.clipped[0], e.seg[0]
 
 
 def _lm(chain, p, straight, owner, iters=40):
