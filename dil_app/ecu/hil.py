@@ -62,7 +62,7 @@ from dil_app.ecu.can_link import (
 )
 from dil_app.ecu.contract import ECU_PERIOD, Readings
 from dil_app.ecu.ecu import SIGNALS, EcuCalibration, EcuCore
-from dil_app.ecu.sensors import PSI_PER_MPA, GearSensor, Sensors
+from dil_app.ecu.sensors import GearSensor, Sensors, adc_readings
 from dil_app.ecu.shaping import TransportDelay
 from dil_app.vehicle import layout as L
 from dil_app.vehicle.coupling_source import CouplingSource
@@ -687,26 +687,12 @@ class EcuNode(EcuCore):
         if HIL_ADC in f:
             codes = f[HIL_ADC][:5]
             self.volts = {name: int(code) * s.adc.lsb for name, code in zip(ADC_ORDER, codes)}
-        volts = dict(self.volts)
-        vals, adc_fault = {}, []
-        for name in ADC_ORDER[:4]:
-            ch = getattr(s, name)
-            vals[name] = ch.from_volts(volts[name])
-            if not ch.valid_lo <= volts[name] <= ch.valid_hi:
-                adc_fault.append(name)
-        if s.gear.band(volts["gear"]) is None:
-            adc_fault.append("gear")
-        gear = self.gear.update(t, volts["gear"])
         t_imu = min(self._t[IMU_RATE], self._t[IMU_AX])
         return Readings(
             t=t, ax=self.ax, ay=self.ay, yaw_rate=self.yaw_rate, imu_age=t - t_imu,
             wheel_speed=self.wheels.copy(), engine_speed=self.engine, gps_speed=self.gps, gps_new=gps_new,
-            steer_angle=math.radians(vals["steering"]),
-            brake_pressure_front=vals["brake_front"] / PSI_PER_MPA,
-            brake_pressure_rear=vals["brake_rear"] / PSI_PER_MPA,
-            throttle=min(max(vals["throttle"] / 100.0, 0.0), 1.0),
-            gear=gear, coupling_feedback=self.feedback, coupling_age=t - self._t[LSC_FEEDBACK],
-            adc_volts=volts, adc_fault=tuple(adc_fault),
+            coupling_feedback=self.feedback, coupling_age=t - self._t[LSC_FEEDBACK],
+            **adc_readings(s, dict(self.volts), self.gear, t),
         )
 
 

@@ -362,6 +362,45 @@ class GearSensor:
         return self.gear
 
 
+def adc_readings(params: SensorParams, volts: dict[str, float], gear: GearSensor, t: float) -> dict:
+    """The :class:`~dil_app.ecu.contract.Readings` fields of the ADC channels' converted volts.
+
+    The one decoding of the ADC channels, the in-process sensors' (:meth:`Sensors.read`) and
+    the external ECU's (:meth:`dil_app.ecu.hil.EcuNode.readings`, from the ``HIL_Adc`` codes):
+    each analog channel's physical value (saturated to its calibrated range), the gear from
+    ``gear`` (fed ``volts["gear"]`` sampled at ``t`` [s]: filtered and debounced), and the
+    channels outside their valid band, in :data:`CHANNELS` order.
+
+    Args:
+        params: The sensor calibration.
+        volts: Converted voltage [V] of each of :data:`CHANNELS` (kept as ``adc_volts``).
+        gear: The run's gear sensor (its state moves on).
+        t: ECU time [s] of the sample.
+
+    Returns:
+        ``steer_angle``, ``brake_pressure_front``, ``brake_pressure_rear``, ``throttle``,
+        ``gear``, ``adc_volts`` and ``adc_fault``, as keyword arguments of ``Readings``.
+    """
+    vals: dict[str, float] = {}
+    faults: list[str] = []
+    for name in ANALOG_CHANNELS:
+        ch: AnalogChannel = getattr(params, name)
+        vals[name] = ch.from_volts(volts[name])
+        if not ch.valid_lo <= volts[name] <= ch.valid_hi:
+            faults.append(name)
+    if params.gear.band(volts["gear"]) is None:
+        faults.append("gear")
+    return dict(
+        steer_angle=math.radians(vals["steering"]),
+        brake_pressure_front=vals["brake_front"] / PSI_PER_MPA,
+        brake_pressure_rear=vals["brake_rear"] / PSI_PER_MPA,
+        throttle=min(max(vals["throttle"] / 100.0, 0.0), 1.0),
+        gear=gear.update(t, volts["gear"]),
+        adc_volts=volts,
+        adc_fault=tuple(faults),
+    )
+
+
 class Sensors:
     """All of the car's sensors as the ECU sees them, for one run.
 
@@ -489,8 +528,6 @@ class Sensors:
                 self.next_gps += g.period
 
         volts: dict[str, float] = {}
-        faults: list[str] = []
-        vals: dict[str, float] = {}
         truth = {
             "steering": math.degrees(last[L.O_STEER_WHEEL]),
             "brake_front": last[L.O_P_BRAKE_F] * PSI_PER_MPA,
@@ -498,17 +535,9 @@ class Sensors:
             "throttle": last[L.O_THROTTLE] * 100.0,
         }
         for name in ANALOG_CHANNELS:
-            vq, val = self.analog(name, float(truth[name]))
-            volts[name], vals[name] = vq, val
-            ch: AnalogChannel = getattr(self.p, name)
-            if not ch.valid_lo <= vq <= ch.valid_hi:
-                faults.append(name)
+            volts[name], _ = self.analog(name, float(truth[name]))
         self._track_drum(rows)
-        vg = self.gear_volts(self.drum)
-        volts["gear"] = vg
-        if self.p.gear.band(vg) is None:
-            faults.append("gear")
-        gear = self.gear_sensor.update(t, vg)
+        volts["gear"] = self.gear_volts(self.drum)
 
         return Readings(
             t=t,
@@ -516,13 +545,7 @@ class Sensors:
             wheel_speed=np.array([wh.speed(t) for wh in self.wheels]),
             engine_speed=float(self.engine.speed(t)),
             gps_speed=self.gps_speed, gps_new=gps_new,
-            steer_angle=math.radians(vals["steering"]),
-            brake_pressure_front=vals["brake_front"] / PSI_PER_MPA,
-            brake_pressure_rear=vals["brake_rear"] / PSI_PER_MPA,
-            throttle=min(max(vals["throttle"] / 100.0, 0.0), 1.0),
-            gear=gear,
             coupling_feedback=float(last[L.O_CPL_STIFFNESS]),
             coupling_age=0.0,
-            adc_volts=volts,
-            adc_fault=tuple(faults),
+            **adc_readings(self.p, volts, self.gear_sensor, t),
         )
