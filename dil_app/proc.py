@@ -24,8 +24,10 @@ parent's death             ``PR_SET_PDEATHSIG`` and the   the watcher thread onl
 native threads, steal      ``/proc``                      not available                   not available
 =========================  =============================  ==============================  =============================
 
-Real-time priority (Linux). The paced loop (:mod:`dil_app.runtime.pacer`) and the sound child
-raise themselves to ``SCHED_FIFO``; they ask for it with ``SCHED_RESET_ON_FORK``
+Real-time priority (Linux). The paced loop (:mod:`dil_app.runtime.pacer`, :func:`realtime`) and
+the sound child (:func:`realtime_helper`: its own thread, and the SDL threads it names, at 9, one
+below the loop, its other threads left ordinary; on Windows the high class alone) raise
+themselves to ``SCHED_FIFO``; they ask for it with ``SCHED_RESET_ON_FORK``
 (:func:`fifo_policy`), so that whatever a raised thread creates starts at ``SCHED_OTHER``.
 Without the flag a Chromium launched by the viewer's browser test while the loop ran got
 ``SCHED_FIFO 10`` and ran at full CPU for 10-20 minutes on the 2-core machine (issue 15).
@@ -124,6 +126,10 @@ class Priority:
     def rescan(self) -> None:
         """Raise threads started since (once a second; nothing to do unless the OS needs it)."""
 
+    def include(self, threads: list[int]) -> None:
+        """Raise these native threads (kernel ids, e.g. SDL's audio thread) with the calling
+        thread, until :meth:`close`; nothing to do where the OS raises the whole process."""
+
     def close(self) -> None:
         """Give back what the thread (and its helpers) had before."""
 
@@ -162,6 +168,13 @@ class Host:
     def realtime(self, priority: int) -> Priority:
         """Raise the calling thread for a paced loop at ``priority``; a fallback says why not."""
         return Priority(*_refused(f"{sys.platform}: no real-time scheduling known for this OS"))
+
+    def realtime_helper(self, priority: int) -> Priority:
+        """Raise a process that serves the paced loop (the sound child) at the loop's helpers'
+        level: the calling thread at ``priority``, the process's other threads left as they
+        are (:meth:`Priority.include` names those to raise with it); where the OS has no raised
+        priority, the same fallback as :meth:`realtime`."""
+        return self.realtime(priority)
 
     def fine_timer(self) -> TimerResolution:
         """The timer resolution a 1 ms pacer needs: POSIX kernels sleep to tens of us already."""
@@ -248,6 +261,11 @@ class Linux(Host):
         """``SCHED_FIFO | SCHED_RESET_ON_FORK`` at ``priority``, the other threads one below."""
         return _FifoPriority(priority)
 
+    def realtime_helper(self, priority: int) -> Priority:
+        """``SCHED_FIFO | SCHED_RESET_ON_FORK`` at ``priority`` for the calling thread alone (and
+        the threads :meth:`Priority.include` names, at the same priority)."""
+        return _FifoPriority(priority, others=False)
+
     def parent_death_signal(self, signum: int) -> bool:
         """``prctl(PR_SET_PDEATHSIG, signum)``; False where libc has no prctl."""
         try:
@@ -308,6 +326,11 @@ class Windows(Host):
     def realtime(self, priority: int) -> Priority:
         """``HIGH_PRIORITY_CLASS`` and ``THREAD_PRIORITY_TIME_CRITICAL`` (``priority`` is Linux's scale: unused)."""
         return _WindowsPriority()
+
+    def realtime_helper(self, priority: int) -> Priority:
+        """``HIGH_PRIORITY_CLASS`` alone: every thread of the process (SDL's too) at the level of
+        the loop's helpers, below the loop's time-critical thread (``priority``: unused)."""
+        return _WindowsPriority(loop_thread=False)
 
     def fine_timer(self) -> TimerResolution:
         """``timeBeginPeriod(1)``: Python 3.10's ``time.sleep`` otherwise wakes on the default 15.6 ms
@@ -441,10 +464,12 @@ def _signals(*names: str) -> tuple[int, ...]:
 
 
 class _FifoPriority(Priority):
-    """Linux: the loop's thread at ``SCHED_FIFO priority``, every other thread one below (see the pacer's doc)."""
+    """Linux: the loop's thread at ``SCHED_FIFO priority``, every other thread one below (see the pacer's doc);
+    ``others=False`` (a helper process): the calling thread alone, and the threads :meth:`include` names."""
 
-    def __init__(self, priority: int) -> None:
+    def __init__(self, priority: int, others: bool = True) -> None:
         self.priority = int(priority)
+        self.others = bool(others)
         self._helpers: dict[int, tuple[int, int]] = {}  # native thread id -> its old (policy, priority)
         try:
             old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
@@ -461,20 +486,29 @@ class _FifoPriority(Priority):
         self.rescan()
 
     def rescan(self) -> None:
-        """Every other thread of the process one priority below the loop (threads started since included)."""
-        if self._old is None:
+        """Every other thread of the process one priority below the loop (threads started since included);
+        nothing for a helper process (``others=False``)."""
+        if self._old is None or not self.others:
             return
         me = threading.get_native_id()
-        for t in threading.enumerate():
-            tid = t.native_id
-            if tid is None or tid == me or tid in self._helpers:
+        self._raise([t.native_id for t in threading.enumerate() if t.native_id not in (None, me)],
+                    max(self.priority - 1, 1))
+
+    def include(self, threads: list[int]) -> None:
+        """These native threads at the calling thread's priority (none if it was not raised)."""
+        if self._old is not None:
+            self._raise(threads, self.priority)
+
+    def _raise(self, threads: list[int], priority: int) -> None:
+        for tid in threads:
+            if tid in self._helpers:
                 continue
             try:
                 old = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
-                set_fifo(tid, max(self.priority - 1, 1))
+                set_fifo(tid, priority)
                 self._helpers[tid] = old
             except OSError:
-                self._helpers[tid] = (-1, 0)
+                self._helpers[tid] = (-1, 0)  # the thread ended meanwhile: nothing to raise or give back
 
     def close(self) -> None:
         """The helpers' and the loop's old policies back."""
@@ -494,15 +528,17 @@ class _FifoPriority(Priority):
 
 
 class _WindowsPriority(Priority):
-    """Windows: the process at ``HIGH_PRIORITY_CLASS``, the calling thread at ``THREAD_PRIORITY_TIME_CRITICAL``."""
+    """Windows: the process at ``HIGH_PRIORITY_CLASS``, the calling thread at ``THREAD_PRIORITY_TIME_CRITICAL``
+    (``loop_thread=False``, a helper process: the class alone)."""
 
-    def __init__(self) -> None:
+    def __init__(self, loop_thread: bool = True) -> None:
         self._undo: list[Callable[[], object]] = []
         try:
             k = _kernel32()
             me = k.GetCurrentProcess()
-            thread = k.OpenThread(_THREAD_SET_QUERY, 0, k.GetCurrentThreadId())  # a real handle: close() may
-            old_class = k.GetPriorityClass(me)                                     # run in another thread
+            # a real handle: close() may run in another thread
+            thread = k.OpenThread(_THREAD_SET_QUERY, 0, k.GetCurrentThreadId()) if loop_thread else None
+            old_class = k.GetPriorityClass(me)
             if not k.SetPriorityClass(me, _HIGH_PRIORITY_CLASS):
                 super().__init__(*_refused("Windows refused HIGH_PRIORITY_CLASS"))
                 if thread:
@@ -534,6 +570,11 @@ class _WindowsPriority(Priority):
 def realtime(priority: int, platform: str | None = None) -> Priority:
     """Raise the calling thread for a paced loop (:meth:`Host.realtime`); hold the result and close it."""
     return host(platform).realtime(priority)
+
+
+def realtime_helper(priority: int, platform: str | None = None) -> Priority:
+    """Raise a process that serves the paced loop, the sound child (:meth:`Host.realtime_helper`); close it after."""
+    return host(platform).realtime_helper(priority)
 
 
 def fine_timer(platform: str | None = None) -> TimerResolution:
@@ -677,7 +718,7 @@ def _watch(alive: Callable[[], bool], poll: float) -> None:
 
 
 __all__ = ["POLL_S", "ORPHAN_EXIT", "RESET_ON_FORK", "WIN_SIGBREAK", "NOT_AVAILABLE", "Priority", "TimerResolution",
-           "Host", "Linux", "MacOS", "Windows", "HOSTS", "host", "realtime", "fine_timer", "load_average",
+           "Host", "Linux", "MacOS", "Windows", "HOSTS", "host", "realtime", "realtime_helper", "fine_timer", "load_average",
            "peak_memory", "cpu_seconds", "stop_signals", "terminal_signals", "ignore_signals", "steal_seconds",
            "virtual_machine", "read_flags", "fifo_policy", "base_policy", "is_realtime", "set_fifo",
            "native_threads", "ordinary_scheduling", "child_args", "child_start", "watch_parent"]

@@ -186,6 +186,71 @@ def test_macos_priority_is_normal_with_its_reason_and_asks_nothing(sched):
     assert sched == []
 
 
+def test_linux_helper_priority_raises_the_caller_and_the_named_threads_alone_and_gives_them_back(sched):
+    """The sound child's priority (proc.realtime_helper): this thread at SCHED_FIFO 9 with the
+    reset-on-fork flag, a thread that was already running left alone (the loop's realtime()
+    would raise it one below), the threads include() names at 9 too; close() gives each back."""
+    import threading
+
+    if not hasattr(os, "SCHED_FIFO"):
+        pytest.skip("this Python has no SCHED_FIFO constant to ask for")
+    fifo = os.SCHED_FIFO | proc.RESET_ON_FORK
+    go = threading.Event()
+    other = threading.Thread(target=go.wait, args=(30,))
+    other.start()
+    try:
+        p = proc.realtime_helper(9, "linux")
+        assert p.granted and p.text == "SCHED_FIFO 9" and p.notice == ""
+        assert sched == [(0, fifo, 9)]
+        p.rescan()  # the pacer's once-a-second call: nothing for a helper
+        assert sched == [(0, fifo, 9)]
+        p.include([other.native_id])  # as the sound child names SDL's audio thread
+        p.include([other.native_id])  # once only
+        assert sched == [(0, fifo, 9), (other.native_id, fifo, 9)]
+        p.close()
+        assert [c[0] for c in sched[2:]] == [other.native_id, 0]
+        assert not any(proc.is_realtime(c[1]) for c in sched[2:])  # the old policies back
+    finally:
+        go.set()
+        other.join()
+
+
+def test_linux_helper_priority_refused_raises_nothing_it_is_told_to_include(monkeypatch):
+    import threading
+
+    calls = []
+
+    def refuse(*a):
+        calls.append(a)
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse, raising=False)
+    p = proc.realtime_helper(9, "linux")
+    assert not p.granted and p.text.startswith("normal (real-time scheduling not allowed")
+    p.include([threading.get_native_id()])
+    p.close()
+    assert len(calls) == 1  # the one refused request for this thread, nothing after
+
+
+def test_windows_helper_priority_is_the_high_class_alone_and_given_back(windll, sched):
+    k = windll.kernel32
+    p = proc.realtime_helper(9, "win32")
+    assert p.granted and p.text == "HIGH_PRIORITY_CLASS" and not p.notice
+    assert k.named("SetPriorityClass", "SetThreadPriority", "OpenThread") == [("SetPriorityClass", PROCESS, 0x80)]
+    p.include([1234])  # the class covers every thread already: nothing more to call
+    assert k.named("SetThreadPriority") == [] and sched == []
+    p.close()
+    assert k.priority_class == 0x20 and k.calls[-1] == ("SetPriorityClass", PROCESS, 0x20)
+
+
+def test_macos_helper_priority_is_normal_and_asks_nothing(sched):
+    p = proc.realtime_helper(9, "darwin")
+    assert not p.granted and p.text == "normal (macOS: no SCHED_FIFO in Python's os)"
+    p.include([1234])
+    p.close()
+    assert sched == []
+
+
 def test_the_pacer_asks_the_host_it_is_given(windll, sched):
     pacer = Pacer(0.001, clock=WallClock(), host=proc.host("win32"))
     pacer.start()

@@ -16,10 +16,14 @@ wants a block. A torn read (rpm of one block, load of the next) is harmless for 
 child renders through the unchanged :class:`EngineSound` (same synth, same 10 ms blocks,
 same latency estimate), at real-time priority one level below the loop where the system
 allows it, and exits when the parent goes away (:func:`dil_app.proc.child_start`). The
-priority is ``SCHED_FIFO | SCHED_RESET_ON_FORK`` (:func:`dil_app.proc.fifo_policy`), like
-the loop's: nothing the child starts inherits it, not even a thread, so SDL's audio thread
-is raised once the mixer has started it (the threads that were there before, numpy's and the
-parent watcher, and Python's own, the queue's feeder, stay at normal priority, as before).
+priority is the platform host's for a helper of the loop (:func:`dil_app.proc.realtime_helper`,
+as the pacer asks the host for the loop's): on Linux ``SCHED_FIFO | SCHED_RESET_ON_FORK``
+(:func:`dil_app.proc.fifo_policy`), like the loop's: nothing the child starts inherits it, not
+even a thread, so SDL's audio thread is raised once the mixer has started it
+(:meth:`~dil_app.proc.Priority.include`; the threads that were there before, numpy's and the
+parent watcher, and Python's own, the queue's feeder, stay at normal priority, as before); on
+Windows ``HIGH_PRIORITY_CLASS`` for the whole process (below the loop's time-critical thread);
+elsewhere normal priority.
 
 When the loop stops feeding (paused, or the session is over) the child lets the channel run
 dry after :data:`STALE_S` and does not count the silence as an underrun; an underrun is
@@ -39,7 +43,7 @@ import numpy as np
 
 from dil_app.adapters.sound import engine_cues
 from dil_app.config.sound_file import load_sound_preset
-from dil_app.proc import child_args, child_start, native_threads, set_fifo
+from dil_app.proc import Priority, child_args, child_start, native_threads, realtime_helper
 
 START_TIMEOUT = 60.0  # [s] a cold child imports numpy, pygame and the synth (estimated, with margin)
 STALE_S = 0.1  # [s] no new engine state for this long: the loop is paused, let the sound stop
@@ -157,13 +161,20 @@ def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues
     """The child: one EngineSound, fed from shared memory until told to stop or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C belongs to the parent, which closes us
     child_start(parent, by_main_thread)  # ordinary scheduling first, and gone with the parent
-    realtime = ""
-    if rt_priority:
-        try:
-            set_fifo(0, int(rt_priority))
-            realtime = f", SCHED_FIFO {rt_priority}"
-        except (AttributeError, OSError):
-            pass  # normal priority: the sound may underrun on a busy machine, the loop never waits
+    # the platform host's priority for a helper of the loop (Linux: SCHED_FIFO with reset-on-fork
+    # for this thread alone; Windows: the high class); not granted: normal priority, the sound
+    # may underrun on a busy machine, the loop never waits
+    priority = realtime_helper(int(rt_priority)) if rt_priority else Priority(False, "normal")
+    try:
+        _run(priority, preset, block_ms, seed, cues_raw, stats_raw, back, stop, parent)
+    finally:
+        priority.close()
+
+
+def _run(priority: Priority, preset: str, block_ms: float, seed: int, cues_raw, stats_raw, back, stop,
+         parent: int) -> None:
+    """The child's sound at ``priority`` (its threads SDL starts raised with it, where granted)."""
+    realtime = f", {priority.text}" if priority.granted else ""
     existing = set(native_threads())  # numpy's (OpenBLAS) threads, the watcher: not raised
     try:
         from dil_app.adapters.sound import EngineSound
@@ -175,8 +186,8 @@ def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues
     if not snd.available:
         back.put(("off", snd.message or "sound off"))
         return
-    if realtime:
-        _raise_new_native_threads(existing, int(rt_priority))
+    if priority.granted:
+        priority.include(_new_native_threads(existing))
     back.put(("ready", f"{snd.message} (own process{realtime})", snd.latency_ms, snd.rate))
     cues = np.frombuffer(cues_raw, dtype=np.float64)
     stats = np.frombuffer(stats_raw, dtype=np.float64)
@@ -203,18 +214,13 @@ def _play(preset: str, block_ms: float, seed: int, rt_priority: int | None, cues
         snd.close()
 
 
-def _raise_new_native_threads(existing: set[int], priority: int) -> None:
-    """SDL's threads (the audio thread that mixes into the device) at the child's priority: the
+def _new_native_threads(existing: set[int]) -> list[int]:
+    """SDL's threads (the audio thread that mixes into the device), to raise with the child: the
     native threads that starting the mixer created (not in ``existing``, not one of Python's)."""
     import threading
 
     python = {t.native_id for t in threading.enumerate()}
-    for tid in native_threads():
-        if tid not in existing and tid not in python:
-            try:
-                set_fifo(tid, priority)
-            except OSError:
-                pass  # the thread ended meanwhile: nothing to raise
+    return [tid for tid in native_threads() if tid not in existing and tid not in python]
 
 
 __all__ = ["SoundProcess", "STALE_S"]
