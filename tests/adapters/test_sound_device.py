@@ -216,6 +216,7 @@ PROC_FEED = textwrap.dedent("""
         info["blocks_paused"] = snd.blocks
         time.sleep(0.2)
         info["blocks_paused_later"] = snd.blocks
+        info["underruns_paused"] = snd.underruns
         feed(9000.0, 1.0)
         time.sleep(0.1)
         info["underruns"] = snd.underruns
@@ -248,12 +249,15 @@ def test_sound_process_plays_the_engine_through_the_disk_driver_and_rests_when_n
     assert info["latency_ms"] <= 50.0
     # paused: no blocks queued while not fed, and the restart is not an underrun
     assert info["blocks_paused_later"] == info["blocks_paused"]
-    # the pause and the restart add no underrun (counted while fed only); how many the child
-    # misses while fed is timing, which a test on a shared 2-core machine cannot bound at 0
-    # (one under a full suite beside it): the zero-underrun figure is the audio bench's
-    # (python -m dil_app.adapters.sound_bench); here, a rare miss at most
-    assert info["underruns"] == info["underruns_fed"]
+    # the pause adds no underrun (counted while fed only); how many the child misses while fed
+    # (the first second, and the second one with the restart) is timing, which a test on a
+    # shared 2-core machine cannot bound at 0 (one under a full suite beside it; at a load of 4
+    # one run in five missed a block in the second second, which this once counted as the
+    # pause's): the zero-underrun figure is the audio bench's (python -m
+    # dil_app.adapters.sound_bench); here, a rare miss at most in each
+    assert info["underruns_paused"] == info["underruns_fed"]
     assert info["underruns_fed"] <= max(2, 0.02 * info["blocks"]), info
+    assert info["underruns"] - info["underruns_paused"] <= max(2, 0.02 * info["blocks"]), info
     assert info["closed"] == "sound: closed" and info["child_alive"] is False
     x = np.frombuffer(raw.read_bytes(), dtype=np.int16).astype(np.float64)
     rate = info["rate"]
