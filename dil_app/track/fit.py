@@ -360,14 +360,12 @@ class _Chain:
         m = L.shape[1]
         cand = self.candidates(owner, m)
         clipped, ext, uu = _distances(self.px, self.py, xs, ys, hs, L, k, cand)
-        best = np.argmin(np.abs(clipped), axis=2)[..., None]
-
-        def pick(v):
-            return np.take_along_axis(v, best, axis=2)[..., 0]
-
-        seg = np.take_along_axis(cand[None, :, :].repeat(len(x0), 0), best, axis=2)[..., 0]
+        best = np.argmin(np.abs(clipped), axis=2)  # (B, P): each point's candidate
+        rows = np.arange(len(self.px))[None, :]
+        pick = (np.arange(len(x0))[:, None], rows, best)  # fancy indices, faster than take_along_axis
+        seg = cand[rows, best]
         end = ((seg == 0) | (seg == m - 1)) if not self.closed else np.zeros(seg.shape, bool)
-        return _Evaluation(x0, y0, h0, L, k, xs, ys, hs, seg, pick(clipped), pick(ext), pick(uu), end)
+        return _Evaluation(x0, y0, h0, L, k, xs, ys, hs, seg, clipped[pick], ext[pick], uu[pick], end)
 
     def parts(self, e, owner):
         """The residual vector's parts, each (B, .), of an evaluation (:meth:`evaluate`): the
@@ -376,7 +374,7 @@ class _Chain:
         along the points, and the open chain's ends or the closed chain's closure."""
         m = e.L.shape[1]
         r = np.where(e.end, e.clipped, e.ext)  # beyond the open chain's ends: the distance to its end point
-        L_b = np.take_along_axis(e.L, e.seg, axis=1)
+        L_b = e.L[np.arange(len(e.L))[:, None], e.seg]
         over = _OVER_W * np.where(e.u < 0.0, e.u, np.where(e.u > L_b, e.u - L_b, 0.0))
         over = np.where(e.end, 0.0, over)
         # the joints stay near the first point of their segment along the points (weakly:
