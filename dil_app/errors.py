@@ -51,6 +51,14 @@ class Interrupted(DilError):
         super().__init__(message)
 
 
+class WorkerLost(DilError):
+    """A worker process of a command's pool ended under a run (SIGTERM, the OOM killer): the
+    command stopped there, keeping the runs finished before (a sweep's rows resume). Exit status 1,
+    as for an incomplete sweep."""
+
+    exit_status = 1
+
+
 class MissingExtra(DilError):
     """An optional package a command needs (one of the install's extras) is not installed."""
 

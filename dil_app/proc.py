@@ -613,6 +613,120 @@ def ignore_signals(signals: tuple[int, ...]) -> None:
         signal.signal(s, signal.SIG_IGN)
 
 
+class WorkerTerminated(BaseException):
+    """SIGTERM reached a pool worker in its job (:func:`worker_job`): the job unwinds, then the worker exits.
+
+    A ``BaseException``, so that no ``except Exception`` of a job takes it for the job's failure.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
+
+
+_IN_JOB = False  # this pool worker's main thread is in a job's own code (worker_job)
+_TERM: int | None = None  # a SIGTERM came while the worker was sending a result: exit once it is sent
+
+
+def pool_worker_signals() -> None:
+    """A process pool worker's signals (the sweep's and the study's workers, from their initializer).
+
+    The terminal's signals (:func:`terminal_signals`: Ctrl-C and a hang-up reach the whole process
+    group) are ignored: they are the parent's, which stops between runs and lets the running ones
+    finish. SIGTERM, sent to the worker itself (``kill``, the pool shutting down, or the kernel when
+    the parent dies: :func:`child_start`), ends the worker with status 128 + SIGTERM (143) and
+    nothing half-written: in a job (:func:`worker_job`) it unwinds the job (its ``finally`` blocks
+    run) and the worker exits sending no result; waiting for a job, at once; while it sends a
+    result to the parent, once that is sent (a result cut short in the pool's pipe would leave the
+    parent's reader waiting for the rest for good). The parent's pool then counts the worker lost
+    (``BrokenProcessPool``): the runs finished before are the parent's as ever. Windows delivers no
+    SIGTERM from outside (``TerminateProcess`` ends a process at once), so there only the terminal's
+    signals are set.
+    """
+    ignore_signals(terminal_signals())
+    term = getattr(signal, "SIGTERM", None)
+    if term is not None and int(term) in stop_signals() and int(term) not in terminal_signals():
+        signal.signal(term, _on_worker_term)
+
+
+def _on_worker_term(signum: int, frame) -> None:
+    global _TERM
+    if _IN_JOB:
+        raise WorkerTerminated(signum)
+    if _sending(frame):
+        if _TERM is None:
+            _TERM = int(signum)
+            threading.Thread(target=_exit_when_sent, args=(128 + int(signum),), name="dil-term", daemon=True).start()
+        return
+    os._exit(128 + int(signum))  # between jobs, nothing of ours in flight
+
+
+def _sending(frame) -> bool:
+    """Whether ``frame`` (the main thread's) is within a send to the pool's pipes (a result, a frame of it)."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "_sendback_result" or (
+                code.co_name in ("send", "send_bytes", "_send_bytes", "_send")
+                and code.co_filename.replace("\\", "/").endswith("multiprocessing/connection.py")):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _exit_when_sent(status: int) -> None:
+    import time
+
+    main = threading.main_thread().ident
+    while not _IN_JOB and _sending(sys._current_frames().get(main)):
+        time.sleep(0.001)
+    os._exit(status)  # the result is sent (or a new job began: it sees _TERM and ends first)
+
+
+def worker_job(fn: Callable, *args, **kwargs):
+    """Run ``fn(*args, **kwargs)`` as one job of a pool worker (submit ``worker_job, fn, ...``).
+
+    A SIGTERM meanwhile (:func:`pool_worker_signals`) unwinds the job and ends the worker, status
+    143, without a result; one that came while the worker was between jobs ends it here, before
+    the job starts.
+    """
+    global _IN_JOB
+    if _TERM is not None:
+        os._exit(128 + _TERM)
+    try:  # the outer try: a SIGTERM anywhere from here to the flag's reset is caught below
+        _IN_JOB = True
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            _IN_JOB = False
+    except WorkerTerminated as e:
+        _IN_JOB = False  # a second SIGTERM now ends the worker at once as well
+        os._exit(128 + e.signum)  # the job's finally blocks have run; no result is sent
+
+
+def exit_description(status: int | None) -> str:
+    """A child's exit status in words: ``status 143 (SIGTERM)``, ``killed by SIGKILL`` (a negative
+    ``Process.exitcode``), ``still running`` (None)."""
+    if status is None:
+        return "still running"
+
+    def name(n: int) -> str:
+        try:
+            return signal.Signals(n).name
+        except ValueError:
+            return f"signal {n}"
+
+    if status < 0:
+        return f"killed by {name(-status)}"
+    return f"status {status}" + (f" ({name(status - 128)})" if 128 < status < 128 + 65 else "")
+
+
+def lost_workers(processes: dict) -> str:
+    """What became of a broken pool's workers (``{pid: multiprocessing.Process}``), for a one-line message."""
+    ended = [f"pid {pid}: {exit_description(p.exitcode)}" for pid, p in sorted(processes.items())
+             if p.exitcode is not None]
+    return "a worker process ended under a run" + (f" ({'; '.join(ended)})" if ended else "")
+
+
 def steal_seconds() -> float | None:
     """[s] the hypervisor's steal time since boot; None where unknown."""
     return host().steal_seconds()
@@ -719,6 +833,8 @@ def _watch(alive: Callable[[], bool], poll: float) -> None:
 
 __all__ = ["POLL_S", "ORPHAN_EXIT", "RESET_ON_FORK", "WIN_SIGBREAK", "NOT_AVAILABLE", "Priority", "TimerResolution",
            "Host", "Linux", "MacOS", "Windows", "HOSTS", "host", "realtime", "realtime_helper", "fine_timer", "load_average",
-           "peak_memory", "cpu_seconds", "stop_signals", "terminal_signals", "ignore_signals", "steal_seconds",
+           "peak_memory", "cpu_seconds", "stop_signals", "terminal_signals", "ignore_signals", "WorkerTerminated",
+           "pool_worker_signals", "worker_job", "exit_description", "lost_workers",
+           "steal_seconds",
            "virtual_machine", "read_flags", "fifo_policy", "base_policy", "is_realtime", "set_fifo",
            "native_threads", "ordinary_scheduling", "child_args", "child_start", "watch_parent"]

@@ -178,3 +178,95 @@ def test_the_suite_s_guard_fails_a_test_that_leaves_a_thread_raised_and_restores
     assert "left threads at real-time scheduling" in out and "SCHED_FIFO | SCHED_RESET_ON_FORK 4" in out, out[-3000:]
     # the leaking test errs at its teardown; the next one found SCHED_OTHER (both calls pass)
     assert "2 passed, 1 error" in out and "ERROR at teardown of test_leaves_the_loop_raised" in out, out[-3000:]
+
+
+POOL = textwrap.dedent("""
+    import json, multiprocessing, os, signal, sys, time
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from dil_app.proc import child_args, child_start, lost_workers, pool_worker_signals, worker_job
+
+    def init(parent, by_main_thread):
+        child_start(parent, by_main_thread)
+        pool_worker_signals()
+
+    def square(i):
+        return i * i
+
+    def forever(path):
+        try:
+            with open(path + ".pid", "w") as f:
+                f.write(str(os.getpid()))
+            while True:  # until a signal ends it
+                time.sleep(0.01)
+        finally:  # unwound by SIGTERM: the job's clean-up runs
+            with open(path + ".unwound", "w") as f:
+                f.write("yes")
+
+    def wait_for(test, limit=120.0):
+        end = time.monotonic() + limit
+        while not test():
+            if time.monotonic() > end:
+                raise SystemExit("timed out")
+            time.sleep(0.02)
+
+    def main():
+        tmp = sys.argv[1]
+        ex = ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn"), initializer=init,
+                                 initargs=child_args())
+        before = [f.result() for f in [ex.submit(worker_job, square, i) for i in range(6)]]
+        procs = dict(ex._processes)
+        job = ex.submit(worker_job, forever, os.path.join(tmp, "job"))
+        wait_for(lambda: os.path.exists(os.path.join(tmp, "job.pid")))
+        pid = int(open(os.path.join(tmp, "job.pid")).read())
+        os.kill(pid, signal.SIGINT)  # the terminal's: the parent's, not the worker's
+        os.kill(pid, signal.SIGHUP)
+        time.sleep(0.5)
+        alive_after_int = procs[pid].exitcode is None and not job.done()
+        os.kill(pid, signal.SIGTERM)
+        try:
+            job.result(timeout=120)
+            outcome = "a result"
+        except BrokenProcessPool:
+            outcome = "BrokenProcessPool"
+        wait_for(lambda: all(p.exitcode is not None for p in procs.values()))
+        ex.shutdown()
+        print(json.dumps({"before": before, "pid": pid, "alive_after_int": alive_after_int, "outcome": outcome,
+                          "codes": {str(k): p.exitcode for k, p in procs.items()},
+                          "unwound": os.path.exists(os.path.join(tmp, "job.unwound")),
+                          "lost": lost_workers(procs)}))
+
+    if __name__ == "__main__":
+        main()
+""")
+
+
+@linux
+def test_sigterm_ends_a_pool_worker_cleanly_and_the_parent_keeps_its_results(tmp_path):
+    """proc.pool_worker_signals/worker_job in a spawn pool (the sweep's and the study's): SIGINT and
+    SIGHUP leave the worker running (they are the parent's); SIGTERM unwinds the job (its finally
+    ran) and ends the worker with 143 sending no result; the pool breaks (BrokenProcessPool, not a
+    hang) and its other worker, idle, ends too (the pool's own terminate: SIGTERM); the results
+    the parent had stay as they were."""
+    import json
+
+    script = tmp_path / "pool.py"  # spawn re-imports the main module: it must be a file
+    script.write_text(POOL)
+    r = subprocess.run([sys.executable, str(script), str(tmp_path)], cwd=ROOT, env=ENV, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    assert info["before"] == [0, 1, 4, 9, 16, 25]
+    assert info["alive_after_int"] is True
+    assert info["outcome"] == "BrokenProcessPool" and info["unwound"] is True
+    assert info["codes"][str(info["pid"])] == 128 + signal.SIGTERM
+    assert set(info["codes"].values()) == {128 + signal.SIGTERM}, info  # the idle one ended by SIGTERM too
+    assert f"pid {info['pid']}: status 143 (SIGTERM)" in info["lost"]
+    assert "Traceback" not in r.stderr, r.stderr[-3000:]
+
+
+def test_exit_descriptions_name_the_signal():
+    assert proc.exit_description(143) == "status 143 (SIGTERM)"
+    assert proc.exit_description(-9) == "killed by SIGKILL"
+    assert proc.exit_description(1) == "status 1" and proc.exit_description(None) == "still running"

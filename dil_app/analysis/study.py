@@ -33,8 +33,8 @@ import numpy as np
 
 from dil_app.analysis import thesis_results as TR
 from dil_app.errors import ConfigError, DilError
-from dil_app.proc import (child_args, child_start, cpu_seconds, ignore_signals, load_average, peak_memory,
-                          stop_signals)
+from dil_app.proc import (child_args, child_start, cpu_seconds, ignore_signals, load_average, lost_workers,
+                          peak_memory, pool_worker_signals, stop_signals, worker_job)
 
 # ----------------------------------------------------------------------------- configurations
 
@@ -340,10 +340,12 @@ _QUEUE = None  # the progress queue of this worker process (set by the pool init
 
 
 def _init_worker(queue, parent: int, by_main_thread: bool) -> None:
+    """A pool worker: ordinary scheduling, gone with the study's process; the terminal's signals left
+    to the study's process, SIGTERM ends the worker cleanly (:func:`dil_app.proc.pool_worker_signals`)."""
     global _QUEUE
     child_start(parent, by_main_thread)  # ordinary scheduling; exits when the study's process goes
     _QUEUE = queue
-    _ignore_stop_signals()
+    pool_worker_signals()
 
 
 def _init_manager(parent: int, by_main_thread: bool) -> None:
@@ -353,9 +355,9 @@ def _init_manager(parent: int, by_main_thread: bool) -> None:
 
 
 def _ignore_stop_signals() -> None:
-    """A child of the study (pool worker, progress manager) leaves the stop signals (SIGINT,
-    SIGTERM, SIGHUP; Windows: SIGINT, SIGBREAK) to the study's process (Ctrl-C and a terminal's
-    hang-up reach the whole process group): that one stops between runs and shuts its children down."""
+    """The progress manager leaves the stop signals (SIGINT, SIGTERM, SIGHUP; Windows: SIGINT,
+    SIGBREAK) to the study's process (Ctrl-C and a terminal's hang-up reach the whole process
+    group): that one stops between runs and shuts its children down."""
     ignore_signals(stop_signals())
 
 
@@ -399,6 +401,7 @@ class StudyResult:
     cpu_s: float = math.nan  # [s] CPU time of the study (all processes)
     load: str = ""  # the machine's load averages (1, 5, 15 min) when the study ended
     repeats: dict[str, list[SessionRun]] = field(default_factory=dict)  # config -> repeats 1.. (plan.repeats)
+    lost: str = ""  # a worker process ended under a run (SIGTERM, ...): the study stopped there
 
 
 def _clock(seconds: float) -> str:
@@ -474,6 +477,7 @@ def run_study(plan: StudyPlan, workers: int | None = None,
 
     t0 = time.perf_counter()
     cpu0 = _cpu_seconds()
+    lost = ""
     if workers == 1:
         _LOCAL_REPORT = handle
         try:
@@ -489,6 +493,7 @@ def run_study(plan: StudyPlan, workers: int | None = None,
         import multiprocessing
         import queue as Q
         from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+        from concurrent.futures.process import BrokenProcessPool
 
         from multiprocessing.managers import SyncManager
 
@@ -502,7 +507,8 @@ def run_study(plan: StudyPlan, workers: int | None = None,
             queue = manager.Queue()
             with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                      initargs=(queue, *child_args())) as ex:
-                pending = {ex.submit(run_job, j) for j in jobs}
+                pending = {ex.submit(worker_job, run_job, j) for j in jobs}
+                processes = dict(getattr(ex, "_processes", None) or {})  # started by the submits (spawn)
                 stopping = False
                 try:
                     while pending:
@@ -515,9 +521,16 @@ def run_study(plan: StudyPlan, workers: int | None = None,
                         for f in done:
                             if f.cancelled():
                                 continue
-                            r = f.result()
+                            try:
+                                r = f.result()
+                            except BrokenProcessPool:  # a worker ended (SIGTERM): the runs not done stay so
+                                lost = lost_workers(processes)
+                                continue
                             results.append(r)
                             prog.finished(r)
+                        if lost:
+                            out(f"study stopped: {lost}")
+                            break
                         if not stopping and stop is not None and stop():
                             stopping = True
                             for f in pending:
@@ -525,7 +538,7 @@ def run_study(plan: StudyPlan, workers: int | None = None,
                             pending = {f for f in pending if not f.cancelled()}
                 except BaseException:  # interrupted at once (a second signal): no run is waited for
                     for p in list((getattr(ex, "_processes", None) or {}).values()):
-                        p.kill()  # they ignore the stop signals
+                        p.kill()  # they ignore the terminal's signals
                     raise
         finally:
             manager.shutdown()
@@ -538,7 +551,8 @@ def run_study(plan: StudyPlan, workers: int | None = None,
         reps.setdefault(r.job.config, []).append(r)
     out(f"study done: {len(results)} runs in {_clock(wall)} wall ({wall:.1f} s; {cpu:.0f} s CPU{_memory()})")
     return StudyResult(plan=plan, maneuvers=man, sessions=ses, wall=wall, workers=workers, cpu_s=cpu,
-                       load=_load(), repeats=reps)
+                       load=_load(), repeats=reps, lost=lost)
+
 
 
 def _cpu_seconds() -> float:

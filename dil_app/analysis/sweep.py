@@ -73,7 +73,7 @@ from typing import Any
 import numpy as np
 
 from dil_app import shipped
-from dil_app.errors import ConfigError, DilError
+from dil_app.errors import ConfigError, DilError, WorkerLost
 
 SESSION_COLUMNS = ("best_lap", "laps_to_best", "first_lap", "valid_laps", "learned_ay", "peak_ay")
 MANEUVER_COLUMNS = ("outcome", "peak_beta", "peak_beta_rate", "yaw_rate_rise_time", "yaw_rate_overshoot",
@@ -532,20 +532,15 @@ def prepare_table(sweep: Sweep, out: Path) -> set[int]:
 
 
 def _worker_init(parent: int, by_main_thread: bool) -> None:
-    """A pool worker: ordinary scheduling, gone with the sweep's process, the stop signals left to it."""
-    from dil_app.proc import child_start
+    """A pool worker: ordinary scheduling, gone with the sweep's process; the terminal's signals
+    (Ctrl-C, a hang-up: they reach the whole process group) are left to the sweep's process, which
+    stops between runs, lets the runs already started finish and shuts the pool down; SIGTERM ends
+    the worker cleanly (:func:`dil_app.proc.pool_worker_signals`; the sweep then stops, its rows kept)."""
+    from dil_app.proc import child_start, pool_worker_signals
 
     child_start(parent, by_main_thread)
-    _worker_signals()
+    pool_worker_signals()
 
-
-def _worker_signals() -> None:
-    """A pool worker leaves the stop signals (SIGINT, SIGTERM, SIGHUP; Windows: SIGINT, SIGBREAK)
-    to the sweep's process (Ctrl-C and a terminal's hang-up reach the whole process group): that
-    one stops between runs, lets the runs already started finish and shuts the pool down."""
-    from dil_app.proc import ignore_signals, stop_signals
-
-    ignore_signals(stop_signals())
 
 
 def _local(sweep: Sweep, todo: list[int], workers: int, stop: Callable[[], bool] | None = None):
@@ -561,35 +556,46 @@ def _local(sweep: Sweep, todo: list[int], workers: int, stop: Callable[[], bool]
         return
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
-    from dil_app.proc import child_args
+    from dil_app.proc import child_args, lost_workers, worker_job
 
     # each worker at ordinary scheduling, and gone when this process goes (kill -9 of dil sweep
     # left them running for good); submitted from the thread that made the pool (child_args)
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_worker_init, initargs=child_args())
     try:
-        pending = {ex.submit(run_one, sweep, i) for i in todo}
+        pending = {ex.submit(worker_job, run_one, sweep, i) for i in todo}
+        processes = dict(getattr(ex, "_processes", None) or {})  # started by the submits (spawn)
         stopping = False
         while pending:
             done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+            lost = False
             for f in done:
-                if not f.cancelled():
-                    yield f.result()
+                if f.cancelled():
+                    continue
+                try:
+                    row = f.result()
+                except BrokenProcessPool:  # a worker ended (SIGTERM): its run and the rest are not done
+                    lost = True
+                    continue
+                yield row  # finished before the pool broke: written as any other
+            if lost:
+                raise WorkerLost(lost_workers(processes))
             if not stopping and stop is not None and stop():
                 stopping = True
                 for f in pending:
                     f.cancel()  # the ones not started; the running ones finish
                 pending = {f for f in pending if not f.cancelled()}
-    except BaseException:  # interrupted at once (a second signal) or closed early: no run is waited for
-        _kill_workers(ex)
+    except BaseException:  # interrupted at once (a second signal), a worker lost or closed early: no run
+        _kill_workers(ex)  # is waited for
         raise
     finally:
         ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _kill_workers(ex) -> None:
-    """End a pool's workers now (they ignore the stop signals; their runs' rows are not written)."""
+    """End a pool's workers now (they ignore the terminal's signals; their runs' rows are not written)."""
     for p in list((getattr(ex, "_processes", None) or {}).values()):
         p.kill()
 
@@ -635,6 +641,7 @@ class SweepResult:
     failed: int  # of those run now
     wall: float  # [s]
     complete: bool
+    lost: str = ""  # a worker process ended under a run (SIGTERM, ...): the sweep stopped there
 
 
 def _eta(seconds: float) -> str:
@@ -671,6 +678,7 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
     n = failed = 0
     results = (_dask(sweep, todo, client, stop) if client is not None
                else _local(sweep, todo, workers, stop))
+    lost = ""
     try:
         with out.open("a", newline="", encoding="utf-8") as f:
             w = csv.writer(f)
@@ -689,6 +697,8 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
                         else row["status"][:70])
                 say(f"[{len(done) + n:4d}/{sweep.samples}] run {row['index']:4d} {what}  "
                     f"({rate:.1f} runs/min, {_eta(left)} left)")
+    except WorkerLost as e:  # the rows written stay; the table is incomplete and resumes
+        lost = str(e)
     finally:
         close = getattr(results, "close", None)
         if close:
@@ -701,7 +711,7 @@ def run_sweep(sweep: Sweep, out: str | Path | None = None, *, workers: int | Non
     if complete:  # canonical order: identical tables whatever executed the runs
         rows.sort(key=lambda r: int(r["index"]))
         _write_table(out, header, rows)
-    return SweepResult(out=out, ran=n, skipped=len(done), failed=failed, wall=wall, complete=complete)
+    return SweepResult(out=out, ran=n, skipped=len(done), failed=failed, wall=wall, complete=complete, lost=lost)
 
 
 # ----------------------------------------------------------------------------- report

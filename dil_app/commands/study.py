@@ -7,7 +7,7 @@ from pathlib import Path
 
 from dil_app.commands.outputs import add_force_option, check_output_folder
 from dil_app.commands.stopping import StopOnSignal
-from dil_app.errors import DilError
+from dil_app.errors import DilError, WorkerLost
 
 
 def _names(value: str | None) -> tuple[str, ...] | None:
@@ -54,6 +54,10 @@ def run(args: argparse.Namespace) -> int:
             stop.at = f"after {done} of {len(plan.jobs())} runs"
             stop.kept = "no report written (a study does not resume yet: run it again)"
             return 1
+        if res.lost:  # a worker ended (SIGTERM): stopped there, as for a signal
+            done = len(res.maneuvers) + len(res.sessions) + sum(len(v) for v in res.repeats.values())
+            raise WorkerLost(f"study: {res.lost}: stopped after {done} of {len(plan.jobs())} runs; no report "
+                             "written (a study does not resume yet: run it again)")
     print()
     print(S.format_tables(res))
     index = S.write_report(res, args.out, png=args.png)

@@ -6,7 +6,7 @@ import argparse
 
 from dil_app.commands.outputs import add_force_option, check_output
 from dil_app.commands.stopping import StopOnSignal
-from dil_app.errors import DilError, MissingExtra
+from dil_app.errors import DilError, MissingExtra, WorkerLost
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,6 +55,9 @@ def run(args: argparse.Namespace) -> int:
               + f", {result.failed} failed, {result.skipped} already done -> {out}")
         if stop():
             return 1
+    if result.lost:  # a worker ended (SIGTERM): stopped there, the rows written stay
+        raise WorkerLost(f"sweep {sweep.name}: {result.lost}: stopped; {result.skipped + result.ran} of "
+                         f"{sweep.samples} runs' rows kept -> {out} (the same command resumes it)")
     if not result.complete:
         print("sweep incomplete: run the same command again to resume")
         return 1

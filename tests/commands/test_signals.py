@@ -292,6 +292,67 @@ def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path
     assert again.complete and again.skipped == len(rows) and again.ran == 8 - len(rows)
 
 
+def _pool_workers(pid: int) -> list[int]:
+    """The multiprocessing spawn children of ``pid`` (not its resource tracker)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmd = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, IndexError):
+            continue
+        if fields[0] != "Z" and int(fields[1]) == pid and "multiprocessing.spawn" in cmd and "resource_tracker" not in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from /proc")
+def test_sweep_worker_ended_by_sigterm_stops_the_sweep_keeping_its_rows(tmp_path):
+    """SIGTERM to one of the sweep's pool workers (not to the sweep): the worker ends (status 143,
+    its run unwound, no result), the sweep stops in one line naming it, exit 1, every row written
+    before stays whole and ok, no process of it is left, and the same command resumes the table."""
+    from dil_app.analysis import sweep as SW
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text(textwrap.dedent(TINY))
+    out = tmp_path / "tiny.csv"
+    cmd = [sys.executable, "-m", "dil_app.cli", "sweep", str(spec), "--out", str(out), "--workers", "2",
+           "--no-plot"]
+    p = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        for line in p.stdout:
+            if line.startswith("["):  # the first row is written: the workers are in their next runs
+                break
+        workers = _pool_workers(p.pid)
+        assert len(workers) == 2, workers
+        os.kill(workers[0], signal.SIGTERM)
+        deadline = time.monotonic() + 120.0  # generous: the worker ends at once, its unwinding is quick
+        while workers[0] in _alive_in_group(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        ended = workers[0] not in _alive_in_group(p.pid)
+        rest, err = p.communicate(timeout=300)
+        deadline = time.monotonic() + 10.0
+        while _alive_in_group(p.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _alive_in_group(p.pid)
+    finally:
+        _kill_group(p)
+    assert ended, "the worker did not end on SIGTERM"
+    assert p.returncode == 1, (rest, err)
+    assert not left, f"processes of the sweep outlived it: {left}"
+    rows = SW.read_table(out)[1]
+    assert 1 <= len(rows) < 8 and all(r["status"] == "ok" for r in rows)
+    lines = err.splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("dil: error: sweep tiny: a worker process ended under a run (")
+    assert f"pid {workers[0]}: status 143 (SIGTERM)" in lines[0]
+    assert lines[0].endswith(f"stopped; {len(rows)} of 8 runs' rows kept -> {out} (the same command resumes it)")
+    again = SW.run_sweep(SW.load_sweep(spec), out, workers=1, progress=None)
+    assert again.complete and again.skipped == len(rows) and again.ran == 8 - len(rows)
+
+
 @pytest.mark.slow
 def test_a_stopped_sim_keeps_its_rows_and_records_the_run_as_interrupted(tmp_path, car):
     from dil_app.config.inputs_file import load_inputs
@@ -336,3 +397,61 @@ def test_a_stopped_study_starts_no_run_and_lets_the_running_ones_finish(monkeypa
     n = len(plan.jobs())
     assert n == 8 and 1 <= len(res.maneuvers) < n  # the ones running (and queued) finish, none after
     assert not any(r.error for r in res.maneuvers.values())
+
+
+@pytest.mark.slow
+def test_a_study_worker_ended_by_sigterm_stops_the_study_keeping_the_runs_done(monkeypatch):
+    """SIGTERM to one of the study's pool workers after the first run: the worker ends (143), the
+    study stops there and says why, and every run finished before it is in the result, whole."""
+    import multiprocessing
+
+    from dil_app.analysis import study as S
+
+    plan = S.StudyPlan(maneuvers=("step_steer",), sides=("left", "right"),
+                       maneuver_configs=("rwd", "passive", "ytc", "ydc"), session_configs=())
+    seen: list = []
+    killed: list = []
+    orig = S.Progress.finished
+
+    def finished(self, r):
+        seen.append(r)
+        if not killed:  # a pool worker, not the progress queue's manager (SyncManager-N)
+            worker = next(c for c in multiprocessing.active_children() if not c.name.startswith("SyncManager"))
+            os.kill(worker.pid, signal.SIGTERM)
+            killed.append(worker)
+        return orig(self, r)
+
+    said: list[str] = []
+    monkeypatch.setattr(S.Progress, "finished", finished)
+    res = S.run_study(plan, workers=2, say=said.append)
+    (worker,) = killed
+    worker.join(120)  # generous: it ends at once, its run unwound
+    assert worker.exitcode == 128 + signal.SIGTERM
+    assert res.lost.startswith("a worker process ended under a run (") and f"pid {worker.pid}: status 143" in res.lost
+    assert any(s == f"study stopped: {res.lost}" for s in said)
+    n = len(plan.jobs())
+    assert 1 <= len(res.maneuvers) < n and len(res.maneuvers) == len(seen)  # the runs done, each kept
+    assert all(not r.error and r.result.figures is not None for r in res.maneuvers.values())
+
+
+def test_dil_study_says_a_lost_worker_in_one_line_and_writes_no_report(tmp_path, monkeypatch, capsys):
+    """What ``dil study`` makes of a study its pool lost a worker in (run_study's ``lost``): one
+    line naming it and the runs done, exit 1, no report."""
+    from dil_app.analysis import study as S
+    from dil_app.cli import main
+
+    plans = []
+
+    def run_study(plan, workers=None, say=print, stop=None):
+        plans.append(plan)
+        return S.StudyResult(plan=plan, maneuvers={}, sessions={}, wall=1.0, workers=2,
+                             lost="a worker process ended under a run (pid 7: status 143 (SIGTERM))")
+
+    monkeypatch.setattr(S, "run_study", run_study)
+    out = tmp_path / "study"
+    status = main(["study", "--quick", "--no-sessions", "--maneuvers", "step_steer", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 1 and not (out / "index.html").exists()
+    assert err.strip() == ("dil: error: study: a worker process ended under a run (pid 7: status 143 (SIGTERM)): "
+                           f"stopped after 0 of {len(plans[0].jobs())} runs; no report written (a study does not "
+                           "resume yet: run it again)")
