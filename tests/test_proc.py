@@ -270,3 +270,30 @@ def test_exit_descriptions_name_the_signal():
     assert proc.exit_description(143) == "status 143 (SIGTERM)"
     assert proc.exit_description(-9) == "killed by SIGKILL"
     assert proc.exit_description(1) == "status 1" and proc.exit_description(None) == "still running"
+
+
+def test_a_worker_knows_when_it_is_sending_a_result():
+    """What pool_worker_signals' handler asks before it exits between jobs: whether the interrupted
+    frame is within the pool's result send (then it waits for the send to finish)."""
+    import sys as _sys
+    from multiprocessing import Pipe
+
+    def _sendback_result():  # the name of concurrent.futures' send of a result
+        return _sys._getframe()
+
+    def idle():
+        return _sys._getframe()
+
+    assert proc._sending(_sendback_result()) and not proc._sending(idle())
+    a, b = Pipe()
+    seen = []
+
+    class Spy:  # its pickling runs within Connection.send: that frame is seen as a send
+        def __reduce__(self):
+            seen.append(proc._sending(_sys._getframe()))
+            return (int, (0,))
+
+    a.send(Spy())
+    assert b.recv() == 0 and seen == [True]
+    a.close()
+    b.close()
