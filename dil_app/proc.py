@@ -24,8 +24,10 @@ parent's death             ``PR_SET_PDEATHSIG`` and the   the watcher thread onl
 native threads, steal      ``/proc``                      not available                   not available
 =========================  =============================  ==============================  =============================
 
-Real-time priority (Linux). The paced loop (:mod:`dil_app.runtime.pacer`) and the sound child
-raise themselves to ``SCHED_FIFO``; they ask for it with ``SCHED_RESET_ON_FORK``
+Real-time priority (Linux). The paced loop (:mod:`dil_app.runtime.pacer`, :func:`realtime`) and
+the sound child (:func:`realtime_helper`: its own thread, and the SDL threads it names, at 9, one
+below the loop, its other threads left ordinary; on Windows the high class alone) raise
+themselves to ``SCHED_FIFO``; they ask for it with ``SCHED_RESET_ON_FORK``
 (:func:`fifo_policy`), so that whatever a raised thread creates starts at ``SCHED_OTHER``.
 Without the flag a Chromium launched by the viewer's browser test while the loop ran got
 ``SCHED_FIFO 10`` and ran at full CPU for 10-20 minutes on the 2-core machine (issue 15).
@@ -124,6 +126,10 @@ class Priority:
     def rescan(self) -> None:
         """Raise threads started since (once a second; nothing to do unless the OS needs it)."""
 
+    def include(self, threads: list[int]) -> None:
+        """Raise these native threads (kernel ids, e.g. SDL's audio thread) with the calling
+        thread, until :meth:`close`; nothing to do where the OS raises the whole process."""
+
     def close(self) -> None:
         """Give back what the thread (and its helpers) had before."""
 
@@ -162,6 +168,13 @@ class Host:
     def realtime(self, priority: int) -> Priority:
         """Raise the calling thread for a paced loop at ``priority``; a fallback says why not."""
         return Priority(*_refused(f"{sys.platform}: no real-time scheduling known for this OS"))
+
+    def realtime_helper(self, priority: int) -> Priority:
+        """Raise a process that serves the paced loop (the sound child) at the loop's helpers'
+        level: the calling thread at ``priority``, the process's other threads left as they
+        are (:meth:`Priority.include` names those to raise with it); where the OS has no raised
+        priority, the same fallback as :meth:`realtime`."""
+        return self.realtime(priority)
 
     def fine_timer(self) -> TimerResolution:
         """The timer resolution a 1 ms pacer needs: POSIX kernels sleep to tens of us already."""
@@ -248,6 +261,11 @@ class Linux(Host):
         """``SCHED_FIFO | SCHED_RESET_ON_FORK`` at ``priority``, the other threads one below."""
         return _FifoPriority(priority)
 
+    def realtime_helper(self, priority: int) -> Priority:
+        """``SCHED_FIFO | SCHED_RESET_ON_FORK`` at ``priority`` for the calling thread alone (and
+        the threads :meth:`Priority.include` names, at the same priority)."""
+        return _FifoPriority(priority, others=False)
+
     def parent_death_signal(self, signum: int) -> bool:
         """``prctl(PR_SET_PDEATHSIG, signum)``; False where libc has no prctl."""
         try:
@@ -308,6 +326,11 @@ class Windows(Host):
     def realtime(self, priority: int) -> Priority:
         """``HIGH_PRIORITY_CLASS`` and ``THREAD_PRIORITY_TIME_CRITICAL`` (``priority`` is Linux's scale: unused)."""
         return _WindowsPriority()
+
+    def realtime_helper(self, priority: int) -> Priority:
+        """``HIGH_PRIORITY_CLASS`` alone: every thread of the process (SDL's too) at the level of
+        the loop's helpers, below the loop's time-critical thread (``priority``: unused)."""
+        return _WindowsPriority(loop_thread=False)
 
     def fine_timer(self) -> TimerResolution:
         """``timeBeginPeriod(1)``: Python 3.10's ``time.sleep`` otherwise wakes on the default 15.6 ms
@@ -441,10 +464,12 @@ def _signals(*names: str) -> tuple[int, ...]:
 
 
 class _FifoPriority(Priority):
-    """Linux: the loop's thread at ``SCHED_FIFO priority``, every other thread one below (see the pacer's doc)."""
+    """Linux: the loop's thread at ``SCHED_FIFO priority``, every other thread one below (see the pacer's doc);
+    ``others=False`` (a helper process): the calling thread alone, and the threads :meth:`include` names."""
 
-    def __init__(self, priority: int) -> None:
+    def __init__(self, priority: int, others: bool = True) -> None:
         self.priority = int(priority)
+        self.others = bool(others)
         self._helpers: dict[int, tuple[int, int]] = {}  # native thread id -> its old (policy, priority)
         try:
             old = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
@@ -461,20 +486,29 @@ class _FifoPriority(Priority):
         self.rescan()
 
     def rescan(self) -> None:
-        """Every other thread of the process one priority below the loop (threads started since included)."""
-        if self._old is None:
+        """Every other thread of the process one priority below the loop (threads started since included);
+        nothing for a helper process (``others=False``)."""
+        if self._old is None or not self.others:
             return
         me = threading.get_native_id()
-        for t in threading.enumerate():
-            tid = t.native_id
-            if tid is None or tid == me or tid in self._helpers:
+        self._raise([t.native_id for t in threading.enumerate() if t.native_id not in (None, me)],
+                    max(self.priority - 1, 1))
+
+    def include(self, threads: list[int]) -> None:
+        """These native threads at the calling thread's priority (none if it was not raised)."""
+        if self._old is not None:
+            self._raise(threads, self.priority)
+
+    def _raise(self, threads: list[int], priority: int) -> None:
+        for tid in threads:
+            if tid in self._helpers:
                 continue
             try:
                 old = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
-                set_fifo(tid, max(self.priority - 1, 1))
+                set_fifo(tid, priority)
                 self._helpers[tid] = old
             except OSError:
-                self._helpers[tid] = (-1, 0)
+                self._helpers[tid] = (-1, 0)  # the thread ended meanwhile: nothing to raise or give back
 
     def close(self) -> None:
         """The helpers' and the loop's old policies back."""
@@ -494,15 +528,17 @@ class _FifoPriority(Priority):
 
 
 class _WindowsPriority(Priority):
-    """Windows: the process at ``HIGH_PRIORITY_CLASS``, the calling thread at ``THREAD_PRIORITY_TIME_CRITICAL``."""
+    """Windows: the process at ``HIGH_PRIORITY_CLASS``, the calling thread at ``THREAD_PRIORITY_TIME_CRITICAL``
+    (``loop_thread=False``, a helper process: the class alone)."""
 
-    def __init__(self) -> None:
+    def __init__(self, loop_thread: bool = True) -> None:
         self._undo: list[Callable[[], object]] = []
         try:
             k = _kernel32()
             me = k.GetCurrentProcess()
-            thread = k.OpenThread(_THREAD_SET_QUERY, 0, k.GetCurrentThreadId())  # a real handle: close() may
-            old_class = k.GetPriorityClass(me)                                     # run in another thread
+            # a real handle: close() may run in another thread
+            thread = k.OpenThread(_THREAD_SET_QUERY, 0, k.GetCurrentThreadId()) if loop_thread else None
+            old_class = k.GetPriorityClass(me)
             if not k.SetPriorityClass(me, _HIGH_PRIORITY_CLASS):
                 super().__init__(*_refused("Windows refused HIGH_PRIORITY_CLASS"))
                 if thread:
@@ -534,6 +570,11 @@ class _WindowsPriority(Priority):
 def realtime(priority: int, platform: str | None = None) -> Priority:
     """Raise the calling thread for a paced loop (:meth:`Host.realtime`); hold the result and close it."""
     return host(platform).realtime(priority)
+
+
+def realtime_helper(priority: int, platform: str | None = None) -> Priority:
+    """Raise a process that serves the paced loop, the sound child (:meth:`Host.realtime_helper`); close it after."""
+    return host(platform).realtime_helper(priority)
 
 
 def fine_timer(platform: str | None = None) -> TimerResolution:
@@ -570,6 +611,120 @@ def ignore_signals(signals: tuple[int, ...]) -> None:
     """Ignore ``signals`` in this process (a child that leaves them to its parent)."""
     for s in signals:
         signal.signal(s, signal.SIG_IGN)
+
+
+class WorkerTerminated(BaseException):
+    """SIGTERM reached a pool worker in its job (:func:`worker_job`): the job unwinds, then the worker exits.
+
+    A ``BaseException``, so that no ``except Exception`` of a job takes it for the job's failure.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
+
+
+_IN_JOB = False  # this pool worker's main thread is in a job's own code (worker_job)
+_TERM: int | None = None  # a SIGTERM came while the worker was sending a result: exit once it is sent
+
+
+def pool_worker_signals() -> None:
+    """A process pool worker's signals (the sweep's and the study's workers, from their initializer).
+
+    The terminal's signals (:func:`terminal_signals`: Ctrl-C and a hang-up reach the whole process
+    group) are ignored: they are the parent's, which stops between runs and lets the running ones
+    finish. SIGTERM, sent to the worker itself (``kill``, the pool shutting down, or the kernel when
+    the parent dies: :func:`child_start`), ends the worker with status 128 + SIGTERM (143) and
+    nothing half-written: in a job (:func:`worker_job`) it unwinds the job (its ``finally`` blocks
+    run) and the worker exits sending no result; waiting for a job, at once; while it sends a
+    result to the parent, once that is sent (a result cut short in the pool's pipe would leave the
+    parent's reader waiting for the rest for good). The parent's pool then counts the worker lost
+    (``BrokenProcessPool``): the runs finished before are the parent's as ever. Windows delivers no
+    SIGTERM from outside (``TerminateProcess`` ends a process at once), so there only the terminal's
+    signals are set.
+    """
+    ignore_signals(terminal_signals())
+    term = getattr(signal, "SIGTERM", None)
+    if term is not None and int(term) in stop_signals() and int(term) not in terminal_signals():
+        signal.signal(term, _on_worker_term)
+
+
+def _on_worker_term(signum: int, frame) -> None:
+    global _TERM
+    if _IN_JOB:
+        raise WorkerTerminated(signum)
+    if _sending(frame):
+        if _TERM is None:
+            _TERM = int(signum)
+            threading.Thread(target=_exit_when_sent, args=(128 + int(signum),), name="dil-term", daemon=True).start()
+        return
+    os._exit(128 + int(signum))  # between jobs, nothing of ours in flight
+
+
+def _sending(frame) -> bool:
+    """Whether ``frame`` (the main thread's) is within a send to the pool's pipes (a result, a frame of it)."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "_sendback_result" or (
+                code.co_name in ("send", "send_bytes", "_send_bytes", "_send")
+                and code.co_filename.replace("\\", "/").endswith("multiprocessing/connection.py")):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _exit_when_sent(status: int) -> None:
+    import time
+
+    main = threading.main_thread().ident
+    while not _IN_JOB and _sending(sys._current_frames().get(main)):
+        time.sleep(0.001)
+    os._exit(status)  # the result is sent (or a new job began: it sees _TERM and ends first)
+
+
+def worker_job(fn: Callable, *args, **kwargs):
+    """Run ``fn(*args, **kwargs)`` as one job of a pool worker (submit ``worker_job, fn, ...``).
+
+    A SIGTERM meanwhile (:func:`pool_worker_signals`) unwinds the job and ends the worker, status
+    143, without a result; one that came while the worker was between jobs ends it here, before
+    the job starts.
+    """
+    global _IN_JOB
+    if _TERM is not None:
+        os._exit(128 + _TERM)
+    try:  # the outer try: a SIGTERM anywhere from here to the flag's reset is caught below
+        _IN_JOB = True
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            _IN_JOB = False
+    except WorkerTerminated as e:
+        _IN_JOB = False  # a second SIGTERM now ends the worker at once as well
+        os._exit(128 + e.signum)  # the job's finally blocks have run; no result is sent
+
+
+def exit_description(status: int | None) -> str:
+    """A child's exit status in words: ``status 143 (SIGTERM)``, ``killed by SIGKILL`` (a negative
+    ``Process.exitcode``), ``still running`` (None)."""
+    if status is None:
+        return "still running"
+
+    def name(n: int) -> str:
+        try:
+            return signal.Signals(n).name
+        except ValueError:
+            return f"signal {n}"
+
+    if status < 0:
+        return f"killed by {name(-status)}"
+    return f"status {status}" + (f" ({name(status - 128)})" if 128 < status < 128 + 65 else "")
+
+
+def lost_workers(processes: dict) -> str:
+    """What became of a broken pool's workers (``{pid: multiprocessing.Process}``), for a one-line message."""
+    ended = [f"pid {pid}: {exit_description(p.exitcode)}" for pid, p in sorted(processes.items())
+             if p.exitcode is not None]
+    return "a worker process ended under a run" + (f" ({'; '.join(ended)})" if ended else "")
 
 
 def steal_seconds() -> float | None:
@@ -677,7 +832,9 @@ def _watch(alive: Callable[[], bool], poll: float) -> None:
 
 
 __all__ = ["POLL_S", "ORPHAN_EXIT", "RESET_ON_FORK", "WIN_SIGBREAK", "NOT_AVAILABLE", "Priority", "TimerResolution",
-           "Host", "Linux", "MacOS", "Windows", "HOSTS", "host", "realtime", "fine_timer", "load_average",
-           "peak_memory", "cpu_seconds", "stop_signals", "terminal_signals", "ignore_signals", "steal_seconds",
+           "Host", "Linux", "MacOS", "Windows", "HOSTS", "host", "realtime", "realtime_helper", "fine_timer", "load_average",
+           "peak_memory", "cpu_seconds", "stop_signals", "terminal_signals", "ignore_signals", "WorkerTerminated",
+           "pool_worker_signals", "worker_job", "exit_description", "lost_workers",
+           "steal_seconds",
            "virtual_machine", "read_flags", "fifo_policy", "base_policy", "is_realtime", "set_fifo",
            "native_threads", "ordinary_scheduling", "child_args", "child_start", "watch_parent"]
