@@ -428,11 +428,24 @@ def read_for_compare(paths: Iterable[str | Path], course=None) -> tuple[list[Any
 
 
 def lap_course(laps: Sequence[Any]) -> str | None:
-    """The course the first lap with metadata names, if any."""
+    """The course the first lap with metadata names, if any, in the form ``load_course`` takes.
+
+    The recorded file if it is still there, else its id (the file's stem: a shipped course's
+    name), else whatever name the metadata gives. (Not the shortest name: an imported course's
+    display name, "EUFS small track", is as long as its id and is no course name.)
+    """
     for lap in laps:
-        names = _meta_courses(lap.meta or {})
+        meta = lap.meta or {}
+        c = meta.get("course")
+        if isinstance(c, dict):
+            path = c.get("path")
+            if isinstance(path, str) and path and Path(path).is_file():
+                return path
+            if isinstance(c.get("id"), str) and c["id"]:
+                return str(c["id"])
+        names = _meta_courses(meta)
         if names:
-            return min(names, key=len)
+            return min(names, key=lambda n: (len(n), n))
     return None
 
 

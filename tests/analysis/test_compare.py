@@ -298,3 +298,33 @@ def test_mdf4_recordings_are_compared_and_another_course_is_skipped(tmp_path):
     # a maneuver recording has no course: checked against a course lap's it is skipped
     laps2, _ = C.read_for_compare(files[:1], None)
     assert "maneuver recording" in C.compare([*laps2, *[lap_on(bend(), 12.0)]], bend(), ref=1).skipped[0][1]
+
+
+def test_lap_course_names_the_course_file_not_its_display_name(tmp_path):
+    """A recording names its course by display name, id (the file's stem) and path: compare loads
+    the path if it is there, else the id ("EUFS small track" is as long as "eufs_small_track",
+    and the shortest name used to win by chance)."""
+    from types import SimpleNamespace
+
+    from dil_app.config.course_file import load_course
+
+    here = tmp_path / "my_course.yaml"
+    here.write_text("x")
+    meta = {"course": {"name": "EUFS small track", "id": "eufs_small_track", "path": "/gone/eufs_small_track.yaml"}}
+    assert C.lap_course([SimpleNamespace(meta={}), SimpleNamespace(meta=meta)]) == "eufs_small_track"
+    assert load_course(C.lap_course([SimpleNamespace(meta=meta)])).name == "EUFS small track"
+    moved = {"course": {"name": "Mine", "id": "my_course", "path": str(here)}}
+    assert C.lap_course([SimpleNamespace(meta=moved)]) == str(here)
+    assert C.lap_course([SimpleNamespace(meta={"course": "autocross_2007"})]) == "autocross_2007"
+    assert C.lap_course([SimpleNamespace(meta=None)]) is None
+
+
+@pytest.mark.slow  # one recorded lap of the 150 m EUFS course
+def test_cli_compare_finds_an_imported_course_from_the_recording(tmp_path):
+    from dil_app.cli import main
+
+    rec = tmp_path / "rec"
+    assert main(["autopilot", "--track", "eufs_small_track", "--laps", "1", "--record", str(rec)]) == 0
+    out = tmp_path / "report"
+    assert main(["compare", str(next(rec.iterdir())), "--out", str(out)]) == 0
+    assert "EUFS small track" in (out / "index.html").read_text()
