@@ -85,6 +85,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 POLL_S = 0.5  # [s] how often the fallback watcher looks at its parent (an orphan lives at most this long)
@@ -721,7 +722,16 @@ def exit_description(status: int | None) -> str:
 
 
 def lost_workers(processes: dict) -> str:
-    """What became of a broken pool's workers (``{pid: multiprocessing.Process}``), for a one-line message."""
+    """What became of a broken pool's workers (``{pid: multiprocessing.Process}``), for a one-line message.
+
+    The pool's own thread is reaping them as this is asked: a worker already dead can read as
+    running (its ``exitcode`` None while the other thread's wait holds it; the suite once saw a message naming
+    none), so each is given up to 5 s in all to be seen ended.
+    """
+    deadline = time.monotonic() + 5.0
+    for p in processes.values():
+        while p.exitcode is None and time.monotonic() < deadline:
+            p.join(0.05)
     ended = [f"pid {pid}: {exit_description(p.exitcode)}" for pid, p in sorted(processes.items())
              if p.exitcode is not None]
     return "a worker process ended under a run" + (f" ({'; '.join(ended)})" if ended else "")
