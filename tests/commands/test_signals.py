@@ -248,13 +248,19 @@ seed: 11
 """
 
 
-@pytest.mark.parametrize("signals", [1, 2], ids=["polite", "twice"])
-@pytest.mark.slow
-def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path, signals):
-    """Once: no run starts, the running ones finish and are written. Twice: at once, the workers
-    killed; either way the rows written stay and the same command resumes."""
-    from dil_app.analysis import sweep as SW
+def _ended(p: subprocess.Popen, timeout: float) -> tuple[str, str, list[int]]:
+    """The process's remaining stdout and its stderr once it ends, and what of its group is still
+    alive 10 s after (its pool's workers must end with it)."""
+    rest, err = p.communicate(timeout=timeout)
+    deadline = time.monotonic() + 10.0
+    while _alive_in_group(p.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return rest, err, _alive_in_group(p.pid)
 
+
+def _tiny_sweep_started(tmp_path):
+    """``dil sweep`` of TINY on 2 workers in its own session, once its first row is written:
+    (the process, the spec, the table). The caller ends it (``_kill_group`` in a finally)."""
     spec = tmp_path / "tiny.yaml"
     spec.write_text(textwrap.dedent(TINY))
     out = tmp_path / "tiny.csv"
@@ -264,17 +270,28 @@ def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path
                          start_new_session=True)
     try:
         for line in p.stdout:
-            if line.startswith("["):  # the first row is written
+            if line.startswith("["):  # the first row is written: the workers are in their next runs
                 break
+    except BaseException:
+        _kill_group(p)
+        raise
+    return p, spec, out
+
+
+@pytest.mark.parametrize("signals", [1, 2], ids=["polite", "twice"])
+@pytest.mark.slow
+def test_sweep_sigterm_keeps_the_rows_done_and_the_same_command_resumes(tmp_path, signals):
+    """Once: no run starts, the running ones finish and are written. Twice: at once, the workers
+    killed; either way the rows written stay and the same command resumes."""
+    from dil_app.analysis import sweep as SW
+
+    p, spec, out = _tiny_sweep_started(tmp_path)
+    try:
         p.send_signal(signal.SIGTERM)
         if signals == 2:
             time.sleep(0.3)
             p.send_signal(signal.SIGTERM)
-        rest, err = p.communicate(timeout=180)
-        deadline = time.monotonic() + 10.0
-        while _alive_in_group(p.pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _alive_in_group(p.pid)
+        rest, err, left = _ended(p, 180)
     finally:
         _kill_group(p)
     assert p.returncode == 143, (rest, err)
@@ -314,17 +331,8 @@ def test_sweep_worker_ended_by_sigterm_stops_the_sweep_keeping_its_rows(tmp_path
     before stays whole and ok, no process of it is left, and the same command resumes the table."""
     from dil_app.analysis import sweep as SW
 
-    spec = tmp_path / "tiny.yaml"
-    spec.write_text(textwrap.dedent(TINY))
-    out = tmp_path / "tiny.csv"
-    cmd = [sys.executable, "-m", "dil_app.cli", "sweep", str(spec), "--out", str(out), "--workers", "2",
-           "--no-plot"]
-    p = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         start_new_session=True)
+    p, spec, out = _tiny_sweep_started(tmp_path)
     try:
-        for line in p.stdout:
-            if line.startswith("["):  # the first row is written: the workers are in their next runs
-                break
         workers = _pool_workers(p.pid)
         assert len(workers) == 2, workers
         os.kill(workers[0], signal.SIGTERM)
@@ -332,11 +340,7 @@ def test_sweep_worker_ended_by_sigterm_stops_the_sweep_keeping_its_rows(tmp_path
         while workers[0] in _alive_in_group(p.pid) and time.monotonic() < deadline:
             time.sleep(0.1)
         ended = workers[0] not in _alive_in_group(p.pid)
-        rest, err = p.communicate(timeout=300)
-        deadline = time.monotonic() + 10.0
-        while _alive_in_group(p.pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _alive_in_group(p.pid)
+        rest, err, left = _ended(p, 300)
     finally:
         _kill_group(p)
     assert ended, "the worker did not end on SIGTERM"
