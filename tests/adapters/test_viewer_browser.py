@@ -82,6 +82,9 @@ _wait = browser_helpers.wait_until
 def _open(browser, url):
     ctx = browser.new_context(viewport={"width": VIEW_W, "height": VIEW_H})
     page = ctx.new_page()
+    # [ms] every action's bound (playwright's default 30 s): software WebGL and the page's scripts
+    # on a 2-core machine with other jobs beside took longer than 30 s to settle a hover
+    page.set_default_timeout(90000)
     page.goto(url)
     return ctx, page
 
@@ -106,7 +109,7 @@ def _classify(png: bytes):
     return img, sky, road, body, cone
 
 
-def _rendered(page, name, timeout=60.0):
+def _rendered(page, name, timeout=120.0):
     """Screenshot once the scene has faded in (viser fades the canvas in; software GL is slow)."""
     end = time.monotonic() + timeout
     last = -1.0
