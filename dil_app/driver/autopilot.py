@@ -73,6 +73,10 @@ class AutopilotParams:
     rejoin_speed: float = 4.0  # [m/s] a lift asks for no less (estimated, 2-6: a brisk walk, enough to steer back)
     rejoin_angle: float = 0.5  # [rad] steepest approach to the line, ~29 deg (estimated, 0.3-0.8: no crossing it)
     line: str = "band"  # the path: "band" (its elastic band, below) or "min-curvature" (track.racing_line)
+    understeer_lift: float = 0.0  # [-] throttle taken off per unit of front slip angle (in peaks) beyond
+    # understeer_slip: the fronts past their peak under power, ease off (0: off; measured 15 on the
+    # min-curvature line: faster on all four courses, see README; not yet the default, see there)
+    understeer_slip: float = 0.8  # [-] the front slip angle, as a fraction of the tire's peak slip, where it starts
 
 
 def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: float,
@@ -229,6 +233,9 @@ class Autopilot(Driver):
         fz_r = P[L.P_F0 + 2] + P[L.P_MU + 2] * P[L.P_G]
         self.front_stiffness = 2.0 * abs(mf_forces(T, fz_f, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])  # [N/rad]
         self.rear_stiffness = 2.0 * abs(mf_forces(T, fz_r, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])
+        slips = np.linspace(0.005, 0.4, 80)  # [rad] the front tire's peak slip angle at its static load
+        self.front_peak_slip = float(slips[np.argmax([abs(mf_forces(T, fz_f, 0.0, a, 0.0, 10.0, c.mu_road)[1])
+                                                      for a in slips])])
         m = P[L.P_MH]
         self.front_share = m * fz_f / (fz_f + fz_r)  # [kg] mass carried by the front axle
         self.rear_share = m * fz_r / (fz_f + fz_r)
@@ -363,6 +370,13 @@ class Autopilot(Driver):
         throttle, brake, clutch, gear = self.long.update(dt, v, v_target, a_ff, out[L.O_ENGINE_RPM],
                                                          int(out[L.O_GEAR]),
                                                          slip=float(out[L.O_KAPPA:L.O_KAPPA + 4].max()))
+        # exit understeer: the fronts past ``understeer_slip`` of their peak slip angle (the mean of
+        # the two), the throttle eases off in proportion (measured on the autocross's exits: full
+        # throttle with the fronts at 1.1-1.2 peaks and the inner front spinning at 9-10 % slip,
+        # the car 0.4 m wide of its line into the cones)
+        a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / self.front_peak_slip
+        if p.understeer_lift > 0.0 and a_f > p.understeer_slip:
+            throttle *= max(0.0, 1.0 - p.understeer_lift * (a_f - p.understeer_slip))
         # observation for learning
         b = min(int(s / p.bin_length), self.nbins - 1)
         i_line = min(int(s / p.ds), len(self.offset) - 1)

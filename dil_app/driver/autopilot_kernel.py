@@ -69,7 +69,10 @@ A_HALF_ROAD = 23  # [m] half the road's width
 A_REACH_LONG = 24  # [m] the lap timer's footprint: the longer of CG-to-front and CG-to-rear
 A_REACH_HALF = 25  # [m] its half-width (half the track + half a tire)
 A_FF_BAND = 26  # [m/s] below the target by more: no deceleration fed forward
-A_SIZE = 27
+A_FRONT_PEAK = 27  # [rad] the front tire's peak slip angle at its static load
+A_US_LIFT = 28  # [-] AutopilotParams.understeer_lift
+A_US_SLIP = 29  # [-] AutopilotParams.understeer_slip
+A_SIZE = 30
 
 # --- GP: the longitudinal controller's constants (driver/longitudinal.py)
 G_DV = 0  # [m/s] gear-table speed step
@@ -242,6 +245,9 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
         slip = pymax(slip, out[L.O_KAPPA + c])
     throttle, brake, clutch, gear = longitudinal(GP, best, upshift, total_ratio, mass_eq, P, DS, dt, v,
                                                  v_target, a_ff, out[L.O_ENGINE_RPM], int(out[L.O_GEAR]), slip)
+    a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / AP[A_FRONT_PEAK]
+    if AP[A_US_LIFT] > 0.0 and a_f > AP[A_US_SLIP]:
+        throttle *= pymax(0.0, 1.0 - AP[A_US_LIFT] * (a_f - AP[A_US_SLIP]))
     nb = int(AP[A_NBINS])
     b = min(int(s / AP[A_BIN_LENGTH]), nb - 1)
     i_line = min(int(s / ds), offset.shape[0] - 1)
@@ -296,6 +302,9 @@ def constants(pilot) -> tuple:
     AP[A_FF_BAND] = p.ff_band
     AP[A_REACH_LONG] = pilot.reach_long
     AP[A_REACH_HALF] = pilot.reach_half
+    AP[A_FRONT_PEAK] = pilot.front_peak_slip
+    AP[A_US_LIFT] = p.understeer_lift
+    AP[A_US_SLIP] = p.understeer_slip
     lg = pilot.long
     tb = lg.table
     GP = np.zeros(G_SIZE)

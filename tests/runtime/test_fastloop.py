@@ -19,6 +19,7 @@ from dil_app.driver.autopilot import Autopilot, AutopilotParams
 from dil_app.ecu.ecu import EcuConfig
 from dil_app.runtime import fastloop
 from dil_app.runtime.loop import Loop, observer
+from dil_app.vehicle import layout as L
 from dil_app.runtime.pacer import FakeClock, Pacer
 from dil_app.runtime.session import lap_timeout, learning_session
 from dil_app.track import timer_kernel as TK
@@ -52,10 +53,10 @@ class _Capture:
         return np.vstack(self.out), np.vstack(self.inp)
 
 
-def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None):
+def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None, params=None):
     """A learning session on one loop; per lap (LapResult, path, grip and ceiling after learning,
     the lap's observation arrays)."""
-    pilot = Autopilot(car, course, AutopilotParams())
+    pilot = Autopilot(car, course, params or AutopilotParams())
     pilot.name = "autopilot"
     if grip is not None:
         pilot.grip[:] = grip
@@ -397,3 +398,22 @@ def test_ecu_blocks_alternate_with_python_ones_within_a_lap(car, autocross):
     assert np.array_equal(lap.outputs, r.outputs) and np.array_equal(lap.ecu, r.ecu)
     assert lap.time == r.time and lap.sectors == r.sectors
     assert np.array_equal(ecu.signal_row(), ref[0][6])
+
+
+def test_the_understeer_lift_is_bit_for_bit_and_eases_the_throttle(car, autocross):
+    """Over-grip (2.5 of the estimate: the fronts past their peak in the corners) with the lift on:
+    the compiled and Python loops agree, and the lift took throttle off where the fronts were past
+    ``understeer_slip`` of their peak (and nowhere else) against the same lap without it."""
+    lift = AutopilotParams(understeer_lift=15.0, understeer_slip=0.8)
+    ref = _session(car, autocross, 1, compiled=False, grip=2.5, params=lift)
+    got = _session(car, autocross, 1, compiled=True, grip=2.5, params=lift)
+    _assert_same(ref, got)
+    plain = _session(car, autocross, 1, compiled=True, grip=2.5)[0][0].outputs
+    lifted = got[0][0].outputs
+    n = min(len(plain), len(lifted))
+    first = int(np.argmax(plain[:n, L.O_THROTTLE] != lifted[:n, L.O_THROTTLE]))  # the first row they differ
+    assert first > 0 and plain[first, L.O_THROTTLE] > lifted[first, L.O_THROTTLE]
+    peak = Autopilot(car, autocross).front_peak_slip
+    a_f = 0.5 * np.abs(plain[first - 10:first + 1, L.O_ALPHA:L.O_ALPHA + 2]).sum(axis=1) / peak
+    assert (a_f > 0.8).any()  # the driver period before: its fronts past 0.8 of their peak
+    assert 0.05 < peak < 0.2  # [rad] the MF front tire's peak slip angle at its static load
