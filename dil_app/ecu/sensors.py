@@ -466,15 +466,15 @@ class Sensors:
             out.append(round(x / res) * res)
         return out[0], out[1], out[2]
 
-    def analog(self, channel: str, value: float) -> tuple[float, float]:
-        """(converted volts, physical value) of an analog channel for a true ``value`` in its unit."""
+    def analog(self, channel: str, value: float) -> float:
+        """Converted volts of an analog channel for a true ``value`` in its unit (:func:`adc_readings`
+        turns them into the physical value)."""
         ch: AnalogChannel = getattr(self.p, channel)
         if channel in self.severed:
             v = self._rail(ch.cut_bias)
         else:
             v = ch.to_volts(value) + ch.noise * self.rng.standard_normal()
-        vq = self.p.adc.convert(v)
-        return vq, ch.from_volts(vq)
+        return self.p.adc.convert(v)
 
     def gear_volts(self, gear: int) -> float:
         """Converted gear-position voltage for the drum at ``gear``."""
@@ -535,7 +535,7 @@ class Sensors:
             "throttle": last[L.O_THROTTLE] * 100.0,
         }
         for name in ANALOG_CHANNELS:
-            volts[name], _ = self.analog(name, float(truth[name]))
+            volts[name] = self.analog(name, float(truth[name]))
         self._track_drum(rows)
         volts["gear"] = self.gear_volts(self.drum)
 
