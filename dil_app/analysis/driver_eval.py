@@ -150,8 +150,7 @@ def evaluate(vehicle: str, course_name: str, laps: int, line: str = "band",
     ggv, _ = bound_envelope(car, course.mu_road)
     res = LT.lap(course, ggv, bound_line(course, car))
     params = replace(AutopilotParams(line=line), **dict(settings))
-    launch = {"standing": True} if standing else {}  # (the session's default otherwise: flying on a closed course)
-    done, pilot = learning_session(car, course, laps, source, params=params, record=False, **launch)
+    done, pilot = learning_session(car, course, laps, source, params=params, record=False, standing=standing)
     times = tuple(x.total if x.finished else math.nan for x in done)
     ev = Evaluation(vehicle=car.vehicle.params.name, course=course.name,
                     coupling=f"{what}, {why}" if controller else why, line=line,

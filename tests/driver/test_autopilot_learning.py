@@ -154,7 +154,7 @@ def test_evaluate_driver_set_drives_the_sessions_with_that_setting(capsys, monke
 
     seen = []
 
-    def fake_session(car, course, laps, source, params=None, record=True):  # the session, not the device: the
+    def fake_session(car, course, laps, source, params=None, record=True, standing=False):  # the session, not the device: the
         seen.append(params)  # driver's parameters are what is checked here, so the session is not driven
         raise SystemExit(0)
 
