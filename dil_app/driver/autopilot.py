@@ -374,9 +374,10 @@ class Autopilot(Driver):
         # the two), the throttle eases off in proportion (measured on the autocross's exits: full
         # throttle with the fronts at 1.1-1.2 peaks and the inner front spinning at 9-10 % slip,
         # the car 0.4 m wide of its line into the cones)
-        a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / self.front_peak_slip
-        if p.understeer_lift > 0.0 and a_f > p.understeer_slip:
-            throttle *= max(0.0, 1.0 - p.understeer_lift * (a_f - p.understeer_slip))
+        if p.understeer_lift > 0.0:
+            a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / self.front_peak_slip
+            if a_f > p.understeer_slip:
+                throttle *= max(0.0, 1.0 - p.understeer_lift * (a_f - p.understeer_slip))
         # observation for learning
         b = min(int(s / p.bin_length), self.nbins - 1)
         i_line = min(int(s / p.ds), len(self.offset) - 1)

@@ -245,9 +245,10 @@ def control(arrs, AP, GP, best, upshift, total_ratio, mass_eq, P, grid, DS, obs,
         slip = pymax(slip, out[L.O_KAPPA + c])
     throttle, brake, clutch, gear = longitudinal(GP, best, upshift, total_ratio, mass_eq, P, DS, dt, v,
                                                  v_target, a_ff, out[L.O_ENGINE_RPM], int(out[L.O_GEAR]), slip)
-    a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / AP[A_FRONT_PEAK]
-    if AP[A_US_LIFT] > 0.0 and a_f > AP[A_US_SLIP]:
-        throttle *= pymax(0.0, 1.0 - AP[A_US_LIFT] * (a_f - AP[A_US_SLIP]))
+    if AP[A_US_LIFT] > 0.0:
+        a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / AP[A_FRONT_PEAK]
+        if a_f > AP[A_US_SLIP]:
+            throttle *= pymax(0.0, 1.0 - AP[A_US_LIFT] * (a_f - AP[A_US_SLIP]))
     nb = int(AP[A_NBINS])
     b = min(int(s / AP[A_BIN_LENGTH]), nb - 1)
     i_line = min(int(s / ds), offset.shape[0] - 1)
