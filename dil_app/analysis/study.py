@@ -554,7 +554,6 @@ def run_study(plan: StudyPlan, workers: int | None = None,
                        load=_load(), repeats=reps, lost=lost)
 
 
-
 def _cpu_seconds() -> float:
     """[s] CPU time of this process and its finished children (the pool's workers, once shut down;
     on Windows, which keeps no children's times, this process only: :func:`dil_app.proc.cpu_seconds`)."""

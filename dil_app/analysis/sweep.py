@@ -542,7 +542,6 @@ def _worker_init(parent: int, by_main_thread: bool) -> None:
     pool_worker_signals()
 
 
-
 def _local(sweep: Sweep, todo: list[int], workers: int, stop: Callable[[], bool] | None = None):
     """Results as they complete from a local process pool (or in this process for one worker).
 
