@@ -24,6 +24,10 @@ slide, running wide, a wheel off the road or a cone), with the bins before it
 where braking must start. The lap time then falls lap by lap until it stops
 improving, as IPG Driver's did (thesis table B.2, learn rate 0.1 in 4.3.0.5).
 
+On the minimum-curvature line it also learns room per place (``room_step``): where a lap put a
+wheel off the road or hit a cone, the line is planned again keeping more margin from the edges
+there (:meth:`Autopilot.learn`), as a driver who clipped a cone leaves more room the next lap.
+
 A slide is caught (counter-steer on the slip beyond the line's own, and a lift);
 a car off its line, after a slide or launched beside it, steers back at no more
 than ``rejoin_angle`` to it and a lift never asks for less than ``rejoin_speed``,
@@ -73,10 +77,21 @@ class AutopilotParams:
     rejoin_speed: float = 4.0  # [m/s] a lift asks for no less (estimated, 2-6: a brisk walk, enough to steer back)
     rejoin_angle: float = 0.5  # [rad] steepest approach to the line, ~29 deg (estimated, 0.3-0.8: no crossing it)
     line: str = "band"  # the path: "band" (its elastic band, below) or "min-curvature" (track.racing_line)
-    understeer_lift: float = 0.0  # [-] throttle taken off per unit of front slip angle (in peaks) beyond
-    # understeer_slip: the fronts past their peak under power, ease off (0: off; measured 15 on the
-    # min-curvature line: faster on all four courses, see README; not yet the default, see there)
+    understeer_lift: float | None = None  # [-] throttle taken off per unit of front slip angle (in peaks) beyond
+    # understeer_slip: the fronts past their peak under power, ease off (0: off; None: the line's own, 15 on the
+    # min-curvature line, measured faster on all four shipped courses, 0 on the band line, where it was measured
+    # clean but slower: 65.28 s against 64.84 s on the 2007 autocross; see README)
     understeer_slip: float = 0.8  # [-] the front slip angle, as a fraction of the tire's peak slip, where it starts
+    room_step: float = 0.15  # [m] min-curvature line: margin added, after a lap, in a bin where a wheel went off, a
+    # cone was hit or nearly hit, and in its two neighbours (estimated 0.1-0.3: a fraction of the driver's tracking
+    # error at the exits, whose 95th percentile grows to 0.2-0.5 m late in a session; 0: off; the band line ignores it)
+    room_near: float = 0.05  # [m] a near miss: the lap timer's footprint came within this of a cone's body or of the
+    # road edge (whichever is nearer), which also gets room but no speed cut (estimated
+    # 0-0.1: measured, the cones hit on the autocross's min-curvature line were hit with 0.08-0.16 m between the
+    # footprint and the edge, inside the 0.15 m cone radius the driver's room did not count)
+    room_max: float = 0.6  # [m] most margin learned in any bin (estimated 0.3-0.8: the cones still hit on the
+    # autocross late in a session were hit 0.5-0.8 m off the line; never less than 0.1 m of road either side of the
+    # line is left, whatever the course's width)
 
 
 def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: float,
@@ -119,23 +134,35 @@ def racing_line(x: np.ndarray, y: np.ndarray, heading: np.ndarray, half_width: f
 
 
 LINES = ("band", "min-curvature")  # AutopilotParams.line
+UNDERSTEER_LIFT = {"band": 0.0, "min-curvature": 15.0}  # [-] each line's understeer_lift when it is not set
 
 
 def planned_line(course, p: AutopilotParams, grid: np.ndarray, x: np.ndarray, y: np.ndarray,
-                 heading: np.ndarray, half: float) -> np.ndarray:
-    """Offsets [m] (+ left) of the line the autopilot drives at ``grid`` [m], ``half`` [m] either side at most.
+                 heading: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """Offsets [m] (+ left) of the line the autopilot drives at ``grid`` [m], ``half`` [m] either side at
+    most, and the min-curvature line's offsets at its own stations (None for the band).
 
     ``p.line``: "band", the elastic band of :func:`racing_line` (shortest path); "min-curvature",
     :func:`dil_app.track.racing_line.min_curvature_line` with the same room from the road edges
     (``p.edge_margin``), interpolated from its stations onto the grid.
     """
     if p.line == "band":
-        return racing_line(x, y, heading, max(half, 0.0), course.closed)
+        return racing_line(x, y, heading, max(half, 0.0), course.closed), None
     if p.line != "min-curvature":
         raise ValueError(f"autopilot line {p.line!r}: one of {', '.join(LINES)}")
+    line = _min_curvature(course, p, p.edge_margin)
+    return _on_grid(course, grid, line), line.offset
+
+
+def _min_curvature(course, p: AutopilotParams, margin, start: np.ndarray | None = None):
+    """The minimum-curvature line (:func:`dil_app.track.racing_line.min_curvature_line`) at the grid's spacing."""
     from dil_app.track.racing_line import min_curvature_line
 
-    line = min_curvature_line(course, margin=p.edge_margin, ds=p.ds)
+    return min_curvature_line(course, margin=margin, ds=p.ds, start=start)
+
+
+def _on_grid(course, grid: np.ndarray, line) -> np.ndarray:
+    """A racing line's offsets [m] interpolated from its stations onto ``grid`` [m] (closed: wrapped)."""
     if course.closed:
         return np.interp(grid, np.append(line.s, course.length), np.append(line.offset, line.offset[0]))
     return np.interp(grid, line.s, line.offset)
@@ -205,14 +232,73 @@ class Autopilot(Driver):
         self.grid = np.arange(0.0, c.length + 1e-9, p.ds)
         x, y, hd = (np.asarray(a, float) for a in c.pose(self.grid))
         half = c.road_width / 2 - p.edge_margin
-        self.offset = planned_line(c, p, self.grid, x, y, hd, half)
         self.road_heading = np.asarray(hd, float)  # [rad] the centreline's heading on the grid
+        offset, self._line_stations = planned_line(c, p, self.grid, x, y, hd, half)
+        self._use_line(offset)
         self.half_road = c.road_width / 2  # [m]
         foot = LapTimer(c)  # the footprint by which the lap timer counts cones and wheels off
         self.reach_long = max(foot.front, foot.rear)  # [m]
         self.reach_half = foot.half_width  # [m]
-        self.line_x = x - self.offset * np.sin(hd)
-        self.line_y = y + self.offset * np.cos(hd)
+        self.cone_radius = foot.cone_radius  # [m]
+        # grip estimate from the tire file: peak friction at the static corner load on the road
+        P = self.car.P
+        self.grip_estimate = grip_estimate(self.car, c.mu_road)  # [m/s^2]
+        T = self.car.T
+        fz_f = P[L.P_F0] + P[L.P_MU] * P[L.P_G]
+        fz_r = P[L.P_F0 + 2] + P[L.P_MU + 2] * P[L.P_G]
+        self.front_stiffness = 2.0 * abs(mf_forces(T, fz_f, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])  # [N/rad]
+        self.rear_stiffness = 2.0 * abs(mf_forces(T, fz_r, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])
+        slips = np.linspace(0.005, 0.4, 80)  # [rad] the front tire's peak slip angle at its static load
+        self.front_peak_slip = float(slips[np.argmax([abs(mf_forces(T, fz_f, 0.0, a, 0.0, 10.0, c.mu_road)[1])
+                                                      for a in slips])])
+        self.understeer_lift = (p.understeer_lift if p.understeer_lift is not None
+                                 else UNDERSTEER_LIFT.get(p.line, 0.0))  # [-] what drives (the line's default)
+        m = P[L.P_MH]
+        self.front_share = m * fz_f / (fz_f + fz_r)  # [kg] mass carried by the front axle
+        self.rear_share = m * fz_r / (fz_f + fz_r)
+        self.nbins = int(math.ceil(c.length / p.bin_length)) + 1
+        self.grip = np.full(self.nbins, p.grip_start)
+        self.room = np.zeros(self.nbins)  # [m] margin learned per bin beyond edge_margin (room_step)
+        self.cone_gap = self._cone_gaps()  # [m] per bin: the cones' bodies' least distance outside the road edge
+        self.ceiling = np.full(self.nbins, p.grip_max)
+        self.long: Longitudinal = longitudinal_for(self.car)
+        self.wheelbase = float(P[L.P_WHEELBASE])
+        self.front = float(P[L.P_HPX])  # [m] front axle ahead of the CG
+        self.ratio = float(P[L.P_STEER_RATIO])
+        self.steer_max = float(P[L.P_STEER_MAX])
+        self.profile = self.speed_profile()
+        self.reset()
+
+    def _cone_gaps(self) -> np.ndarray:
+        """[m] per bin, how far outside the road edge the nearest cone's body stands (its centre's
+        offset less the road half-width and the cone radius; negative: it stands into the road by
+        that much, as the cones on the edge of the 2007 autocross do by their radius; inf: no cone).
+        A cone is counted in the bins within the footprint's reach of it along the course."""
+        c = self.course
+        gap = np.full(self.nbins, np.inf)
+        cones = np.asarray(getattr(c, "cones", ()), float).reshape(-1, 2)
+        if not len(cones):
+            return gap
+        s, d = c.project(cones[:, 0], cones[:, 1])
+        s = np.asarray(s, float) % c.length if c.closed else np.asarray(s, float)
+        outside = np.abs(np.asarray(d, float)) - self.half_road - self.cone_radius
+        w = self.params.bin_length
+        for lo in (-self.reach_long, 0.0, self.reach_long):  # the bins the footprint spans at the cone
+            at = np.floor((s + lo) / w).astype(int)
+            at = at % self.nbins if c.closed else np.clip(at, 0, self.nbins - 1)
+            np.minimum.at(gap, at, outside)
+        return gap
+
+    # ------------------------------------------------------------------ planning
+    def _use_line(self, offset: np.ndarray) -> None:
+        """Drive the line of these offsets [m] on the grid: its points, curvature and heading."""
+        p = self.params
+        c = self.course
+        self.offset = offset
+        hd = self.road_heading
+        x, y = (np.asarray(a, float) for a in c.pose(self.grid)[:2])
+        self.line_x = x - offset * np.sin(hd)
+        self.line_y = y + offset * np.cos(hd)
         self.step_len, kappa = path_curvature(self.line_x, self.line_y, c.closed)
         heading = np.unwrap(np.arctan2(np.gradient(self.line_y), np.gradient(self.line_x)))
         # where the band clips the line it has kinks one grid step apart; unsmoothed, their
@@ -225,32 +311,41 @@ class Autopilot(Driver):
         # points either side on the three shipped closed courses, where the flying laps cross at speed)
         turn = 2 * math.pi * round((heading[-1] - heading[0]) / (2 * math.pi)) if c.closed else 0.0
         self.line_heading = _smooth(heading, p.smooth / p.ds, c.closed, turn)
-        # grip estimate from the tire file: peak friction at the static corner load on the road
-        P = self.car.P
-        self.grip_estimate = grip_estimate(self.car, c.mu_road)  # [m/s^2]
-        T = self.car.T
-        fz_f = P[L.P_F0] + P[L.P_MU] * P[L.P_G]
-        fz_r = P[L.P_F0 + 2] + P[L.P_MU + 2] * P[L.P_G]
-        self.front_stiffness = 2.0 * abs(mf_forces(T, fz_f, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])  # [N/rad]
-        self.rear_stiffness = 2.0 * abs(mf_forces(T, fz_r, 0.0, 1e-3, 0.0, 10.0, 1.0)[5])
-        slips = np.linspace(0.005, 0.4, 80)  # [rad] the front tire's peak slip angle at its static load
-        self.front_peak_slip = float(slips[np.argmax([abs(mf_forces(T, fz_f, 0.0, a, 0.0, 10.0, c.mu_road)[1])
-                                                      for a in slips])])
-        m = P[L.P_MH]
-        self.front_share = m * fz_f / (fz_f + fz_r)  # [kg] mass carried by the front axle
-        self.rear_share = m * fz_r / (fz_f + fz_r)
-        self.nbins = int(math.ceil(c.length / p.bin_length)) + 1
-        self.grip = np.full(self.nbins, p.grip_start)
-        self.ceiling = np.full(self.nbins, p.grip_max)
-        self.long: Longitudinal = longitudinal_for(self.car)
-        self.wheelbase = float(P[L.P_WHEELBASE])
-        self.front = float(P[L.P_HPX])  # [m] front axle ahead of the CG
-        self.ratio = float(P[L.P_STEER_RATIO])
-        self.steer_max = float(P[L.P_STEER_MAX])
-        self.profile = self.speed_profile()
-        self.reset()
 
-    # ------------------------------------------------------------------ planning
+    def learn_room(self, hit: np.ndarray) -> bool:
+        """Keep ``room_step`` more margin from the road edges in each bin of ``hit`` (a wheel off, a cone)
+        and its two neighbours, up to ``room_max``, and plan the minimum-curvature line again.
+
+        Returns whether the line changed (only the min-curvature line learns room: the band's
+        line has one half-width). Margins per station are the bin's; the new line starts from
+        the last line's offsets (a few linearisations: measured under 0.1 s on the autocross,
+        ``fsds_training`` and ``eufs_small_track``, 0.4-3.4 s on ``oschersleben_c_course``'s 10 m
+        wide road, whose first line takes 11 s). At least 0.1 m of road is left either
+        side of the line, on any course width.
+        """
+        p = self.params
+        if p.room_step <= 0.0 or p.line != "min-curvature" or not np.any(hit):
+            return False
+        c = self.course
+        cap = min(p.room_max, c.road_width / 2 - p.edge_margin - 0.1)
+        if cap <= 0.0:
+            return False
+        before = self.room.copy()
+        for b in np.flatnonzero(hit):
+            near = np.arange(b - 1, b + 2)
+            near = near % self.nbins if c.closed else near[(near >= 0) & (near < self.nbins)]
+            self.room[near] = np.minimum(self.room[near] + p.room_step, cap)
+        if np.array_equal(before, self.room):
+            return False
+        from dil_app.track.racing_line import stations
+
+        st = stations(c, p.ds)
+        margin = p.edge_margin + self.room[np.minimum((st / p.bin_length).astype(int), self.nbins - 1)]
+        line = _min_curvature(c, p, margin, start=self._line_stations)
+        self._line_stations = line.offset
+        self._use_line(_on_grid(c, self.grid, line))
+        return True
+
     def speed_profile(self, compiled: bool = True) -> np.ndarray:
         """Speed [m/s] along the grid from the believed grip per bin.
 
@@ -374,10 +469,10 @@ class Autopilot(Driver):
         # the two), the throttle eases off in proportion (measured on the autocross's exits: full
         # throttle with the fronts at 1.1-1.2 peaks and the inner front spinning at 9-10 % slip,
         # the car 0.4 m wide of its line into the cones)
-        if p.understeer_lift > 0.0:
+        if self.understeer_lift > 0.0:
             a_f = 0.5 * (abs(out[L.O_ALPHA]) + abs(out[L.O_ALPHA + 1])) / self.front_peak_slip
             if a_f > p.understeer_slip:
-                throttle *= max(0.0, 1.0 - p.understeer_lift * (a_f - p.understeer_slip))
+                throttle *= max(0.0, 1.0 - self.understeer_lift * (a_f - p.understeer_slip))
         # observation for learning
         b = min(int(s / p.bin_length), self.nbins - 1)
         i_line = min(int(s / p.ds), len(self.offset) - 1)
@@ -442,6 +537,12 @@ class Autopilot(Driver):
 
         Bins not reached are left alone. The lap times then fall lap by lap and settle, as IPG
         Driver's did (thesis table B.2).
+
+        On the min-curvature line with ``room_step`` > 0, the bins where a wheel went off or a cone
+        was hit also get more room from the road edges (:meth:`learn_room`) before the profile is
+        planned again: they back off and the line moves in there. So do the bins of a near miss
+        (the footprint within ``room_near`` of a cone's body on the road edge), which keep their
+        speed: the line moves in before a cone is hit.
         """
         p = self.params
         o = self.obs
@@ -462,4 +563,6 @@ class Autopilot(Driver):
         up = o.visited & ~hit
         g[up] += p.learn_rate * m[up] * (self.ceiling[up] - g[up])
         np.clip(g, 0.3, p.grip_max, out=g)
+        near = o.visited & (o.min_room + np.minimum(self.cone_gap, 0.0) < p.room_near)
+        self.learn_room(o.visited & (o.off_road | near))
         self.profile = self.speed_profile()

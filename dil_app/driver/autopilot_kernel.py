@@ -70,7 +70,7 @@ A_REACH_LONG = 24  # [m] the lap timer's footprint: the longer of CG-to-front an
 A_REACH_HALF = 25  # [m] its half-width (half the track + half a tire)
 A_FF_BAND = 26  # [m/s] below the target by more: no deceleration fed forward
 A_FRONT_PEAK = 27  # [rad] the front tire's peak slip angle at its static load
-A_US_LIFT = 28  # [-] AutopilotParams.understeer_lift
+A_US_LIFT = 28  # [-] Autopilot.understeer_lift (AutopilotParams.understeer_lift, or the line's default)
 A_US_SLIP = 29  # [-] AutopilotParams.understeer_slip
 A_SIZE = 30
 
@@ -304,7 +304,7 @@ def constants(pilot) -> tuple:
     AP[A_REACH_LONG] = pilot.reach_long
     AP[A_REACH_HALF] = pilot.reach_half
     AP[A_FRONT_PEAK] = pilot.front_peak_slip
-    AP[A_US_LIFT] = p.understeer_lift
+    AP[A_US_LIFT] = pilot.understeer_lift  # the line's default resolved (Autopilot.understeer_lift)
     AP[A_US_SLIP] = p.understeer_slip
     lg = pilot.long
     tb = lg.table

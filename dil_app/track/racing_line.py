@@ -20,10 +20,12 @@ radius on a circle, and the line then hugs the inside of every turn.
 
 Each QP is solved by a primal-dual active-set method (Hintermueller, Ito and Kunisch 2003:
 each iteration one solve of the pentadiagonal system of the free offsets, LDL' in plain
-Python floats), finished by the primal active-set method when it cycles; numpy only
-(scipy is not a dependency, and this needs nothing of it).
+Python floats; on a closed line with a rank-4 correction for the corners across the seam),
+finished by the primal active-set method when it cycles; numpy only (scipy is not a
+dependency, and this needs nothing of it).
 
-The bounds are the road's half width less ``margin`` on both sides (the caller's choice:
+The bounds are the road's half width less ``margin`` on both sides (one margin, or one per
+station: the autopilot's room learned per place; the caller's choice:
 ``dil laptime`` uses the car's half-track plus 0.3 m, so the wheel centres keep 0.3 m from
 the road edge). An open course's line starts on the centreline (the car starts there) and
 its end is free. It is not iterated towards minimum time: the line is the minimum-curvature
@@ -94,7 +96,8 @@ def polyline_curvature(x: np.ndarray, y: np.ndarray, closed: bool) -> tuple[np.n
 
 class Banded:
     """A symmetric pentadiagonal matrix by its diagonals: ``d0[i] = H[i, i]``, ``d1[i] = H[i, i+1]``,
-    ``d2[i] = H[i, i+2]``; on a closed line also the wrapped corners (then solved densely)."""
+    ``d2[i] = H[i, i+2]``; on a closed line also the wrapped corners (kept dense; solved as the
+    pentadiagonal part and a rank-4 correction for the corners, :meth:`solve_free`)."""
 
     def __init__(self, n: int, closed: bool):
         self.n = n
@@ -148,7 +151,7 @@ class Banded:
     def solve_free(self, free: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve ``H[free, free] z = rhs`` (the rows and columns of the free variables)."""
         if self.dense is not None:
-            return np.linalg.solve(self.dense[np.ix_(free, free)], rhs)
+            return self._solve_free_closed(np.flatnonzero(free), np.asarray(rhs, float))
         F = np.flatnonzero(free)
         g1, g2 = np.diff(F), F[2:] - F[:-2]
         a0 = self.d0[F]
@@ -157,6 +160,74 @@ class Banded:
             else np.zeros(0)
         a2 = np.where(g2 == 2, self.d2[np.minimum(F[:-2], max(self.n - 3, 0))], 0.0) if len(F) > 2 else np.zeros(0)
         return _penta_solve(a0.tolist(), a1.tolist(), a2.tolist(), np.asarray(rhs, float).tolist())
+
+
+    def _solve_free_closed(self, F: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """The closed line's free system: in the order of the free stations it is pentadiagonal but
+        for its corners (the first two free stations coupled to the last two across the seam), so
+        ``A = P + U C U'`` with ``U`` the four corner columns of the identity, and (Woodbury)
+        ``A^-1 b = y - Z (I + C U' Z)^-1 C U' y`` with ``y = P^-1 b``, ``Z = P^-1 U``: one LDL' of
+        ``P`` and five pentadiagonal solves, where a dense solve of the 1125 free stations of
+        Oschersleben took 24 ms (``np.linalg.solve``; the whole line 34 s, now a few)."""
+        m = len(F)
+        D = self.dense
+        if m < 8:  # so few that the corners overlap the band: dense
+            return np.linalg.solve(D[np.ix_(F, F)], rhs)
+        a0 = D[F, F]
+        a1 = D[F[:-1], F[1:]]
+        a2 = D[F[:-2], F[2:]]
+        head, tail = F[:2], F[-2:]
+        W = D[np.ix_(head, tail)]  # the corners: rows of the first two free, columns of the last two
+        if not W.any():
+            return _penta_solve(a0.tolist(), a1.tolist(), a2.tolist(), rhs.tolist())
+        factors = _penta_factor(a0.tolist(), a1.tolist(), a2.tolist())
+        y = _penta_back(factors, rhs.tolist())
+        cols = (0, 1, m - 2, m - 1)
+        Z = np.empty((m, 4))
+        for j, c in enumerate(cols):
+            e = [0.0] * m
+            e[c] = 1.0
+            Z[:, j] = _penta_back(factors, e)
+        C = np.zeros((4, 4))
+        C[:2, 2:] = W
+        C[2:, :2] = W.T
+        UtZ = Z[list(cols), :]  # U' Z: the corner rows of Z
+        Uty = y[list(cols)]
+        corr = np.linalg.solve(np.eye(4) + C @ UtZ, C @ Uty)
+        return y - Z @ corr
+
+
+def _penta_factor(a0: list, a1: list, a2: list) -> tuple[list, list, list]:
+    """LDL' of a symmetric positive definite pentadiagonal matrix: (D, L[i, i-1], L[i, i-2])."""
+    n = len(a0)
+    D = [0.0] * n
+    l1 = [0.0] * n
+    l2 = [0.0] * n
+    for i in range(n):
+        if i >= 2:
+            l2[i] = a2[i - 2] / D[i - 2]
+        if i >= 1:
+            l1[i] = (a1[i - 1] - (l2[i] * l1[i - 1] * D[i - 2] if i >= 2 else 0.0)) / D[i - 1]
+        D[i] = a0[i] - (l1[i] * l1[i] * D[i - 1] if i >= 1 else 0.0) - (l2[i] * l2[i] * D[i - 2] if i >= 2 else 0.0)
+    return D, l1, l2
+
+
+def _penta_back(factors: tuple[list, list, list], b: list) -> np.ndarray:
+    """Solve with the factors of :func:`_penta_factor` (the same arithmetic as :func:`_penta_solve`)."""
+    D, l1, l2 = factors
+    n = len(D)
+    z = [0.0] * n
+    for i in range(n):
+        z[i] = b[i] - (l1[i] * z[i - 1] if i >= 1 else 0.0) - (l2[i] * z[i - 2] if i >= 2 else 0.0)
+    x = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        v = z[i] / D[i]
+        if i + 1 < n:
+            v -= l1[i + 1] * x[i + 1]
+        if i + 2 < n:
+            v -= l2[i + 2] * x[i + 2]
+        x[i] = v
+    return np.array(x)
 
 
 def _penta_solve(a0: list, a1: list, a2: list, b: list) -> np.ndarray:
@@ -308,39 +379,52 @@ def _gauss_newton_qp(kappa, jac, idx, h, off, n, closed) -> tuple[Banded, np.nda
     return H, f
 
 
-def min_curvature_line(course: Course, margin: float, ds: float = 1.0, tol: float = 1e-3,
-                       max_outer: int = 30) -> RacingLine:
+def min_curvature_line(course: Course, margin, ds: float = 1.0, tol: float = 1e-3,
+                       max_outer: int = 30, start: np.ndarray | None = None) -> RacingLine:
     """The minimum-curvature line of ``course`` within ``+-(road_width / 2 - margin)`` of its centreline.
 
     Args:
         course: the course.
-        margin: [m] distance the line keeps from each road edge (the car's half-track and room).
+        margin: [m] distance the line keeps from each road edge (the car's half-track and room):
+            one value, or one per station (``stations(course, ds)``: a driver's room learned per place).
         ds: [m] station spacing.
         tol: [m] stop when no offset moves more than this between two linearisations.
         max_outer: most linearisations.
+        start: [m] offsets per station to start from (another margin's line: fewer linearisations);
+            None: the centreline.
 
     Returns:
         The :class:`RacingLine` (``converged`` False if the linearisations did not settle
         within ``max_outer``; its offsets are within the bounds either way).
 
     Raises:
-        ValueError: if the margin leaves no road (``margin >= road_width / 2``) or ds <= 0.
+        ValueError: if the margin leaves no road (``margin >= road_width / 2``) or ds <= 0, or
+            ``margin`` or ``start`` is an array of another length than the stations.
     """
-    half = course.road_width / 2.0 - margin
-    if not half > 0.0:
-        raise ValueError(f"a margin of {margin:g} m leaves no road of the {course.road_width:g} m width")
     if not ds > 0.0:
         raise ValueError(f"station spacing must be > 0 m, got {ds}")
     closed = course.closed
     s = stations(course, ds)
     n = len(s)
+    margins = np.broadcast_to(np.asarray(margin, float), (n,)) if np.ndim(margin) == 0 else np.asarray(margin, float)
+    if margins.shape != (n,):
+        raise ValueError(f"{margins.size} margins for the {n} stations of the line")
+    half = course.road_width / 2.0 - margins
+    if not np.all(half > 0.0):
+        raise ValueError(f"a margin of {float(np.max(margins)):g} m leaves no road of the {course.road_width:g} m width")
     rx, ry, hd = (np.asarray(a, float) for a in course.pose(s))
     nx, ny = -np.sin(hd), np.cos(hd)
-    lo, hi = np.full(n, -half), np.full(n, half)
+    lo, hi = -half.copy(), half.copy()
     if not closed:
         lo[0] = hi[0] = 0.0  # the car starts on the centreline
-    off = np.zeros(n)
-    value = _objective(rx, ry, closed)
+    if start is None:
+        off = np.zeros(n)
+    else:
+        off = np.asarray(start, float)
+        if off.shape != (n,):
+            raise ValueError(f"{off.size} start offsets for the {n} stations of the line")
+        off = np.clip(off, lo, hi)
+    value = _objective(rx + off * nx, ry + off * ny, closed) if start is not None else _objective(rx, ry, closed)
     damping = 1e-6  # Levenberg-Marquardt: a proximal term, raised when a step does not pay
     iterations, converged = 0, False
     for iterations in range(1, max_outer + 1):

@@ -182,3 +182,79 @@ def test_evaluate_driver_bad_input_is_one_line_and_exit_2(argv, words, capsys):
     assert main(["evaluate-driver", *argv]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("dil: error: ") and words in err, err
+
+
+def _edge_course() -> Course:
+    """A 90-degree bend on a 6 m road with cones on its edges: the min-curvature line touches the
+    outside before and after the bend and the inside at its apex."""
+    return Course([Segment("straight", 60.0), Segment("turn_left", 20 * math.pi / 2, 20.0, 90.0),
+                   Segment("straight", 60.0)], name="bend", road_width=6.0, sectors=(), cone_spacing=5.0)
+
+
+def test_a_cone_hit_gives_its_bins_room_and_the_line_moves_in_there(car):
+    p = AutopilotParams(line="min-curvature")
+    pilot = Autopilot(car, _edge_course(), p)
+    before = pilot.offset.copy()
+    half = pilot.half_road - p.edge_margin
+    apex = int(np.argmax(pilot.offset))  # the line's inside point in the bend
+    b = apex // int(p.bin_length)
+    assert pilot.offset[apex] == pytest.approx(half, abs=0.01)  # (interpolated onto the grid)
+    g0 = pilot.grip.copy()
+    _observed(pilot, {k: 0.01 for k in range(pilot.nbins)}, off=(b,))
+    pilot.learn()
+    assert np.array_equal(np.flatnonzero(pilot.room), [b - 1, b, b + 1])
+    assert np.all(pilot.room[b - 1:b + 2] == p.room_step)
+    assert pilot.grip[b] < g0[b]  # a cone hit still backs off
+    near = (pilot.grid // p.bin_length).astype(int)
+    assert np.all(np.abs(pilot.offset[np.isin(near, [b - 1, b, b + 1])]) <= half - p.room_step + 1e-9)
+    assert pilot.offset[apex] < before[apex] - 0.1  # the line moved in from the edge
+    # the line the hands follow and the profile the feet follow are the new line's
+    assert not np.array_equal(pilot.kappa, Autopilot(car, _edge_course(), p).kappa)
+    assert pilot.profile.shape == pilot.grid.shape
+
+
+def test_a_near_miss_gives_room_and_keeps_its_speed(car):
+    p = AutopilotParams(line="min-curvature")
+    pilot = Autopilot(car, _edge_course(), p)
+    assert np.all(pilot.cone_gap[np.isfinite(pilot.cone_gap)] == pytest.approx(-pilot.cone_radius))  # on the edge
+    g0 = pilot.grip.copy()
+    _observed(pilot, {k: 0.01 for k in range(pilot.nbins)})
+    pilot.obs.min_room[:] = 0.5
+    pilot.obs.min_room[7] = pilot.cone_radius + p.room_near - 0.01  # 1 cm inside the near-miss clearance
+    pilot.obs.min_room[9] = pilot.cone_radius + p.room_near + 0.01  # 1 cm outside it
+    pilot.learn()
+    assert np.array_equal(np.flatnonzero(pilot.room), [6, 7, 8])
+    assert pilot.grip[7] > g0[7]  # clean: it gains as any clean bin
+
+
+def test_room_is_capped_by_room_max_and_the_road_and_the_band_learns_none(car):
+    p = AutopilotParams(line="min-curvature", room_step=0.25)
+    pilot = Autopilot(car, _edge_course(), p)
+    for _ in range(6):
+        _observed(pilot, {k: 0.01 for k in range(pilot.nbins)}, off=(8,))
+        pilot.learn()
+    assert pilot.room.max() == pytest.approx(p.room_max)
+    narrow = Course([Segment("straight", 60.0), Segment("turn_left", 20 * math.pi / 2, 20.0, 90.0),
+                     Segment("straight", 60.0)], name="bend", road_width=2.9, sectors=(), cone_spacing=5.0)
+    tight = Autopilot(car, narrow, p)
+    for _ in range(6):
+        _observed(tight, {k: 0.01 for k in range(tight.nbins)}, off=(8,))
+        tight.learn()
+    assert tight.room.max() == pytest.approx(2.9 / 2 - p.edge_margin - 0.1)  # 0.1 m of road left each side
+    band = Autopilot(car, _edge_course(), AutopilotParams())
+    line = band.offset.copy()
+    _observed(band, {k: 0.01 for k in range(band.nbins)}, off=(8,))
+    band.learn()
+    assert not band.room.any() and np.array_equal(band.offset, line)
+    off = Autopilot(car, _edge_course(), AutopilotParams(line="min-curvature", room_step=0.0))
+    _observed(off, {k: 0.01 for k in range(off.nbins)}, off=(8,))
+    off.learn()
+    assert not off.room.any()
+
+
+def test_the_understeer_lift_is_the_lines_own_unless_set(car):
+    course = _edge_course()
+    assert Autopilot(car, course, AutopilotParams(line="min-curvature")).understeer_lift == 15.0
+    assert Autopilot(car, course, AutopilotParams()).understeer_lift == 0.0  # the band line
+    assert Autopilot(car, course, AutopilotParams(line="min-curvature", understeer_lift=0.0)).understeer_lift == 0.0
+    assert Autopilot(car, course, AutopilotParams(understeer_lift=7.0)).understeer_lift == 7.0

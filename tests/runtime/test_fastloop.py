@@ -24,6 +24,7 @@ from dil_app.runtime.pacer import FakeClock, Pacer
 from dil_app.runtime.session import lap_timeout, learning_session
 from dil_app.track import timer_kernel as TK
 from dil_app.track.course import Course, Segment
+from dil_app.track.racing_line import stations
 from dil_app.track.timing import LapTimer
 from dil_app.vehicle.coupling_source import FixedCoupling
 
@@ -53,10 +54,12 @@ class _Capture:
         return np.vstack(self.out), np.vstack(self.inp)
 
 
-def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None, params=None):
+def _session(car, course, laps, compiled, coupling=0.0, recorder=None, grip=None, params=None, pilots=None):
     """A learning session on one loop; per lap (LapResult, path, grip and ceiling after learning,
-    the lap's observation arrays)."""
+    the lap's observation arrays). ``pilots``: a list the driver is appended to."""
     pilot = Autopilot(car, course, params or AutopilotParams())
+    if pilots is not None:
+        pilots.append(pilot)
     pilot.name = "autopilot"
     if grip is not None:
         pilot.grip[:] = grip
@@ -417,3 +420,27 @@ def test_the_understeer_lift_is_bit_for_bit_and_eases_the_throttle(car, autocros
     a_f = 0.5 * np.abs(plain[first - 10:first + 1, L.O_ALPHA:L.O_ALPHA + 2]).sum(axis=1) / peak
     assert (a_f > 0.8).any()  # the driver period before: its fronts past 0.8 of their peak
     assert 0.05 < peak < 0.2  # [rad] the MF front tire's peak slip angle at its static load
+
+
+@pytest.mark.slow  # two laps of the autocross on each path, and the line planned again between them
+def test_room_learned_on_the_min_curvature_line_is_bit_for_bit_and_moves_the_line_in(car, autocross):
+    """Over-grip (1.6 of the estimate) on the min-curvature line: the first lap's cones, wheels off
+    and near misses give those bins room, the line is planned again with it, and the second lap
+    drives the new line: the compiled and Python loops agree on both laps."""
+    p = AutopilotParams(line="min-curvature")
+    pilots: list = []
+    ref = _session(car, autocross, 2, compiled=False, grip=1.6, params=p, pilots=pilots)
+    got = _session(car, autocross, 2, compiled=True, grip=1.6, params=p, pilots=pilots)
+    _assert_same(ref, got)
+    a, b = pilots
+    assert np.array_equal(a.room, b.room) and np.array_equal(a.offset, b.offset)
+    assert got[0][0].cones > 0 or got[0][0].off_road_s > 0  # the over-grip lap went wide somewhere
+    roomy = np.flatnonzero(b.room > 0.0)
+    assert len(roomy) > 0 and b.room.max() <= p.room_max + 1e-12
+    fresh = Autopilot(car, autocross, p)
+    half = autocross.road_width / 2 - p.edge_margin
+    st = stations(autocross, p.ds)  # the line's own stations (the grid's offsets are interpolated from them)
+    k = np.minimum((st / p.bin_length).astype(int), b.nbins - 1)
+    assert np.all(np.abs(b._line_stations) <= half - b.room[k] + 1e-9)  # within the room it learned
+    moved = np.abs(b._line_stations - fresh._line_stations)
+    assert moved[np.isin(k, roomy)].max() > 0.1  # the line moved in where it had been too close

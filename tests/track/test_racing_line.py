@@ -83,6 +83,37 @@ def test_a_margin_that_leaves_no_road_is_refused():
         min_curvature_line(course(Segment("straight", 50.0), width=2.0), margin=1.0)
 
 
+def test_a_margin_per_station_narrows_the_line_there_only_and_a_constant_one_is_the_scalar_line():
+    c = course(Segment("straight", 80.0), turn("turn_left", 30.0, 90.0), Segment("straight", 80.0))
+    wide = min_curvature_line(c, margin=1.0, ds=1.0)
+    same = min_curvature_line(c, margin=np.full(len(wide.s), 1.0), ds=1.0)
+    assert np.array_equal(same.offset, wide.offset)  # the same arithmetic, bit for bit
+    apex = np.argmin(np.abs(wide.s - (80.0 + 15.0 * math.pi / 2)))
+    margin = np.full(len(wide.s), 1.0)
+    margin[apex - 10:apex + 11] = 1.6  # the driver wants 0.6 m more room at the apex
+    narrow = min_curvature_line(c, margin=margin, ds=1.0, max_outer=60)
+    assert narrow.converged
+    assert np.all(np.abs(narrow.offset) <= 4.0 - margin + 1e-12)
+    assert narrow.offset[apex] == pytest.approx(4.0 - 1.6, abs=0.02)  # still at its (new) inside bound
+    assert abs(narrow.offset[apex]) < abs(wide.offset[apex]) - 0.5
+    # started from the wide line, a few linearisations reach a line as good within the new bounds
+    warm = min_curvature_line(c, margin=margin, ds=1.0, start=wide.offset)
+    assert warm.converged and warm.iterations < narrow.iterations
+    assert np.all(np.abs(warm.offset) <= 4.0 - margin + 1e-12)
+    assert np.max(np.abs(warm.offset - narrow.offset)) < 0.05
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"margin": np.full(3, 1.0)}, "3 margins for the"),
+    ({"margin": 1.0, "start": np.zeros(4)}, "4 start offsets for the"),
+    ({"margin": np.array([1.0] * 120 + [3.0] * 1)}, "leaves no road"),
+])
+def test_margins_or_start_of_the_wrong_length_or_no_road_are_refused(kwargs, words):
+    c = course(Segment("straight", 120.0), width=6.0)
+    with pytest.raises(ValueError, match=words):
+        min_curvature_line(c, ds=1.0, **kwargs)
+
+
 def test_polyline_curvature_of_a_circle():
     th = np.linspace(0.0, 2 * math.pi, 400, endpoint=False)
     step, k = polyline_curvature(7.0 * np.cos(th), 7.0 * np.sin(th), closed=True)
@@ -162,3 +193,21 @@ def test_the_curvatures_derivatives_match_finite_differences(closed):
             qy[k] -= 2 * eps * ny[k]
             k1, *_ = _curvature_and_jacobian(qx, qy, nx, ny, closed)
             assert j[row] == pytest.approx((k2[row] - k1[row]) / (2 * eps), rel=1e-5, abs=1e-8)
+
+
+@pytest.mark.parametrize("n", [9, 40, 301])
+def test_the_closed_lines_free_solve_is_the_dense_solve(n):
+    """The wrapped pentadiagonal system of a closed line, solved as its band and a rank-4 correction
+    for the corners, against numpy's dense solve: every free pattern (all free, the seam's stations
+    fixed, random), to round-off."""
+    rng = np.random.default_rng(n)
+    H = Banded(n, True)
+    i = np.arange(n)
+    H.add(i, i, rng.uniform(6.0, 8.0, n))
+    for k in (1, 2):
+        H.add(i, (i + k) % n, rng.uniform(-1.0, 1.0, n))
+    patterns = [np.ones(n, bool), rng.uniform(size=n) > 0.3, np.r_[np.zeros(2, bool), np.ones(n - 2, bool)]]
+    for free in patterns:
+        b = rng.normal(size=int(free.sum()))
+        ref = np.linalg.solve(H.dense[np.ix_(free, free)], b)
+        assert np.allclose(H.solve_free(free, b), ref, rtol=0.0, atol=1e-12)
