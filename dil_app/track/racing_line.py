@@ -213,7 +213,7 @@ def _penta_factor(a0: list, a1: list, a2: list) -> tuple[list, list, list]:
 
 
 def _penta_back(factors: tuple[list, list, list], b: list) -> np.ndarray:
-    """Solve with the factors of :func:`_penta_factor` (the same arithmetic as :func:`_penta_solve`)."""
+    """Solve with the factors of :func:`_penta_factor`: forward, diagonal and back substitution."""
     D, l1, l2 = factors
     n = len(D)
     z = [0.0] * n
@@ -232,28 +232,7 @@ def _penta_back(factors: tuple[list, list, list], b: list) -> np.ndarray:
 
 def _penta_solve(a0: list, a1: list, a2: list, b: list) -> np.ndarray:
     """Solve a symmetric positive definite pentadiagonal system by LDL' (plain floats: ~1 ms per 1000)."""
-    n = len(a0)
-    D = [0.0] * n
-    l1 = [0.0] * n  # L[i, i-1]
-    l2 = [0.0] * n  # L[i, i-2]
-    for i in range(n):
-        if i >= 2:
-            l2[i] = a2[i - 2] / D[i - 2]
-        if i >= 1:
-            l1[i] = (a1[i - 1] - (l2[i] * l1[i - 1] * D[i - 2] if i >= 2 else 0.0)) / D[i - 1]
-        D[i] = a0[i] - (l1[i] * l1[i] * D[i - 1] if i >= 1 else 0.0) - (l2[i] * l2[i] * D[i - 2] if i >= 2 else 0.0)
-    z = [0.0] * n
-    for i in range(n):
-        z[i] = b[i] - (l1[i] * z[i - 1] if i >= 1 else 0.0) - (l2[i] * z[i - 2] if i >= 2 else 0.0)
-    x = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        v = z[i] / D[i]
-        if i + 1 < n:
-            v -= l1[i + 1] * x[i + 1]
-        if i + 2 < n:
-            v -= l2[i + 2] * x[i + 2]
-        x[i] = v
-    return np.array(x)
+    return _penta_back(_penta_factor(a0, a1, a2), b)
 
 
 def box_qp(H: Banded, f: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: np.ndarray | None = None,
