@@ -54,6 +54,17 @@ def add_standing_laps_option(parser: argparse.ArgumentParser) -> None:
                              "are always standing)")
 
 
+
+def _line_extras(line: str) -> str:
+    """What the line's own defaults add to the driving, for the header (nothing for the band)."""
+    from dil_app.driver.autopilot import UNDERSTEER_LIFT, AutopilotParams
+
+    if line != "min-curvature":
+        return ""
+    p = AutopilotParams(line=line)
+    return (f", understeer lift {UNDERSTEER_LIFT[line]:g}, room learned per place "
+            f"({p.room_step:g} m a step, up to {p.room_max:g} m)")
+
 def run(args: argparse.Namespace) -> int:
     """Headless learning session: the autopilot drives laps of a course and gets faster."""
     from dil_app.config.course_file import load_course
@@ -100,7 +111,7 @@ def _session(args, car, course, source, folder, meta, what, stop: StopOnSignal, 
     # write stops the session at once (RecordedRun raises the recorder's one line)
     with RecordedRun(folder, meta, source=source, background=True) as rec:
         print(f"autopilot: {vehicle.params.name} on {course.name} ({course.length:.0f} m), "
-              f"{args.laps} laps, line {args.line}, {mode}, {what}", flush=True)
+              f"{args.laps} laps, line {args.line}{_line_extras(args.line)}, {mode}, {what}", flush=True)
         t0 = time.perf_counter()
 
         def on_lap(lap) -> None:

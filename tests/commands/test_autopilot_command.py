@@ -23,6 +23,8 @@ def test_a_lap_on_each_line_and_the_header_says_which(capsys):
         out = capsys.readouterr().out
         header = out.splitlines()[0]
         assert f", line {line}, " in header, header
+        # the min-curvature line's own defaults are named; the band line has none
+        assert ("understeer lift 15, room learned per place" in header) == (line == "min-curvature"), header
         m = re.search(r"^lap +1 +([0-9.]+) s", out, re.M)
         assert m, out
         times[line] = float(m.group(1))
