@@ -25,8 +25,9 @@ where braking must start. The lap time then falls lap by lap until it stops
 improving, as IPG Driver's did (thesis table B.2, learn rate 0.1 in 4.3.0.5).
 
 On the minimum-curvature line it also learns room per place (``room_step``): where a lap put a
-wheel off the road or hit a cone, the line is planned again keeping more margin from the edges
-there (:meth:`Autopilot.learn`), as a driver who clipped a cone leaves more room the next lap.
+wheel off the road, hit a cone or nearly did, the line is planned again keeping more margin from
+the edges there (:meth:`Autopilot.learn_room`), as a driver who clipped a cone leaves more room
+the next lap.
 
 A slide is caught (counter-steer on the slip beyond the line's own, and a lift);
 a car off its line, after a slide or launched beside it, steers back at no more
@@ -313,8 +314,9 @@ class Autopilot(Driver):
         self.line_heading = _smooth(heading, p.smooth / p.ds, c.closed, turn)
 
     def learn_room(self, hit: np.ndarray) -> bool:
-        """Keep ``room_step`` more margin from the road edges in each bin of ``hit`` (a wheel off, a cone)
-        and its two neighbours, up to ``room_max``, and plan the minimum-curvature line again.
+        """Keep ``room_step`` more margin from the road edges in each bin of ``hit`` (a wheel off, a cone
+        hit, a near miss) and its two neighbours, up to ``room_max``, and plan the minimum-curvature
+        line again.
 
         Returns whether the line changed (only the min-curvature line learns room: the band's
         line has one half-width). Margins per station are the bin's; the new line starts from
@@ -541,8 +543,8 @@ class Autopilot(Driver):
         On the min-curvature line with ``room_step`` > 0, the bins where a wheel went off or a cone
         was hit also get more room from the road edges (:meth:`learn_room`) before the profile is
         planned again: they back off and the line moves in there. So do the bins of a near miss
-        (the footprint within ``room_near`` of a cone's body on the road edge), which keep their
-        speed: the line moves in before a cone is hit.
+        (the footprint within ``room_near`` of a cone's body or of the road edge, whichever is
+        nearer: :attr:`cone_gap`), which keep their speed: the line moves in before a cone is hit.
         """
         p = self.params
         o = self.obs

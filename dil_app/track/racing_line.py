@@ -168,7 +168,7 @@ class Banded:
         ``A = P + U C U'`` with ``U`` the four corner columns of the identity, and (Woodbury)
         ``A^-1 b = y - Z (I + C U' Z)^-1 C U' y`` with ``y = P^-1 b``, ``Z = P^-1 U``: one LDL' of
         ``P`` and five pentadiagonal solves, where a dense solve of the 1125 free stations of
-        Oschersleben took 24 ms (``np.linalg.solve``; the whole line 34 s, now a few)."""
+        Oschersleben took 24 ms (``np.linalg.solve``; its whole line 34 s, now 9.4 s)."""
         m = len(F)
         D = self.dense
         if m < 8:  # so few that the corners overlap the band: dense
