@@ -149,8 +149,15 @@ def test_killing_the_ecu_mid_run_trips_the_watchdog_and_the_run_completes(tmp_pa
                                 "--out", str(tmp_path / "ext.csv")],
                                cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         ecu.wait_for("first sensor set answered")
-        time.sleep(2.0)  # some hundreds of sets answered (the 18 s maneuver runs ~20 s in lock-step)
-        ecu.p.send_signal(signal.SIGKILL)
+        # the car held while the ECU is killed, so the kill falls inside the run whatever the
+        # machine's speed (a 2 s sleep here was too long on an idle machine: the 1800 sets of the
+        # 18 s maneuver were all answered in under 2 s and the kill came after the run)
+        car.send_signal(signal.SIGSTOP)
+        try:
+            ecu.p.send_signal(signal.SIGKILL)
+            ecu.p.wait(timeout=60)
+        finally:
+            car.send_signal(signal.SIGCONT)
         out, err = car.communicate(timeout=RUN_BOUND)
         ecu.end()
     assert car.returncode == 0, err
