@@ -234,6 +234,7 @@ class Autopilot(Driver):
         x, y, hd = (np.asarray(a, float) for a in c.pose(self.grid))
         half = c.road_width / 2 - p.edge_margin
         self.road_heading = np.asarray(hd, float)  # [rad] the centreline's heading on the grid
+        self.road_x, self.road_y = x, y  # [m] the centreline's points on the grid
         offset, self._line_stations = planned_line(c, p, self.grid, x, y, hd, half)
         self._use_line(offset)
         self.half_road = c.road_width / 2  # [m]
@@ -277,7 +278,7 @@ class Autopilot(Driver):
         A cone is counted in the bins within the footprint's reach of it along the course."""
         c = self.course
         gap = np.full(self.nbins, np.inf)
-        cones = np.asarray(getattr(c, "cones", ()), float).reshape(-1, 2)
+        cones = np.asarray(c.cones, float).reshape(-1, 2)
         if not len(cones):
             return gap
         s, d = c.project(cones[:, 0], cones[:, 1])
@@ -297,9 +298,8 @@ class Autopilot(Driver):
         c = self.course
         self.offset = offset
         hd = self.road_heading
-        x, y = (np.asarray(a, float) for a in c.pose(self.grid)[:2])
-        self.line_x = x - offset * np.sin(hd)
-        self.line_y = y + offset * np.cos(hd)
+        self.line_x = self.road_x - offset * np.sin(hd)
+        self.line_y = self.road_y + offset * np.cos(hd)
         self.step_len, kappa = path_curvature(self.line_x, self.line_y, c.closed)
         heading = np.unwrap(np.arctan2(np.gradient(self.line_y), np.gradient(self.line_x)))
         # where the band clips the line it has kinks one grid step apart; unsmoothed, their

@@ -403,7 +403,7 @@ def min_curvature_line(course: Course, margin, ds: float = 1.0, tol: float = 1e-
         if off.shape != (n,):
             raise ValueError(f"{off.size} start offsets for the {n} stations of the line")
         off = np.clip(off, lo, hi)
-    value = _objective(rx + off * nx, ry + off * ny, closed) if start is not None else _objective(rx, ry, closed)
+    value = _objective(rx + off * nx, ry + off * ny, closed)  # (no start: off = 0, the centreline exactly)
     damping = 1e-6  # Levenberg-Marquardt: a proximal term, raised when a step does not pay
     iterations, converged = 0, False
     for iterations in range(1, max_outer + 1):
